@@ -1,0 +1,122 @@
+//! The state-dependent exoskeleton torque of MODEL.md §7.
+
+use serde::{Deserialize, Serialize};
+
+/// A triangular torque in the stance angle: with `phi = theta - start_angle`,
+/// `tau = a phi / h` for `0 < phi < h`, `a (2 - phi / h)` for `h < phi < 2h`,
+/// `a` at `phi = h`, else 0 (MODEL.md §7). It acts for `t > start_time`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Exoskeleton {
+    /// Peak torque `a` (+ assists, − resists); 0 turns the exoskeleton off.
+    pub magnitude: f64,
+    /// Half-width `h` of the triangle (radians).
+    pub half_width: f64,
+    /// Start angle `p0` (radians): the triangle peaks at `p0 + h`.
+    pub start_angle: f64,
+    /// Model time after which the torque acts.
+    pub start_time: f64,
+}
+
+impl Default for Exoskeleton {
+    /// The reference's shape (h = 0.1, p0 = 0.1) with the torque off.
+    fn default() -> Self {
+        Exoskeleton {
+            magnitude: 0.0,
+            half_width: 0.1,
+            start_angle: 0.1,
+            start_time: 0.0,
+        }
+    }
+}
+
+impl Exoskeleton {
+    /// Whether the torque is ever non-zero.
+    pub fn is_on(&self) -> bool {
+        self.magnitude != 0.0
+    }
+
+    /// Whether the torque acts at time `t` (for `t > start_time`).
+    pub fn acts_at(&self, t: f64) -> bool {
+        self.is_on() && t > self.start_time
+    }
+
+    /// `tau_exo(theta)` while acting (MODEL.md §7).
+    pub fn torque(&self, theta: f64) -> f64 {
+        let (a, h) = (self.magnitude, self.half_width);
+        let phi = theta - self.start_angle;
+        if phi > 0.0 && phi < h {
+            a * phi / h
+        } else if phi == h {
+            a
+        } else if phi > h && phi < 2.0 * h {
+            a * (2.0 - phi / h)
+        } else {
+            0.0
+        }
+    }
+
+    /// `∫_{-inf}^{theta} tau_exo`: the work the torque has done, so that
+    /// `theta_dot^2 / 2 + cos theta + a_belt sin theta - work(theta)` is
+    /// conserved while it acts (MODEL.md §11).
+    pub fn work(&self, theta: f64) -> f64 {
+        let (a, h) = (self.magnitude, self.half_width);
+        let phi = theta - self.start_angle;
+        if phi <= 0.0 {
+            0.0
+        } else if phi <= h {
+            a * phi * phi / (2.0 * h)
+        } else if phi < 2.0 * h {
+            let q = 2.0 * h - phi;
+            a * h - a * q * q / (2.0 * h)
+        } else {
+            a * h
+        }
+    }
+
+    /// The angles where the torque has a kink: `p0`, `p0 + h`, `p0 + 2h`.
+    pub fn kinks(&self) -> [f64; 3] {
+        let (p0, h) = (self.start_angle, self.half_width);
+        [p0, p0 + h, p0 + 2.0 * h]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangle_peaks_at_start_plus_half_width() {
+        let e = Exoskeleton {
+            magnitude: 0.2,
+            ..Default::default()
+        };
+        assert_eq!(e.torque(0.05), 0.0);
+        assert!((e.torque(0.15) - 0.1).abs() < 1e-15);
+        assert_eq!(e.torque(0.2), 0.2);
+        assert!((e.torque(0.25) - 0.1).abs() < 1e-15);
+        assert_eq!(e.torque(0.35), 0.0);
+    }
+
+    #[test]
+    fn work_is_the_integral_of_the_torque() {
+        let e = Exoskeleton {
+            magnitude: -0.2,
+            half_width: 0.1,
+            start_angle: 0.05,
+            start_time: 0.0,
+        };
+        // Total area of the triangle: a h.
+        assert!((e.work(1.0) - -0.02).abs() < 1e-15);
+        // Midpoint rule on a fine grid.
+        let n = 200_000;
+        let (lo, hi) = (0.0, 0.3);
+        let dx = (hi - lo) / n as f64;
+        let mut sum = 0.0;
+        for i in 0..n {
+            sum += e.torque(lo + (i as f64 + 0.5) * dx) * dx;
+        }
+        assert!((e.work(hi) - e.work(lo) - sum).abs() < 1e-9);
+        assert!((e.work(0.18) - e.work(0.0) - (e.work(0.18) - e.work(0.05))).abs() < 1e-15);
+    }
+}

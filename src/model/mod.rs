@@ -1,0 +1,16 @@
+//! The biped on its treadmill (MODEL.md §0–§4, §7, §9): schedules, the
+//! stance phase, one step and one stride. Nothing here knows about learning,
+//! files or sweeps.
+
+pub mod exo;
+pub mod schedule;
+pub mod stance;
+pub mod step;
+
+pub use exo::Exoskeleton;
+pub use schedule::{Belt, Phase, Schedule, ScheduleError, TAU};
+pub use stance::FallKind;
+pub use step::{
+    Gains, LegMass, MidstanceState, StepFall, StepOutcome, StepSetPoints, StrideFall, StrideOutcome, StrideSetPoints,
+    Walker, WalkerParams,
+};

@@ -1,0 +1,570 @@
+//! One step, midstance to midstance, and one stride (MODEL.md §3, §4).
+
+use serde::{Deserialize, Serialize};
+
+use super::exo::Exoskeleton;
+use super::schedule::{Belt, Schedule};
+use super::stance::{FallKind, Stance, StanceFall};
+
+/// The midstance state `s` carried from step to step (MODEL.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MidstanceState {
+    /// Stance leg angle (0 at midstance by construction).
+    pub theta: f64,
+    /// Stance leg angular rate (horizontal body speed relative to the foot).
+    pub theta_dot: f64,
+    /// Stance foot position in the lab frame.
+    pub y_foot: f64,
+    /// Running sum of midstance positions (the integral term).
+    pub sum_y: f64,
+    /// Last swing-foot speed estimate (used by the swing cost).
+    pub v_swing: f64,
+}
+
+impl MidstanceState {
+    /// The reference's initial state `s_0` (MODEL.md §2).
+    pub const INITIAL: MidstanceState = MidstanceState {
+        theta: 0.0,
+        theta_dot: 0.310_751_796_902_254,
+        y_foot: 0.0,
+        sum_y: 0.0,
+        v_swing: 0.35,
+    };
+
+    /// As the 5-vector `(theta, theta_dot, y_foot, sum_y, v_swing)`.
+    pub fn to_array(self) -> [f64; 5] {
+        [self.theta, self.theta_dot, self.y_foot, self.sum_y, self.v_swing]
+    }
+
+    /// From the 5-vector `(theta, theta_dot, y_foot, sum_y, v_swing)`.
+    pub fn from_array(a: [f64; 5]) -> Self {
+        MidstanceState {
+            theta: a[0],
+            theta_dot: a[1],
+            y_foot: a[2],
+            sum_y: a[3],
+            v_swing: a[4],
+        }
+    }
+}
+
+/// The five set-points of one step (MODEL.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepSetPoints {
+    pub theta_end_nom: f64,
+    pub ydot_nom: f64,
+    pub pushoff_nom: f64,
+    pub y_nom: f64,
+    pub sumy_nom: f64,
+}
+
+/// The ten set-points of a stride: odd step, then even step (MODEL.md §2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrideSetPoints {
+    pub odd: StepSetPoints,
+    pub even: StepSetPoints,
+}
+
+impl StrideSetPoints {
+    /// From the learner's 8 parameters `p` (the odd step's `y_nom` and
+    /// `sumy_nom` are fixed at 0, MODEL.md §2).
+    pub fn from_learned(p: &[f64; 8]) -> Self {
+        StrideSetPoints {
+            odd: StepSetPoints {
+                theta_end_nom: p[0],
+                ydot_nom: p[1],
+                pushoff_nom: p[2],
+                y_nom: 0.0,
+                sumy_nom: 0.0,
+            },
+            even: StepSetPoints {
+                theta_end_nom: p[3],
+                ydot_nom: p[4],
+                pushoff_nom: p[5],
+                y_nom: p[6],
+                sumy_nom: p[7],
+            },
+        }
+    }
+
+    /// From all ten numbers, odd step first.
+    pub fn from_ten(p: &[f64; 10]) -> Self {
+        StrideSetPoints {
+            odd: StepSetPoints {
+                theta_end_nom: p[0],
+                ydot_nom: p[1],
+                pushoff_nom: p[2],
+                y_nom: p[3],
+                sumy_nom: p[4],
+            },
+            even: StepSetPoints {
+                theta_end_nom: p[5],
+                ydot_nom: p[6],
+                pushoff_nom: p[7],
+                y_nom: p[8],
+                sumy_nom: p[9],
+            },
+        }
+    }
+}
+
+/// The fixed step-to-step feedback gains (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gains {
+    pub pushoff_ydot: f64,
+    pub theta_ydot: f64,
+    pub pushoff_y: f64,
+    pub theta_y: f64,
+    pub pushoff_sumy: f64,
+    pub theta_sumy: f64,
+    pub theta_v: f64,
+    pub pushoff_v: f64,
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Gains {
+            pushoff_ydot: -0.521_088_310_893_437,
+            theta_ydot: 0.279_308_152_405_233,
+            pushoff_y: -0.085_939_152_240_409,
+            theta_y: -0.028_999_999_999_996,
+            pushoff_sumy: -0.007_302_228_127_922,
+            theta_sumy: 0.002_019_507_100_848,
+            theta_v: -0.075_044_622_818_653,
+            pushoff_v: -1.055_930_819_923_483,
+        }
+    }
+}
+
+/// Everything the walker needs besides its state: the fixed physics,
+/// controller and energy constants (MODEL.md §3, §4, §7, §9.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WalkerParams {
+    pub gains: Gains,
+    /// Nominal lab speed `V_NOM` of the belt-speed feedback.
+    pub v_nominal: f64,
+    /// Upper clamp of the push-off angle (0.95 pi / 4).
+    pub theta_end_max: f64,
+    /// Longest stance phase before it counts as a fall.
+    pub horizon: f64,
+    /// Muscle efficiency for positive work (0.25).
+    pub positive_efficiency: f64,
+    /// Muscle efficiency for negative work (1.2).
+    pub negative_efficiency: f64,
+    /// Swing cost `C = scale * sqrt(F'^2 + eps^2)`: foot mass in `F'`.
+    pub foot_mass: f64,
+    pub swing_scale: f64,
+    pub swing_epsilon: f64,
+    /// `lambda` of MODEL.md §4 (1 = pure energy).
+    pub energy_weight: f64,
+    /// Multiplier of the push-off-angle symmetry term (10).
+    pub symmetry_multiplier: f64,
+    pub exo: Exoskeleton,
+    /// MODEL.md §9.1: integrate the second half of a step on the landing
+    /// foot's belt (physically consistent) instead of the push-off foot's
+    /// (the reference).
+    pub consistent_belt_switch: bool,
+    /// MODEL.md §7 leg mass: per leg, the inertia ratio (>= 1) and the time
+    /// window `[from, until)` in which it applies.
+    pub leg_mass: [LegMass; 2],
+}
+
+/// Added mass on one leg (MODEL.md §7): while loaded, the realised
+/// `sin(theta_end)` is the commanded one divided by `ratio`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegMass {
+    pub ratio: f64,
+    pub from: f64,
+    pub until: f64,
+}
+
+impl LegMass {
+    pub const NONE: LegMass = LegMass {
+        ratio: 1.0,
+        from: 0.0,
+        until: 0.0,
+    };
+
+    fn applies_at(&self, t: f64) -> bool {
+        self.ratio != 1.0 && t >= self.from && t < self.until
+    }
+}
+
+impl Default for WalkerParams {
+    fn default() -> Self {
+        WalkerParams {
+            gains: Gains::default(),
+            v_nominal: -0.35,
+            theta_end_max: 0.95 * std::f64::consts::FRAC_PI_4,
+            horizon: 30.0,
+            positive_efficiency: 0.25,
+            negative_efficiency: 1.2,
+            foot_mass: 0.05,
+            swing_scale: 0.9,
+            swing_epsilon: 0.01,
+            energy_weight: 0.75,
+            symmetry_multiplier: 10.0,
+            exo: Exoskeleton::default(),
+            consistent_belt_switch: false,
+            leg_mass: [LegMass::NONE; 2],
+        }
+    }
+}
+
+/// What one step did (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// State at the final midstance, and its time.
+    pub state: MidstanceState,
+    pub t_end: f64,
+    /// Push-off angle actually used (after clamping).
+    pub theta_end: f64,
+    /// Push-off impulse.
+    pub pushoff: f64,
+    /// Push-off (= heel-strike) time.
+    pub t_pushoff: f64,
+    /// `T1 = t1 - t0` and `T2 = t2 - t1`.
+    pub t_first: f64,
+    pub t_second: f64,
+    /// Work of the push-off and of the heel strike (<= 0).
+    pub de_push: f64,
+    pub de_heel: f64,
+    /// Swing costs `C1`, `C3`.
+    pub swing_cost1: f64,
+    pub swing_cost3: f64,
+    /// `E_step`.
+    pub energy: f64,
+    /// Step length `D = 2 sin(theta_end)`.
+    pub step_length: f64,
+}
+
+impl StepOutcome {
+    /// Midstance-to-midstance duration.
+    pub fn duration(&self) -> f64 {
+        self.t_first + self.t_second
+    }
+}
+
+/// What one stride did (MODEL.md §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrideOutcome {
+    pub odd: StepOutcome,
+    pub even: StepOutcome,
+    /// `E_rate = (E_step1 + E_step2) / (stride duration)`.
+    pub energy_rate: f64,
+    /// The learner's cost `J`.
+    pub objective: f64,
+}
+
+impl StrideOutcome {
+    pub fn state(&self) -> MidstanceState {
+        self.even.state
+    }
+    pub fn t_end(&self) -> f64 {
+        self.even.t_end
+    }
+}
+
+/// A step that fell: which half and why (MODEL.md §9.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepFall {
+    pub kind: FallKind,
+    /// 1 = first half (before push-off), 2 = second half.
+    pub half: u8,
+    pub t: f64,
+    pub theta: f64,
+}
+
+impl StepFall {
+    fn from_stance(f: StanceFall, half: u8) -> Self {
+        StepFall {
+            kind: f.kind,
+            half,
+            t: f.t,
+            theta: f.theta,
+        }
+    }
+}
+
+/// A stride that fell: which step (1 = odd, 2 = even) and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrideFall {
+    pub step: u8,
+    pub fall: StepFall,
+}
+
+impl std::fmt::Display for StrideFall {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let step = if self.step == 1 { "odd" } else { "even" };
+        let half = if self.fall.half == 1 {
+            "before push-off"
+        } else {
+            "after heel strike"
+        };
+        write!(
+            f,
+            "{}, {step} step {half} (t = {:.4}, theta = {:.4})",
+            self.fall.kind, self.fall.t, self.fall.theta
+        )
+    }
+}
+
+/// The biped on its treadmill: the physics of MODEL.md §3–§4, with no
+/// knowledge of learning, files or sweeps.
+#[derive(Debug, Clone)]
+pub struct Walker<'a> {
+    pub schedule: &'a Schedule,
+    pub params: &'a WalkerParams,
+}
+
+impl Walker<'_> {
+    fn stance(&self, belt: Belt) -> Stance<'_> {
+        Stance {
+            schedule: self.schedule,
+            belt,
+            exo: &self.params.exo,
+            horizon: self.params.horizon,
+        }
+    }
+
+    /// Swing cost `C(T, v_from, v_to) = scale sqrt(F'^2 + eps^2)` with
+    /// `F' = m_foot (v_to - v_from) / T^2` (MODEL.md §3).
+    pub fn swing_cost(&self, duration: f64, v_from: f64, v_to: f64) -> f64 {
+        let p = &self.params;
+        let force_rate = p.foot_mass * (v_to - v_from) / (duration * duration);
+        p.swing_scale * force_rate.hypot(p.swing_epsilon)
+    }
+
+    /// One step from midstance to midstance on `stance_belt` (MODEL.md §3).
+    /// `velocity_noise` is `sigma_velocity * z`, added to the sensed speed.
+    pub fn step(
+        &self,
+        s: &MidstanceState,
+        t0: f64,
+        sp: &StepSetPoints,
+        stance_belt: Belt,
+        velocity_noise: f64,
+    ) -> Result<StepOutcome, StepFall> {
+        let p = &self.params;
+        let g = &p.gains;
+        let landing_belt = stance_belt.other();
+        let sched = self.schedule;
+
+        // Controller, computed once at midstance.
+        let u = sched.speed(stance_belt, t0);
+        let y_mid = s.theta.sin() + s.y_foot;
+        let ydot_belt = s.theta_dot;
+        let mut d_ydot = ydot_belt - sp.ydot_nom;
+        let d_y = y_mid - sp.y_nom;
+        let d_sum = s.sum_y - sp.sumy_nom;
+        let d_ydot_lab = (ydot_belt + u) - (sp.ydot_nom + p.v_nominal);
+        d_ydot += velocity_noise; // after d_ydot_lab: the reference's order
+        let d_v = d_ydot_lab - d_ydot;
+        let mut theta_end =
+            sp.theta_end_nom + g.theta_ydot * d_ydot + g.theta_y * d_y + g.theta_sumy * d_sum + g.theta_v * d_v;
+        theta_end = theta_end.min(p.theta_end_max);
+        let pushoff =
+            sp.pushoff_nom + g.pushoff_ydot * d_ydot + g.pushoff_y * d_y + g.pushoff_sumy * d_sum + g.pushoff_v * d_v;
+        // MODEL.md §7: a loaded leg falls short of its commanded step. The
+        // stance leg on `stance_belt` pushes off; the other leg swings and lands.
+        let swing_leg = landing_belt.index();
+        if p.leg_mass[swing_leg].applies_at(t0) {
+            let ratio = p.leg_mass[swing_leg].ratio;
+            theta_end = (theta_end.sin() / ratio).clamp(-1.0, 1.0).asin();
+        }
+
+        // First half: stance on `stance_belt` until theta = theta_end.
+        let first = self
+            .stance(stance_belt)
+            .solve(t0, s.theta, s.theta_dot, theta_end)
+            .map_err(|f| StepFall::from_stance(f, 1))?;
+        let t1 = first.t;
+        let w1 = first.theta_dot;
+        let y_foot_t1 = s.y_foot + sched.displacement(stance_belt, t0, t1);
+
+        // Push-off along the trailing leg.
+        let (sin_e, cos_e) = theta_end.sin_cos();
+        let v_minus = [w1 * cos_e, -w1 * sin_e];
+        let v_plus = [v_minus[0] + pushoff * sin_e, v_minus[1] + pushoff * cos_e];
+        let de_push = 0.5 * (v_plus[0] * v_plus[0] + v_plus[1] * v_plus[1]) - 0.5 * w1 * w1;
+        let lab = [v_plus[0] + sched.speed(stance_belt, t1), v_plus[1]];
+
+        // Heel strike on the landing belt: the velocity along the leading leg is lost.
+        let q = [lab[0] - sched.speed(landing_belt, t1), lab[1]];
+        let e_l = [-sin_e, cos_e];
+        let q_along = q[0] * e_l[0] + q[1] * e_l[1];
+        let q_plus = [q[0] - q_along * e_l[0], q[1] - q_along * e_l[1]];
+        let q_plus_sq = q_plus[0] * q_plus[0] + q_plus[1] * q_plus[1];
+        let de_heel = 0.5 * q_plus_sq - 0.5 * (q[0] * q[0] + q[1] * q[1]);
+        let step_length = 2.0 * sin_e;
+        let y1 = y_foot_t1 + step_length;
+
+        // Second half: MODEL.md §9.1 — the reference keeps the push-off foot's belt.
+        let second_belt = if p.consistent_belt_switch {
+            landing_belt
+        } else {
+            stance_belt
+        };
+        let second = self
+            .stance(second_belt)
+            .solve(t1, -theta_end, q_plus_sq.sqrt(), 0.0)
+            .map_err(|f| StepFall::from_stance(f, 2))?;
+        let t2 = second.t;
+        let y2 = y1 + sched.displacement(second_belt, t1, t2);
+
+        // Energy of the step.
+        let t_first = t1 - t0;
+        let t_second = t2 - t1;
+        let v_a = (y1 - s.y_foot) / t_first;
+        let v_b = (y2 - y_foot_t1) / t_second;
+        let swing_cost1 = self.swing_cost(t_first, s.v_swing, v_a);
+        let swing_cost3 = self.swing_cost(t_second, sched.speed(stance_belt, t1), v_b);
+        let energy =
+            de_push.abs() / p.positive_efficiency + de_heel.abs() / p.negative_efficiency + swing_cost1 + swing_cost3;
+        let state = MidstanceState {
+            theta: second.theta,
+            theta_dot: second.theta_dot,
+            y_foot: y2,
+            sum_y: s.sum_y + (y2 - sp.y_nom),
+            v_swing: v_b,
+        };
+        let out = StepOutcome {
+            state,
+            t_end: t2,
+            theta_end,
+            pushoff,
+            t_pushoff: t1,
+            t_first,
+            t_second,
+            de_push,
+            de_heel,
+            swing_cost1,
+            swing_cost3,
+            energy,
+            step_length,
+        };
+        if !(energy.is_finite() && state.to_array().iter().all(|x| x.is_finite())) {
+            return Err(StepFall {
+                kind: FallKind::NonFinite,
+                half: 2,
+                t: t2,
+                theta: second.theta,
+            });
+        }
+        Ok(out)
+    }
+
+    /// One stride: the odd step on belt 1, then the even step on belt 2, and
+    /// the stride's cost `J` (MODEL.md §4). `velocity_noise` holds
+    /// `sigma_velocity * z` for each step.
+    pub fn stride(
+        &self,
+        s: &MidstanceState,
+        t0: f64,
+        sp: &StrideSetPoints,
+        velocity_noise: [f64; 2],
+    ) -> Result<StrideOutcome, StrideFall> {
+        let odd = self
+            .step(s, t0, &sp.odd, Belt::One, velocity_noise[0])
+            .map_err(|fall| StrideFall { step: 1, fall })?;
+        let even = self
+            .step(&odd.state, odd.t_end, &sp.even, Belt::Two, velocity_noise[1])
+            .map_err(|fall| StrideFall { step: 2, fall })?;
+        let energy_rate = (odd.energy + even.energy) / (odd.duration() + even.duration());
+        let p = &self.params;
+        let asym = odd.theta_end - even.theta_end;
+        let objective = p.energy_weight * energy_rate + (1.0 - p.energy_weight) * p.symmetry_multiplier * asym * asym;
+        Ok(StrideOutcome {
+            odd,
+            even,
+            energy_rate,
+            objective,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heel_strike_loses_the_velocity_along_the_leading_leg() {
+        // Tied belts, no push-off: the body arrives with speed w along the
+        // circle; the heel strike keeps w cos(2 theta_end) and loses
+        // w^2 sin^2(2 theta_end) / 2.
+        let sched = Schedule::constant(-0.35, -0.35);
+        let params = WalkerParams::default();
+        let walker = Walker {
+            schedule: &sched,
+            params: &params,
+        };
+        let s = MidstanceState {
+            theta: 0.0,
+            theta_dot: 0.4,
+            y_foot: 0.0,
+            sum_y: 0.0,
+            v_swing: 0.35,
+        };
+        // Choose set-points so that theta_end = 0.3 and P = 0: zero every error.
+        let sp = StepSetPoints {
+            theta_end_nom: 0.3,
+            ydot_nom: 0.4,
+            pushoff_nom: 0.0,
+            y_nom: 0.0,
+            sumy_nom: 0.0,
+        };
+        let out = walker.step(&s, 0.0, &sp, Belt::One, 0.0).unwrap();
+        assert!((out.theta_end - 0.3).abs() < 1e-15);
+        assert_eq!(out.de_push, 0.0);
+        let w1_sq = 0.16 + 2.0 * (1.0 - 0.3f64.cos());
+        let expected = -0.5 * w1_sq * (0.6f64).sin().powi(2);
+        assert!((out.de_heel - expected).abs() < 1e-14, "{} vs {expected}", out.de_heel);
+        assert!((out.step_length - 2.0 * 0.3f64.sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn symmetric_step_energy_adds_up() {
+        let sched = Schedule::constant(-0.35, -0.35);
+        let params = WalkerParams::default();
+        let walker = Walker {
+            schedule: &sched,
+            params: &params,
+        };
+        let s = MidstanceState::INITIAL;
+        let sp = StepSetPoints {
+            theta_end_nom: 0.328221262798818,
+            ydot_nom: 0.310751796902254,
+            pushoff_nom: 0.153556843539029,
+            y_nom: 0.0,
+            sumy_nom: 0.0,
+        };
+        let out = walker.step(&s, 0.0, &sp, Belt::One, 0.0).unwrap();
+        let e = 4.0 * out.de_push.abs() + out.de_heel.abs() / 1.2 + out.swing_cost1 + out.swing_cost3;
+        assert!((out.energy - e).abs() < 1e-15);
+        // On the tied belt at the initial set-points the gait is a near-periodic
+        // orbit: the speed at the next midstance is close to the start.
+        assert!(
+            (out.state.theta_dot - s.theta_dot).abs() < 0.05,
+            "{}",
+            out.state.theta_dot
+        );
+        // Push-off work is positive, heel-strike work negative.
+        assert!(out.de_push > 0.0 && out.de_heel < 0.0);
+        // Swing cost: 0.9 sqrt(F'^2 + 0.01^2) >= 0.009.
+        assert!(out.swing_cost1 >= 0.009 - 1e-15 && out.swing_cost3 >= 0.009 - 1e-15);
+    }
+
+    #[test]
+    fn swing_cost_formula() {
+        let sched = Schedule::constant(-0.35, -0.35);
+        let params = WalkerParams::default();
+        let walker = Walker {
+            schedule: &sched,
+            params: &params,
+        };
+        // F' = 0.05 * 0.4 / 4 = 0.005 -> C = 0.9 sqrt(0.005^2 + 0.01^2).
+        let c = walker.swing_cost(2.0, -0.35, 0.05);
+        assert!((c - 0.9 * (0.005f64.powi(2) + 1e-4).sqrt()).abs() < 1e-16);
+    }
+}

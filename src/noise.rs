@@ -1,0 +1,212 @@
+//! Noise channels (MODEL.md §6) and where their standard-normal draws come
+//! from: independent deterministic streams, or a replay of recorded draws.
+//!
+//! Every channel draws from its own ChaCha20 stream: the key is expanded
+//! from the job seed (`SeedableRng::seed_from_u64`) and the channel is the
+//! ChaCha stream id. A channel's draws are taken whatever its level (a level
+//! of 0 multiplies them away), so turning one channel up leaves every draw of
+//! every channel unchanged: common random numbers across sweep cells.
+
+use rand_chacha::ChaCha20Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// The noise channels, with their ChaCha stream ids (MODEL.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u64)]
+pub enum Channel {
+    /// Item 1 of MODEL.md §5: 8 draws a stride.
+    Exploration = 1,
+    /// Controller velocity feedback: one draw a step.
+    Velocity = 2,
+    /// Item 7: the multiplicative cost noise, one a stride.
+    EnergyMultiplicative = 3,
+    /// Item 7: the additive cost noise, one a stride.
+    EnergyAdditive = 4,
+    /// Item 12: the sensed belt speeds, two a stride.
+    Context = 5,
+    /// Sensory noise on the states the learner regresses on: 4 a stride
+    /// (plus 4 for the initial state).
+    State = 6,
+    /// Unresolved motor noise on the executed set-points: 8 a stride.
+    Motor = 7,
+}
+
+impl Channel {
+    pub const ALL: [Channel; 7] = [
+        Channel::Exploration,
+        Channel::Velocity,
+        Channel::EnergyMultiplicative,
+        Channel::EnergyAdditive,
+        Channel::Context,
+        Channel::State,
+        Channel::Motor,
+    ];
+}
+
+/// The standard-normal draws of one stride, by channel (multiply by the
+/// channel's level to get the noise).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StrideDraws {
+    pub exploration: [f64; 8],
+    pub velocity: [f64; 2],
+    pub energy_multiplicative: f64,
+    pub energy_additive: f64,
+    pub context: [f64; 2],
+    /// On the sensed state after the stride (components 2..5).
+    pub state: [f64; 4],
+    pub motor: [f64; 8],
+}
+
+/// Where a job's draws come from.
+pub trait NoiseSource {
+    /// Draws for the sensed initial state (the State channel, 4 numbers),
+    /// taken once before the first stride.
+    fn initial_state(&mut self) -> [f64; 4];
+    /// Draws for the next stride.
+    fn next_stride(&mut self) -> StrideDraws;
+}
+
+/// Independent ChaCha20 streams per channel, from one job seed.
+#[derive(Debug, Clone)]
+pub struct Streams {
+    rngs: [ChaCha20Rng; 7],
+}
+
+impl Streams {
+    pub fn new(seed: u64) -> Self {
+        Streams {
+            rngs: Channel::ALL.map(|c| channel_rng(seed, c)),
+        }
+    }
+
+    fn fill<const N: usize>(&mut self, c: Channel) -> [f64; N] {
+        let rng = &mut self.rngs[c as usize - 1];
+        std::array::from_fn(|_| StandardNormal.sample(rng))
+    }
+}
+
+/// The stream of one channel for a job seed.
+pub fn channel_rng(seed: u64, channel: Channel) -> ChaCha20Rng {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    rng.set_stream(channel as u64);
+    rng
+}
+
+impl NoiseSource for Streams {
+    fn initial_state(&mut self) -> [f64; 4] {
+        self.fill(Channel::State)
+    }
+
+    fn next_stride(&mut self) -> StrideDraws {
+        StrideDraws {
+            exploration: self.fill(Channel::Exploration),
+            velocity: self.fill(Channel::Velocity),
+            energy_multiplicative: self.fill::<1>(Channel::EnergyMultiplicative)[0],
+            energy_additive: self.fill::<1>(Channel::EnergyAdditive)[0],
+            context: self.fill(Channel::Context),
+            state: self.fill(Channel::State),
+            motor: self.fill(Channel::Motor),
+        }
+    }
+}
+
+/// Recorded draws fed back to the same channels, stride by stride (the
+/// golden CSVs' `noise_*` columns). Past the end of the recording every
+/// draw is 0; channels that were not recorded are 0.
+#[derive(Debug, Clone, Default)]
+pub struct Replay {
+    strides: Vec<StrideDraws>,
+    initial_state: [f64; 4],
+    next: usize,
+}
+
+impl Replay {
+    pub fn new(strides: Vec<StrideDraws>) -> Self {
+        Replay {
+            strides,
+            initial_state: [0.0; 4],
+            next: 0,
+        }
+    }
+
+    /// Number of recorded strides.
+    pub fn len(&self) -> usize {
+        self.strides.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.strides.is_empty()
+    }
+}
+
+impl NoiseSource for Replay {
+    fn initial_state(&mut self) -> [f64; 4] {
+        self.initial_state
+    }
+
+    fn next_stride(&mut self) -> StrideDraws {
+        let d = self.strides.get(self.next).copied().unwrap_or_default();
+        self.next += 1;
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_are_deterministic() {
+        let mut a = Streams::new(42);
+        let mut b = Streams::new(42);
+        for _ in 0..10 {
+            assert_eq!(a.next_stride(), b.next_stride());
+        }
+        let mut c = Streams::new(43);
+        assert_ne!(Streams::new(42).next_stride(), c.next_stride());
+    }
+
+    #[test]
+    fn channels_are_independent_streams() {
+        // Each channel's sequence is that of its own stream, whatever the
+        // other channels consume.
+        let mut s = Streams::new(7);
+        let mut explore = channel_rng(7, Channel::Exploration);
+        let mut motor = channel_rng(7, Channel::Motor);
+        let _ = s.initial_state();
+        for _ in 0..5 {
+            let d = s.next_stride();
+            let e: [f64; 8] = std::array::from_fn(|_| StandardNormal.sample(&mut explore));
+            let m: [f64; 8] = std::array::from_fn(|_| StandardNormal.sample(&mut motor));
+            assert_eq!(d.exploration, e);
+            assert_eq!(d.motor, m);
+        }
+        // And the channels differ from one another.
+        let d = Streams::new(7).next_stride();
+        assert_ne!(d.exploration, d.motor);
+        assert_ne!(d.velocity[0], d.context[0]);
+    }
+
+    #[test]
+    fn draws_look_standard_normal() {
+        let mut s = Streams::new(1);
+        let xs: Vec<f64> = (0..5000).flat_map(|_| s.next_stride().exploration).collect();
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+        assert!(mean.abs() < 0.03, "{mean}");
+        assert!((var - 1.0).abs() < 0.03, "{var}");
+    }
+
+    #[test]
+    fn replay_feeds_recorded_draws_then_zeros() {
+        let d = StrideDraws {
+            energy_additive: 1.5,
+            ..Default::default()
+        };
+        let mut r = Replay::new(vec![d]);
+        assert_eq!(r.next_stride(), d);
+        assert_eq!(r.next_stride(), StrideDraws::default());
+    }
+}
