@@ -195,3 +195,32 @@ impl Protocol {
         }
     }
 }
+
+impl Protocol {
+    /// A built-in protocol by name, or a protocol TOML file.
+    pub fn load(name_or_file: &str) -> Result<Protocol, crate::config::ConfigError> {
+        use crate::config::ConfigError;
+        if let Some(p) = Protocol::preset(name_or_file) {
+            return Ok(p);
+        }
+        let path = std::path::Path::new(name_or_file);
+        if !path.is_file() {
+            return Err(ConfigError::UnknownProtocol(name_or_file.to_string()));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Parse {
+            origin: name_or_file.to_string(),
+            message: e.to_string(),
+        })?;
+        let mut p: Protocol = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+            origin: name_or_file.to_string(),
+            message: e.to_string().trim_end().replace('\n', " "),
+        })?;
+        if p.name.is_empty() {
+            p.name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+        }
+        Ok(p)
+    }
+}

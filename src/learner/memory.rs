@@ -65,13 +65,13 @@ impl Memory {
             e[j] += h;
             *g = (energy_error(&e) - base_e) / h;
         }
-        for k in 0..8 {
-            for j in 0..2 {
-                self.s[k][j] -= mu * grad_s[k][j];
+        for (row, grad) in self.s.iter_mut().zip(grad_s) {
+            for (s, g) in row.iter_mut().zip(grad) {
+                *s -= mu * g;
             }
         }
-        for j in 0..2 {
-            self.e[j] -= mu * grad_e[j];
+        for (e, g) in self.e.iter_mut().zip(grad_e) {
+            *e -= mu * g;
         }
     }
 }

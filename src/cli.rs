@@ -1,0 +1,346 @@
+//! The command line: argument parsing and the only terminal output.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::{Config, ConfigError};
+use crate::export::trace::{CONFIG_KEY, trace_table};
+use crate::export::write_parquet;
+use crate::job::{Job, JobResult};
+use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseSummary, phase_summaries};
+use crate::protocol::Protocol;
+
+#[derive(Parser)]
+#[command(
+    name = "gaitsweep",
+    version,
+    about = "Reproducible parameter sweeps of a model of human locomotor adaptation"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one job: a protocol walked and learned stride by stride.
+    Simulate(SimulateArgs),
+    /// Replay a golden reference case (CSV + sidecar TOML) and compare.
+    VerifyReference {
+        /// The case's CSV; its sidecar is the same name with .toml.
+        csv: PathBuf,
+    },
+}
+
+/// How a job's configuration is put together: preset, then config file,
+/// then protocol, then `--set`.
+#[derive(Args, Clone, Default)]
+pub struct ConfigArgs {
+    /// Configuration TOML, on top of the preset.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Configuration preset: reference (2024 defaults) or seed2021.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// Protocol: a built-in name (classic-split, ...) or a protocol TOML file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub protocol: Option<String>,
+    /// Set one setting by dotted path, e.g. learner.learning_rate=5e-4 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Job seed of the noise streams.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Strides to walk (default: the protocol's run-length rule).
+    #[arg(long)]
+    strides: Option<usize>,
+    /// Write the per-stride records as Parquet.
+    #[arg(long, value_name = "OUT.parquet")]
+    trace: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A failure the user reads: message and exit code (2 = bad input).
+#[derive(Debug)]
+pub struct CliError {
+    pub code: u8,
+    pub message: String,
+}
+
+impl CliError {
+    pub fn input(message: impl Into<String>) -> Self {
+        CliError {
+            code: 2,
+            message: message.into(),
+        }
+    }
+    pub fn failure(message: impl Into<String>) -> Self {
+        CliError {
+            code: 1,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> Self {
+        CliError::input(e.to_string())
+    }
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(a) => simulate(a),
+        Command::VerifyReference { csv } => verify_reference(&csv),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+/// Splits `PATH=VALUE`.
+pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
+    s.split_once('=')
+        .map(|(p, v)| (p.trim(), v.trim()))
+        .filter(|(p, v)| !p.is_empty() && !v.is_empty())
+        .ok_or_else(|| {
+            CliError::input(format!(
+                "--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4"
+            ))
+        })
+}
+
+impl ConfigArgs {
+    /// The configuration these arguments describe.
+    pub fn resolve(&self) -> Result<Config, CliError> {
+        let mut c = Config::preset(self.preset.as_deref().unwrap_or("reference"))?;
+        if let Some(path) = &self.config {
+            c = Config::overlay_file(&c, path)?;
+        }
+        if let Some(p) = &self.protocol {
+            c.protocol = Protocol::load(p)?;
+            c.validate()?;
+        }
+        for s in &self.set {
+            let (path, value) = split_assignment(s)?;
+            c.set_str(path, value)?;
+        }
+        Ok(c)
+    }
+}
+
+fn simulate(a: SimulateArgs) -> Result<(), CliError> {
+    let mut config = a.config.resolve()?;
+    if let Some(n) = a.strides {
+        if n == 0 {
+            return Err(CliError::input("--strides must be at least 1"));
+        }
+        config.protocol.strides = Some(n);
+    }
+    if let Some(t) = &a.trace {
+        check_output_path(t, "parquet")?;
+    }
+    let job = Job::new(config)?;
+    let result = job.run(a.seed);
+    let phases = phase_summaries(&result.records, &job.phases);
+    if let Some(path) = &a.trace {
+        let meta = vec![
+            (CONFIG_KEY.to_string(), job.config.to_toml()),
+            ("gaitsweep.seed".to_string(), a.seed.to_string()),
+            ("gaitsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ];
+        write_parquet(path, &trace_table(&result.records), &meta)
+            .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
+    }
+    if a.json {
+        println!("{}", simulate_json(&job, &result, &phases, a.seed));
+    } else {
+        print_simulate(&job, &result, &phases, a.seed);
+    }
+    Ok(())
+}
+
+/// Refuses an output path whose folder does not exist or whose extension is wrong.
+pub fn check_output_path(path: &Path, ext: &str) -> Result<(), CliError> {
+    if path.extension().and_then(|e| e.to_str()) != Some(ext) {
+        return Err(CliError::input(format!(
+            "{}: the output file must end in .{ext}",
+            path.display()
+        )));
+    }
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "{}: folder {} does not exist",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+fn fall_json(result: &JobResult) -> serde_json::Value {
+    match &result.fall {
+        None => serde_json::Value::Null,
+        Some(f) => serde_json::json!({
+            "stride": f.stride,
+            "reason": f.fall.fall.kind,
+            "detail": f.to_string(),
+        }),
+    }
+}
+
+fn simulate_json(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u64) -> serde_json::Value {
+    let finite = |x: f64| {
+        if x.is_finite() {
+            serde_json::json!(x)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    let phase_json: Vec<_> = phases
+        .iter()
+        .map(|p| {
+            let w = |m: &crate::metrics::WindowMeans| {
+                serde_json::json!({
+                    "energy_rate": finite(m.energy_rate),
+                    "step_length_asymmetry": finite(m.step_length_asymmetry),
+                    "step_time_asymmetry": finite(m.step_time_asymmetry),
+                })
+            };
+            serde_json::json!({
+                "label": p.label, "first_stride": p.first_stride, "last_stride": p.last_stride,
+                "early": w(&p.early), "late": w(&p.late),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "protocol": job.config.protocol.name,
+        "seed": seed,
+        "strides": result.strides_walked(),
+        "strides_requested": result.strides_requested,
+        "fell": result.fell(),
+        "fall": fall_json(result),
+        "fit_failures": result.fit_failures,
+        "first_fit_failure": result.first_fit_failure.map(|(s, why)| serde_json::json!({"stride": s, "reason": why.to_string()})),
+        "wall_seconds": result.wall_seconds,
+        "us_per_stride": finite(result.us_per_stride()),
+        "phases": phase_json,
+    })
+}
+
+fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u64) {
+    println!(
+        "{} (seed {seed}): walked {} of {} strides{}",
+        job.config.protocol.name,
+        result.strides_walked(),
+        result.strides_requested,
+        match &result.fall {
+            None => ", did not fall".to_string(),
+            Some(f) => format!("; {f}"),
+        }
+    );
+    println!(
+        "{:<10} {:>11}  {:>17}  {:>17}  {:>17}",
+        "phase", "strides", "energy rate", "step length asym", "step time asym"
+    );
+    println!(
+        "{:<10} {:>11}  {:>17}  {:>17}  {:>17}",
+        "", "", "early     late", "early     late", "early     late"
+    );
+    for p in phases {
+        let span = if p.first_stride == 0 {
+            "-".to_string()
+        } else {
+            format!("{}-{}", p.first_stride, p.last_stride)
+        };
+        println!(
+            "{:<10} {:>11}  {:>8.5} {:>8.5}  {:>+8.4} {:>+8.4}  {:>+8.4} {:>+8.4}",
+            p.label,
+            span,
+            p.early.energy_rate,
+            p.late.energy_rate,
+            p.early.step_length_asymmetry,
+            p.late.step_length_asymmetry,
+            p.early.step_time_asymmetry,
+            p.late.step_time_asymmetry
+        );
+    }
+    println!("(early: first {EARLY_STRIDES} strides after the ramp; late: last {LATE_STRIDES} strides of the phase)");
+    if result.fit_failures > 0 {
+        let (s, why) = result.first_fit_failure.expect("counted");
+        println!(
+            "warning: the learner's fit failed in {} strides, first at stride {s}: {why}",
+            result.fit_failures
+        );
+    }
+    println!(
+        "wall time {:.4} s, {:.2} µs per stride",
+        result.wall_seconds,
+        result.us_per_stride()
+    );
+}
+
+fn verify_reference(csv: &Path) -> Result<(), CliError> {
+    let report = crate::reference::verify(csv).map_err(|e| CliError::input(e.to_string()))?;
+    println!("{} case {}: {} rows", report.kind, csv.display(), report.rows);
+    println!(
+        "{:<22} {:>12} {:>6}  {:<22} {:>9}",
+        "column", "max |diff|", "row", "tolerance", "of tol"
+    );
+    for c in &report.columns {
+        println!(
+            "{:<22} {:>12.3e} {:>6}  {:<22} {:>8.1}%  {}",
+            c.column,
+            c.max_abs,
+            c.row,
+            format!("{:.0e} + {:.0e}*|ref|", c.absolute, c.relative),
+            100.0 * c.worst_fraction,
+            if c.passed() { "ok" } else { "FAIL" }
+        );
+    }
+    if report.kind == "stride_map" {
+        println!(
+            "falls: the reference fell in {} rows; rows where only one side fell: {}",
+            report.reference_falls,
+            if report.fall_mismatches.is_empty() {
+                "none".to_string()
+            } else {
+                format!("{:?}", report.fall_mismatches)
+            }
+        );
+    }
+    for n in &report.notes {
+        println!("note: {n}");
+    }
+    if report.passed() {
+        println!("PASS");
+        Ok(())
+    } else {
+        let failed = report.columns.iter().filter(|c| !c.passed()).count();
+        Err(CliError::failure(format!(
+            "{}: {failed} column(s) out of tolerance, {} fall mismatch(es)",
+            csv.display(),
+            report.fall_mismatches.len()
+        )))
+    }
+}

@@ -1,0 +1,167 @@
+//! Writing tables as Parquet (arrow + parquet crates): typed columns,
+//! key-value metadata, and atomic files (written under a temporary name and
+//! renamed when complete, so no half-written file is ever left behind).
+
+pub mod trace;
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+/// One typed column. Floats that are NaN are written as null ("undefined").
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+    U32(Vec<u32>),
+    Bool(Vec<bool>),
+    Str(Vec<String>),
+}
+
+impl Column {
+    pub fn len(&self) -> usize {
+        match self {
+            Column::F64(v) => v.len(),
+            Column::I64(v) => v.len(),
+            Column::U32(v) => v.len(),
+            Column::Bool(v) => v.len(),
+            Column::Str(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn data_type(&self) -> DataType {
+        match self {
+            Column::F64(_) => DataType::Float64,
+            Column::I64(_) => DataType::Int64,
+            Column::U32(_) => DataType::UInt32,
+            Column::Bool(_) => DataType::Boolean,
+            Column::Str(_) => DataType::Utf8,
+        }
+    }
+
+    fn to_array(&self) -> ArrayRef {
+        match self {
+            Column::F64(v) => Arc::new(Float64Array::from_iter(v.iter().map(|x| (!x.is_nan()).then_some(*x)))),
+            Column::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            Column::U32(v) => Arc::new(UInt32Array::from(v.clone())),
+            Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+            Column::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
+        }
+    }
+}
+
+/// Named columns of equal length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    pub columns: Vec<(String, Column)>,
+}
+
+impl Table {
+    pub fn push(&mut self, name: impl Into<String>, column: Column) {
+        self.columns.push((name.into(), column));
+    }
+
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |(_, c)| c.len())
+    }
+
+    /// As an Arrow record batch.
+    pub fn to_batch(&self) -> Result<RecordBatch, arrow_schema::ArrowError> {
+        let fields: Vec<Field> = self
+            .columns
+            .iter()
+            .map(|(n, c)| Field::new(n, c.data_type(), matches!(c, Column::F64(_))))
+            .collect();
+        let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_array()).collect();
+        RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+    }
+}
+
+/// Writes `table` to `path` as Parquet (uncompressed, deterministic bytes)
+/// with `metadata` as key-value metadata, atomically.
+pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<()> {
+    let batch = table.to_batch().map_err(std::io::Error::other)?;
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_key_value_metadata(Some(kv))
+        .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    write_atomic(path, |file| {
+        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(std::io::Error::other)?;
+        w.write(&batch).map_err(std::io::Error::other)?;
+        w.close().map_err(std::io::Error::other)?;
+        Ok(())
+    })
+}
+
+/// Runs `write` on a temporary file beside `path` and renames it into place
+/// once complete; on any error the temporary file is removed.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&mut File) -> std::io::Result<()>) -> std::io::Result<()> {
+    let tmp = temporary_name(path);
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        write(&mut f)?;
+        f.flush()?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The temporary name used while `path` is being written.
+pub fn temporary_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+
+    #[test]
+    fn writes_typed_columns_and_metadata() {
+        let dir = std::env::temp_dir().join(format!("gaitsweep-export-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.parquet");
+        let mut t = Table::default();
+        t.push("x", Column::F64(vec![1.0, f64::NAN]));
+        t.push("n", Column::U32(vec![1, 2]));
+        t.push("ok", Column::Bool(vec![true, false]));
+        t.push("s", Column::Str(vec!["a".into(), "b".into()]));
+        write_parquet(&path, &t, &[("k".into(), "v".into())]).unwrap();
+        let r = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+        let md = r.metadata().file_metadata();
+        assert_eq!(md.num_rows(), 2);
+        let kv = md.key_value_metadata().unwrap();
+        assert!(kv.iter().any(|e| e.key == "k" && e.value.as_deref() == Some("v")));
+        // Same table, same bytes.
+        let first = std::fs::read(&path).unwrap();
+        write_parquet(&path, &t, &[("k".into(), "v".into())]).unwrap();
+        assert_eq!(first, std::fs::read(&path).unwrap());
+        assert!(!temporary_name(&path).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
