@@ -16,3 +16,5 @@ pub mod numerics;
 pub mod paths;
 pub mod protocol;
 pub mod reference;
+pub mod summary;
+pub mod sweep;

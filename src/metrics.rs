@@ -76,3 +76,102 @@ pub fn phase_summaries(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<Ph
         })
         .collect()
 }
+
+/// A single-exponential fit `y = a + b exp(-x / tau)` (x in strides).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExponentialFit {
+    pub asymptote: f64,
+    pub amplitude: f64,
+    /// Time constant in strides.
+    pub tau: f64,
+    /// Coefficient of determination.
+    pub r2: f64,
+}
+
+/// Fits `y_i = a + b exp(-i / tau)` by least squares: for each `tau` the
+/// best `(a, b)` is linear, so the fit is a one-dimensional search over
+/// `ln tau` (a grid from 0.5 to 20 n strides, then golden-section
+/// refinement). Non-finite points are skipped; `None` with fewer than 10.
+pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
+    let pts: Vec<(f64, f64)> = y
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .map(|(i, v)| (i as f64, *v))
+        .collect();
+    let n = pts.len();
+    if n < 10 {
+        return None;
+    }
+    let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
+    let solve = |tau: f64| -> (f64, f64, f64) {
+        // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
+        let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
+        for &(x, v) in &pts {
+            let e = (-x / tau).exp();
+            se += e;
+            see += e * e;
+            sy += v;
+            sey += e * v;
+        }
+        let nn = n as f64;
+        let det = nn * see - se * se;
+        if det.abs() < 1e-300 {
+            return (mean, 0.0, sst);
+        }
+        let b = (nn * sey - se * sy) / det;
+        let a = (sy - b * se) / nn;
+        let sse: f64 = pts.iter().map(|&(x, v)| (v - a - b * (-x / tau).exp()).powi(2)).sum();
+        (a, b, sse)
+    };
+    let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
+    let grid = 80;
+    let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
+    let best = (0..=grid)
+        .min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2))
+        .expect("non-empty");
+    let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..60 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if solve(c.exp()).2 < solve(d.exp()).2 {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let tau = (0.5 * (a + b)).exp();
+    let (asymptote, amplitude, sse) = solve(tau);
+    let r2 = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
+    Some(ExponentialFit {
+        asymptote,
+        amplitude,
+        tau,
+        r2,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exponential_fit_recovers_a_known_time_constant() {
+        let y: Vec<f64> = (0..500)
+            .map(|i| 0.03 - 0.2 * (-(i as f64) / 80.0).exp() + 1e-4 * ((i * 7919) % 13) as f64 / 13.0)
+            .collect();
+        let f = fit_exponential(&y).unwrap();
+        assert!((f.tau - 80.0).abs() < 1.0, "{f:?}");
+        assert!((f.asymptote - 0.03).abs() < 1e-3 && (f.amplitude + 0.2).abs() < 1e-3);
+        assert!(f.r2 > 0.999);
+        assert!(fit_exponential(&[1.0; 5]).is_none());
+    }
+
+    #[test]
+    fn nan_mean_skips_undefined_values() {
+        assert_eq!(nan_mean([1.0, f64::NAN, 3.0].into_iter()), 2.0);
+        assert!(nan_mean([f64::NAN].into_iter()).is_nan());
+    }
+}

@@ -24,6 +24,9 @@ pub enum Column {
     U32(Vec<u32>),
     Bool(Vec<bool>),
     Str(Vec<String>),
+    /// Nullable integers and booleans.
+    OptI64(Vec<Option<i64>>),
+    OptBool(Vec<Option<bool>>),
 }
 
 impl Column {
@@ -34,6 +37,8 @@ impl Column {
             Column::U32(v) => v.len(),
             Column::Bool(v) => v.len(),
             Column::Str(v) => v.len(),
+            Column::OptI64(v) => v.len(),
+            Column::OptBool(v) => v.len(),
         }
     }
 
@@ -48,6 +53,8 @@ impl Column {
             Column::U32(_) => DataType::UInt32,
             Column::Bool(_) => DataType::Boolean,
             Column::Str(_) => DataType::Utf8,
+            Column::OptI64(_) => DataType::Int64,
+            Column::OptBool(_) => DataType::Boolean,
         }
     }
 
@@ -58,6 +65,8 @@ impl Column {
             Column::U32(v) => Arc::new(UInt32Array::from(v.clone())),
             Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
             Column::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
+            Column::OptI64(v) => Arc::new(Int64Array::from(v.clone())),
+            Column::OptBool(v) => Arc::new(BooleanArray::from(v.clone())),
         }
     }
 }
@@ -82,7 +91,13 @@ impl Table {
         let fields: Vec<Field> = self
             .columns
             .iter()
-            .map(|(n, c)| Field::new(n, c.data_type(), matches!(c, Column::F64(_))))
+            .map(|(n, c)| {
+                Field::new(
+                    n,
+                    c.data_type(),
+                    matches!(c, Column::F64(_) | Column::OptI64(_) | Column::OptBool(_)),
+                )
+            })
             .collect();
         let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_array()).collect();
         RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)

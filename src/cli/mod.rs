@@ -12,6 +12,9 @@ use crate::job::{Job, JobResult};
 use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseSummary, phase_summaries};
 use crate::protocol::Protocol;
 
+mod progress;
+mod sweeps;
+
 #[derive(Parser)]
 #[command(
     name = "gaitsweep",
@@ -32,6 +35,83 @@ enum Command {
         /// The case's CSV; its sidecar is the same name with .toml.
         csv: PathBuf,
     },
+    /// Show a sweep's axes, job count, estimated run time and output size.
+    Plan(PlanArgs),
+    /// Run (or resume) a sweep in parallel; writes results/<name>/ by default.
+    Run(RunArgs),
+    /// Compact a sweep folder's parts into summary.parquet (and traces).
+    Merge {
+        /// The sweep's output folder.
+        dir: PathBuf,
+    },
+    /// Write an sbatch script running a sweep as a Slurm job array of shards.
+    Slurm(SlurmArgs),
+}
+
+#[derive(Args)]
+struct SpecArgs {
+    /// The sweep spec (TOML).
+    spec: PathBuf,
+    /// Override the spec: replicates=2, seed=5, grid.PATH=[...], or a fixed setting PATH=VALUE (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Allow more than a million jobs.
+    #[arg(long)]
+    yes: bool,
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Threads to estimate the run time for (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the plan as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Output folder (default: results/<sweep name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard I of N (1 <= I <= N): every N-th job.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Discard this folder's results and start over.
+    #[arg(long)]
+    fresh: bool,
+    /// Stop cleanly after about this many jobs (the rest on the next run).
+    #[arg(long, value_name = "N")]
+    max_jobs: Option<usize>,
+}
+
+#[derive(Args)]
+struct SlurmArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Number of shards (array tasks).
+    #[arg(long)]
+    shards: usize,
+    /// Output folder (default: results/<sweep name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Slurm partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task, e.g. 02:00:00.
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task (threads of each shard).
+    #[arg(long, default_value_t = 1)]
+    cpus: usize,
 }
 
 /// How a job's configuration is put together: preset, then config file,
@@ -104,6 +184,28 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate(a),
         Command::VerifyReference { csv } => verify_reference(&csv),
+        Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
+        Command::Run(a) => sweeps::run(
+            &a.spec.spec,
+            &a.spec.set,
+            a.spec.yes,
+            a.out,
+            a.threads,
+            a.shard.as_deref(),
+            a.fresh,
+            a.max_jobs,
+        ),
+        Command::Merge { dir } => sweeps::merge(&dir),
+        Command::Slurm(a) => sweeps::slurm(sweeps::SlurmOptions {
+            spec: a.spec.spec,
+            set: a.spec.set,
+            yes: a.spec.yes,
+            shards: a.shards,
+            out: a.out,
+            partition: a.partition,
+            time: a.time,
+            cpus: a.cpus,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,409 @@
+//! `plan`, `run`, `merge` and `slurm`: the sweep engine on the command line.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::CliError;
+use super::progress::Terminal;
+use crate::config::Config;
+use crate::protocol::Protocol;
+use crate::summary::BipedModel;
+use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
+use crate::sweep::plan::check_job_count;
+use crate::sweep::run::{RunError, RunOptions, manifest, summary_schema};
+use crate::sweep::store::Store;
+use crate::sweep::{LoadedSpec, Model, Plan, Shard};
+
+impl From<crate::sweep::store::StoreError> for CliError {
+    fn from(e: crate::sweep::store::StoreError) -> Self {
+        RunError::from(e).into()
+    }
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        if e.is_input() {
+            CliError::input(e.to_string())
+        } else {
+            CliError::failure(e.to_string())
+        }
+    }
+}
+
+/// The base configuration of a spec: preset, config file, protocol, `[set]`.
+pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
+    let origin = loaded.path.display().to_string();
+    let b = &loaded.spec.base;
+    let mut c = Config::preset(b.preset.as_deref().unwrap_or("reference"))
+        .map_err(|e| CliError::input(format!("{origin}: base.preset: {e}")))?;
+    if let Some(cf) = &b.config {
+        c = Config::overlay_file(&c, &loaded.relative(cf))?;
+    }
+    if let Some(p) = &b.protocol {
+        let arg = if Protocol::preset(p).is_some() {
+            p.clone()
+        } else {
+            loaded.relative(p).display().to_string()
+        };
+        c.protocol = Protocol::load(&arg).map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
+        c.validate()
+            .map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
+    }
+    for (path, v) in &loaded.spec.set {
+        c.set(path, v.clone())
+            .map_err(|e| CliError::input(format!("{origin}: [set] {e}")))?;
+    }
+    Ok(c)
+}
+
+fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
+    let loaded = LoadedSpec::load(spec, set).map_err(|e| CliError::input(e.to_string()))?;
+    let model = BipedModel::new(base_config(&loaded)?)?;
+    Ok((loaded, model))
+}
+
+fn plan_of(loaded: &LoadedSpec, model: &dyn Model, yes: bool) -> Result<Plan, CliError> {
+    let input = |m: String| CliError::input(format!("{}: {m}", loaded.path.display()));
+    check_job_count(&loaded.spec, yes).map_err(input)?;
+    Plan::new(&loaded.spec, model).map_err(input)
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
+    out.unwrap_or_else(|| PathBuf::from("results").join(&loaded.spec.name))
+}
+
+fn human_bytes(b: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB"];
+    let mut x = b;
+    let mut u = 0;
+    while x >= 1000.0 && u + 1 < units.len() {
+        x /= 1000.0;
+        u += 1;
+    }
+    format!("{x:.1} {}", units[u])
+}
+
+fn human_seconds(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
+    let (loaded, model) = load(spec, set)?;
+    let plan = plan_of(&loaded, &model, yes)?;
+    let threads = threads.unwrap_or_else(default_threads).max(1);
+    // Calibrate on up to three jobs spread over the plan.
+    let n = plan.jobs.len();
+    let samples: Vec<usize> = if n <= 3 {
+        (0..n).collect()
+    } else {
+        vec![0, n / 2, n - 1]
+    };
+    let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.jobs[i])).collect();
+    let per_job = est.iter().map(|e| e.seconds).sum::<f64>() / est.len().max(1) as f64;
+    let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
+    let traced = plan.jobs.iter().filter(|j| j.traced).count();
+    let columns = summary_schema(&plan, &model).len();
+    let bytes = n as f64 * (columns as f64 * 9.0 + 40.0)
+        + traced as f64
+            * (rows_per_trace / plan.trace_every as f64).ceil()
+            * est.first().map_or(0.0, |e| e.trace_row_bytes as f64);
+    let seconds = per_job * n as f64 / threads as f64;
+    if json {
+        let axes: Vec<_> = plan
+            .factors
+            .iter()
+            .enumerate()
+            .flat_map(|(k, f)| {
+                f.axes.iter().map(move |a| {
+                    serde_json::json!({
+                        "path": a.path, "factor": k, "values": a.values.len(),
+                        "first": a.values.first().map(|v| v.to_string()), "last": a.values.last().map(|v| v.to_string()),
+                        "multiples_of": a.multiples_of,
+                    })
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "name": plan.name, "axes": axes, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
+            "traced_jobs": traced, "columns": columns, "threads": threads, "seconds_per_job": per_job,
+            "estimated_seconds": seconds, "estimated_bytes": bytes, "needs_yes": n > MAX_JOBS_WITHOUT_YES,
+        });
+        println!("{v}");
+    } else {
+        println!("sweep `{}` ({})", plan.name, loaded.path.display());
+        for (k, f) in plan.factors.iter().enumerate() {
+            let zipped = f.axes.len() > 1;
+            for a in &f.axes {
+                let vals: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
+                let shown = if vals.len() <= 6 {
+                    vals.join(", ")
+                } else {
+                    format!("{}, {}, ..., {}", vals[0], vals[1], vals[vals.len() - 1])
+                };
+                let of = a.multiples_of.as_ref().map(|m| format!(" x {m}")).unwrap_or_default();
+                println!(
+                    "  axis {}{}: {} ({} values{of}): {shown}",
+                    k + 1,
+                    if zipped { " (zipped)" } else { "" },
+                    a.path,
+                    a.values.len()
+                );
+            }
+        }
+        println!(
+            "  {} cells x {} replicates = {n} jobs ({traced} with traces)",
+            plan.cells(),
+            plan.replicates
+        );
+        println!(
+            "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
+            human_seconds(seconds),
+            per_job * 1e3
+        );
+        println!("  estimated output: {} ({columns} summary columns)", human_bytes(bytes));
+        if n > MAX_JOBS_WITHOUT_YES {
+            println!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
+        }
+    }
+    Ok(())
+}
+
+pub fn run(
+    spec: &Path,
+    set: &[String],
+    yes: bool,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    shard: Option<&str>,
+    fresh: bool,
+    max_jobs: Option<usize>,
+) -> Result<(), CliError> {
+    let shard: Shard = match shard {
+        Some(s) => s.parse().map_err(CliError::input)?,
+        None => Shard::ALL,
+    };
+    let (loaded, model) = load(spec, set)?;
+    let opts = RunOptions {
+        out: out_dir(&loaded, out),
+        threads: threads.unwrap_or_else(default_threads),
+        shard,
+        fresh,
+        yes,
+        max_jobs,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C while stopping exits at once.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\nstopping: finishing the jobs in flight (Ctrl-C again to quit now)");
+        });
+    }
+    let mut progress = Terminal::new();
+    let r = crate::sweep::run::run(&loaded, &model, &opts, &mut progress, &stop)?;
+    println!(
+        "{}: {} jobs in {}{}; ran {} ({} ok, {} fell, {} error) in {}, {:.1} jobs/s",
+        opts.out.display(),
+        r.jobs_in_shard,
+        if shard == Shard::ALL {
+            "the sweep".to_string()
+        } else {
+            format!("shard {shard}")
+        },
+        if r.already_done > 0 {
+            format!(", {} already done", r.already_done)
+        } else {
+            String::new()
+        },
+        r.ran,
+        r.ok,
+        r.fell,
+        r.errors,
+        human_seconds(r.wall_seconds),
+        r.ran as f64 / r.wall_seconds.max(1e-9)
+    );
+    if let Some(m) = &r.merged {
+        println!(
+            "wrote {} ({} rows){}",
+            Store::new(&opts.out).summary_path().display(),
+            m.rows,
+            if m.traces > 0 {
+                format!(
+                    " and {} ({} traces)",
+                    Store::new(&opts.out).traces_path().display(),
+                    m.traces
+                )
+            } else {
+                String::new()
+            }
+        );
+    } else if !r.interrupted {
+        println!(
+            "shard done; when every shard is, run: gaitsweep merge {}",
+            opts.out.display()
+        );
+    }
+    if r.interrupted && max_jobs.is_some_and(|m| r.ran >= m) {
+        println!(
+            "stopped after {} jobs as asked (--max-jobs); run the same command again to continue",
+            r.ran
+        );
+        return Ok(());
+    }
+    if r.interrupted {
+        return Err(CliError {
+            code: 130,
+            message: format!(
+                "interrupted; run the same command again to resume ({} jobs left)",
+                r.jobs_in_shard - r.already_done - r.ran
+            ),
+        });
+    }
+    Ok(())
+}
+
+pub fn merge(dir: &Path) -> Result<(), CliError> {
+    let model_for = |m: &crate::sweep::store::Manifest| -> Result<Box<dyn Model>, String> {
+        let base = Config::overlay_str(&Config::default(), &m.base_config, "manifest.json base_config")
+            .map_err(|e| e.to_string())?;
+        Ok(Box::new(BipedModel::new(base).map_err(|e| e.to_string())?))
+    };
+    let (r, _) = crate::sweep::run::merge_dir(dir, &model_for)?;
+    let store = Store::new(dir);
+    println!(
+        "wrote {} ({} rows, {} traces)",
+        store.summary_path().display(),
+        r.rows,
+        r.traces
+    );
+    if r.missing > 0 {
+        eprintln!(
+            "warning: {} jobs of the plan have no results yet (run the sweep or its shards again to finish them)",
+            r.missing
+        );
+    }
+    Ok(())
+}
+
+/// Options of `gaitsweep slurm`.
+pub struct SlurmOptions {
+    pub spec: PathBuf,
+    pub set: Vec<String>,
+    pub yes: bool,
+    pub shards: usize,
+    pub out: Option<PathBuf>,
+    pub partition: Option<String>,
+    pub time: Option<String>,
+    pub cpus: usize,
+}
+
+/// Quotes a word for a POSIX shell.
+fn sh_quote(s: &str) -> String {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+fn absolute(p: &Path) -> Result<PathBuf, CliError> {
+    std::path::absolute(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))
+}
+
+pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
+    if o.shards == 0 {
+        return Err(CliError::input("--shards must be at least 1"));
+    }
+    if o.cpus == 0 {
+        return Err(CliError::input("--cpus must be at least 1"));
+    }
+    let (loaded, model) = load(&o.spec, &o.set)?;
+    let plan = plan_of(&loaded, &model, o.yes)?;
+    let out = absolute(&out_dir(&loaded, o.out))?;
+    let spec = absolute(&o.spec)?;
+    let exe =
+        std::env::current_exe().map_err(|e| CliError::failure(format!("cannot find the gaitsweep binary: {e}")))?;
+    // Prepare the folder so that the shards find it claimed by this sweep.
+    let store = Store::new(&out);
+    store.create()?;
+    {
+        let _lock = store.lock(Shard::ALL)?;
+        let m = manifest(&loaded, &plan, &model);
+        if let Some(old) = store.read_manifest()?
+            && old.identity != m.identity
+        {
+            return Err(CliError::input(format!(
+                "{}: holds results of a different sweep (`{}`); use another --out",
+                out.display(),
+                old.name
+            )));
+        }
+        store.write_manifest(&m)?;
+    }
+    std::fs::create_dir_all(out.join("slurm")).map_err(|e| CliError::failure(format!("{}: {e}", out.display())))?;
+    let mut args = vec![
+        sh_quote(&exe.display().to_string()),
+        "run".into(),
+        sh_quote(&spec.display().to_string()),
+        "--out".into(),
+        sh_quote(&out.display().to_string()),
+        "--shard".into(),
+        format!("\"${{SLURM_ARRAY_TASK_ID}}/{}\"", o.shards),
+        "--threads".into(),
+        format!("\"${{SLURM_CPUS_PER_TASK:-{}}}\"", o.cpus),
+    ];
+    for s in &o.set {
+        args.push("--set".into());
+        args.push(sh_quote(s));
+    }
+    if o.yes {
+        args.push("--yes".into());
+    }
+    let mut script = String::from("#!/bin/bash\n");
+    script += &format!(
+        "# gaitsweep sweep `{}`: {} jobs in {} shards.\n",
+        plan.name,
+        plan.jobs.len(),
+        o.shards
+    );
+    script += "# Each array task runs one shard into the same folder; any array scheduler works the same way.\n";
+    script += &format!("#SBATCH --job-name=gaitsweep-{}\n", plan.name);
+    script += &format!("#SBATCH --array=1-{}\n", o.shards);
+    script += &format!("#SBATCH --cpus-per-task={}\n", o.cpus);
+    script += "#SBATCH --ntasks=1\n";
+    if let Some(p) = &o.partition {
+        script += &format!("#SBATCH --partition={p}\n");
+    }
+    if let Some(t) = &o.time {
+        script += &format!("#SBATCH --time={t}\n");
+    }
+    script += &format!("#SBATCH --output={}/slurm/%A_%a.out\n", out.display());
+    script += "set -euo pipefail\n";
+    script += &format!("exec {}\n", args.join(" "));
+    let path = out.join(format!("{}.sbatch", plan.name));
+    crate::export::write_atomic(&path, |f| std::io::Write::write_all(f, script.as_bytes()))
+        .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
+    println!("wrote {}", path.display());
+    println!("submit:   sbatch {}", sh_quote(&path.display().to_string()));
+    println!("          (or sbatch --wait ... to block until every shard is done)");
+    println!(
+        "then:     {} merge {}",
+        sh_quote(&exe.display().to_string()),
+        sh_quote(&out.display().to_string())
+    );
+    Ok(())
+}
