@@ -56,6 +56,7 @@ impl BipedModel {
     fn values(&self, job: &Job, result: &JobResult) -> Vec<Cell> {
         let f = |x: f64| Cell::F64(x);
         let mut v = vec![
+            Cell::Bool(result.fell()),
             Cell::I64(result.strides_walked() as i64),
             Cell::I64(result.strides_requested as i64),
             Cell::I64(result.fit_failures as i64),
@@ -128,6 +129,7 @@ impl Model for BipedModel {
 
     fn columns(&self) -> Vec<ColumnSpec> {
         let mut c = vec![
+            ColumnSpec::new("fell", ColumnKind::Bool),
             ColumnSpec::new("strides", ColumnKind::I64),
             ColumnSpec::new("strides_requested", ColumnKind::I64),
             ColumnSpec::new("fit_failures", ColumnKind::I64),

@@ -179,27 +179,31 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
     Ok(())
 }
 
-pub fn run(
-    spec: &Path,
-    set: &[String],
-    yes: bool,
-    out: Option<PathBuf>,
-    threads: Option<usize>,
-    shard: Option<&str>,
-    fresh: bool,
-    max_jobs: Option<usize>,
-) -> Result<(), CliError> {
-    let shard: Shard = match shard {
+/// Options of `gaitsweep run`.
+pub struct RunCommand {
+    pub spec: PathBuf,
+    pub set: Vec<String>,
+    pub yes: bool,
+    pub out: Option<PathBuf>,
+    pub threads: Option<usize>,
+    pub shard: Option<String>,
+    pub fresh: bool,
+    pub max_jobs: Option<usize>,
+}
+
+pub fn run(c: RunCommand) -> Result<(), CliError> {
+    let shard: Shard = match &c.shard {
         Some(s) => s.parse().map_err(CliError::input)?,
         None => Shard::ALL,
     };
-    let (loaded, model) = load(spec, set)?;
+    let max_jobs = c.max_jobs;
+    let (loaded, model) = load(&c.spec, &c.set)?;
     let opts = RunOptions {
-        out: out_dir(&loaded, out),
-        threads: threads.unwrap_or_else(default_threads),
+        out: out_dir(&loaded, c.out),
+        threads: c.threads.unwrap_or_else(default_threads),
         shard,
-        fresh,
-        yes,
+        fresh: c.fresh,
+        yes: c.yes,
         max_jobs,
     };
     let stop = Arc::new(AtomicBool::new(false));

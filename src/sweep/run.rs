@@ -324,12 +324,12 @@ pub fn run(
     Ok(report)
 }
 
+/// Makes the model of a sweep folder from its manifest's stored base.
+pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, String>;
+
 /// `gaitsweep merge DIR`: rebuilds the plan from the folder's manifest and
 /// compacts the parts. `model_for` makes the model from the stored base.
-pub fn merge_dir(
-    dir: &std::path::Path,
-    model_for: &dyn Fn(&Manifest) -> Result<Box<dyn Model>, String>,
-) -> Result<(MergeReport, Manifest), RunError> {
+pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(MergeReport, Manifest), RunError> {
     let store = Store::new(dir);
     let m = store.read_manifest()?.ok_or_else(|| {
         RunError::Input(format!(

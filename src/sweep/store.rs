@@ -578,3 +578,53 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
     .map_err(io(&out))?;
     Ok(parts.len())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn journal_lines_round_trip_floats_exactly() {
+        let dir = std::env::temp_dir().join(format!("gaitsweep-journal-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let store = Store::new(&dir);
+        store.create().unwrap();
+        let schema = vec![
+            ColumnSpec::new("job_id", ColumnKind::Str),
+            ColumnSpec::new("x", ColumnKind::F64),
+        ];
+        let mut w = PartWriter::new(&store, "t".into(), schema.clone());
+        // Values whose shortest decimal form needs 17 digits.
+        let xs = [
+            0.0019203938167908173,
+            0.1 + 0.2,
+            1e-310,
+            -2.2250738585072014e-308,
+            0.41739589827630397,
+        ];
+        for (i, x) in xs.iter().enumerate() {
+            w.push(StoredRow {
+                id: format!("{i}"),
+                row: vec![Cell::Str(format!("{i}")), Cell::F64(*x)],
+                wall_seconds: 0.5,
+                work: 3,
+            })
+            .unwrap();
+        }
+        let rows = store.read_rows(&schema).unwrap();
+        for (r, x) in rows.iter().zip(xs) {
+            assert_eq!(r.row[1], Cell::F64(x));
+        }
+        // A torn last line (a killed process) is skipped.
+        let journal = std::fs::read_dir(store.parts())
+            .unwrap()
+            .filter_map(Result::ok)
+            .find(|e| e.path().extension().is_some_and(|x| x == "jsonl"))
+            .unwrap()
+            .path();
+        let mut f = OpenOptions::new().append(true).open(&journal).unwrap();
+        write!(f, "{{\"id\":\"9\",\"row\":[\"9\",0.12").unwrap();
+        assert_eq!(store.read_rows(&schema).unwrap().len(), xs.len());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -14,7 +14,7 @@
 # Tunables (environment):
 #   SLURM_TEST_CTLD_PORT     slurmctld port            (default 16817)
 #   SLURM_TEST_SLURMD_PORT   slurmd port               (default 16818)
-#   SLURM_TEST_NODE          node name                 (default: hostname -s)
+#   SLURM_TEST_NODE          node name                 (default: short uname -n)
 #   SLURM_TEST_CPUS          CPUs of the node          (default: nproc)
 #   SLURM_TEST_TIMEOUT       seconds to wait for idle  (default 60)
 #   SLURM_TEST_MIN_JOB_AGE   slurm.conf MinJobAge      (default 300, see below)
@@ -187,7 +187,7 @@ dump_logs() {
 # start
 # ---------------------------------------------------------------------------
 write_conf() {
-    local dir="$1" node="$2" cpus="$3" plugindir
+    local dir="$1" node="$2" cpus="$3" host="$4" plugindir
     # Debian's multiarch plugin dir (auth_none.so, select_cons_tres.so, ...).
     plugindir="$(dirname "$(dpkg -L slurm-wlm-basic-plugins 2>/dev/null |
         grep -m1 '/auth_none\.so$')" 2>/dev/null || true)"
@@ -199,7 +199,7 @@ write_conf() {
 ClusterName=gaitsweeptest
 # slurmctld only runs if SlurmctldHost matches \`hostname -s\`; the address in
 # parentheses makes clients connect over loopback without any DNS lookup.
-SlurmctldHost=$(hostname -s)(127.0.0.1)
+SlurmctldHost=$host(127.0.0.1)
 SlurmctldPort=$CTLD_PORT
 SlurmdPort=$SLURMD_PORT
 SlurmUser=root
@@ -247,10 +247,11 @@ SlurmctldTimeout=30
 SlurmdTimeout=30
 InactiveLimit=0
 KillWait=5
-# 0 = never purge finished job records.  Besides keeping every job visible
-# to squeue/scontrol for the cluster's lifetime, this makes "sbatch --wait"
-# poll every 2 s: it multiplies its poll interval by 4 (2, 8, 32 s) while the
-# interval is below MinJobAge/2, so the default 300 costs up to 32 s per wait.
+# How long finished jobs stay visible to squeue/scontrol (Slurm's default,
+# 300 s, unless SLURM_TEST_MIN_JOB_AGE says otherwise; Slurm raises values
+# below 2 to 2).  It also sets how fast "sbatch --wait" notices the end: it
+# polls after 2 s and multiplies the interval by 4 (2, 8, 32 s) while the
+# interval is below MinJobAge/2, so MinJobAge<=5 means a poll every 2 s.
 MinJobAge=$MIN_JOB_AGE
 MessageTimeout=10
 
@@ -265,7 +266,7 @@ node_state() {
 }
 
 cmd_start() {
-    local dir="$1" node cpus pid state deadline start_t p
+    local dir="$1" node cpus host pid state deadline start_t p
     [ "$(id -u)" -eq 0 ] || die "must run as root (SlurmUser=root)"
     case "$CTLD_PORT$SLURMD_PORT$TIMEOUT$MIN_JOB_AGE" in
         *[!0-9]*) die "SLURM_TEST_{CTLD_PORT,SLURMD_PORT,TIMEOUT,MIN_JOB_AGE} must be numbers" ;;
@@ -278,7 +279,11 @@ cmd_start() {
     done
     install_slurm
 
-    node="${SLURM_TEST_NODE:-$(hostname -s)}"
+    # slurmctld refuses to run unless SlurmctldHost equals the short form
+    # of gethostname(); uname -n is exactly that, without needing DNS.
+    host="$(uname -n)"
+    host="${host%%.*}"
+    node="${SLURM_TEST_NODE:-$host}"
     cpus="${SLURM_TEST_CPUS:-$(nproc)}"
 
     if pid="$(pid_alive "$dir/run/slurmctld.pid" slurmctld)" ||
@@ -295,7 +300,7 @@ cmd_start() {
     mkdir -p "$dir"
     rm -rf "$dir/state" "$dir/spool" "$dir/run" "$dir/log"
     mkdir -p "$dir/state" "$dir/spool" "$dir/run" "$dir/log"
-    write_conf "$dir" "$node" "$cpus"
+    write_conf "$dir" "$node" "$cpus" "$host"
 
     export SLURM_CONF="$dir/slurm.conf"
     # Marker in the daemons' environment; `stop` uses it (and open files
@@ -338,7 +343,7 @@ cmd_start() {
         cmd_stop "$dir" || true
         exit 1
     fi
-    log "cluster up in ${SECONDS}s: node $node idle"
+    log "cluster ready ${SECONDS}s after cluster.sh started: node $node idle"
 
     # The only thing a caller needs: where the config is.
     printf 'export SLURM_CONF=%q\n' "$SLURM_CONF" >&3

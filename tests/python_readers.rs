@@ -1,0 +1,108 @@
+//! The merged summary as Polars and pandas (pyarrow) read it: dtypes, row
+//! count and values agree with the Rust side. The test makes its own Python
+//! virtual environment (target/test-venv) from tests/python/requirements.txt.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+
+/// A virtual environment with the pinned readers, created on first use.
+fn venv_python() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let venv = root.join("target/test-venv");
+    let python = venv.join("bin/python");
+    let reqs = root.join("tests/python/requirements.txt");
+    let stamp = venv.join("requirements.installed");
+    let wanted = std::fs::read_to_string(&reqs).unwrap();
+    if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python.exists() {
+        return python;
+    }
+    let st = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&venv).status().expect(
+        "python3 is needed for the Python-reader test (and is on every machine of this project); it could not be started",
+    );
+    assert!(st.success(), "python3 -m venv failed");
+    let st = Command::new(&python)
+        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+        .arg(&reqs)
+        .status()
+        .unwrap();
+    assert!(
+        st.success(),
+        "pip could not install {} (PyPI must be reachable)",
+        reqs.display()
+    );
+    std::fs::write(&stamp, wanted).unwrap();
+    python
+}
+
+fn kind_name(k: gaitsweep::sweep::ColumnKind) -> &'static str {
+    use gaitsweep::sweep::ColumnKind::*;
+    match k {
+        F64 => "float",
+        I64 => "int",
+        Str => "str",
+        Bool => "bool",
+    }
+}
+
+fn expected_from_rust(dir: &Path) -> serde_json::Value {
+    use gaitsweep::sweep::store::Store;
+    let store = Store::new(dir);
+    let m = store.read_manifest().unwrap().unwrap();
+    let rows = store.read_rows(&m.schema).unwrap();
+    let columns: serde_json::Map<String, serde_json::Value> = m
+        .schema
+        .iter()
+        .map(|c| (c.name.clone(), kind_name(c.kind).into()))
+        .collect();
+    // A few rows, every column, as the Rust side holds them.
+    let mut values = Vec::new();
+    for r in rows.iter().take(4) {
+        let mut obj = serde_json::Map::new();
+        for (c, cell) in m.schema.iter().zip(&r.row) {
+            obj.insert(c.name.clone(), cell.to_json());
+        }
+        values.push(serde_json::Value::Object(obj));
+    }
+    serde_json::json!({
+        "rows": m.jobs,
+        "columns": columns,
+        "values": values,
+        "metadata_keys": ["gaitsweep.sweep_spec", "gaitsweep.base_config", "gaitsweep.version", "gaitsweep.git_revision", "gaitsweep.overrides"],
+    })
+}
+
+#[test]
+fn polars_and_pandas_read_the_summary_with_the_right_types_and_values() {
+    let d = scratch("python");
+    let spec = write(&d, "small.toml", SMALL_SPEC);
+    let out = d.join("out");
+    ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
+    let expected = expected_from_rust(&out);
+    // The summary has every kind of column.
+    let kinds: std::collections::HashSet<_> = expected["columns"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    for k in ["float", "int", "str", "bool"] {
+        assert!(kinds.contains(k), "no {k} column");
+    }
+    let exp_path = d.join("expected.json");
+    std::fs::write(&exp_path, serde_json::to_string_pretty(&expected).unwrap()).unwrap();
+    let python = venv_python();
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/check_summary.py");
+    let o = Command::new(&python)
+        .arg(&script)
+        .arg(out.join("summary.parquet"))
+        .arg(&exp_path)
+        .output()
+        .unwrap();
+    println!("{}", stdout(&o));
+    assert!(o.status.success(), "python check failed:\n{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).starts_with("ok: 24 rows"));
+}
