@@ -261,6 +261,24 @@ impl Config {
         Ok(())
     }
 
+    /// Sets several settings at once (one conversion, one validation): what
+    /// a sweep job does with its swept values.
+    pub fn set_many(&mut self, assignments: &[(String, toml::Value)]) -> Result<(), ConfigError> {
+        let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
+            crate::paths::PathError::Unknown => {
+                ConfigError::UnknownPath { path: path.clone(), nearest: nearest(&path, &self.paths()) }
+            }
+            crate::paths::PathError::Type(message) => ConfigError::Invalid {
+                path: path.clone(),
+                value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
+                message,
+            },
+        })?;
+        updated.validate()?;
+        *self = updated;
+        Ok(())
+    }
+
     /// `set` with the value given as text (`0.001`, `30`, `true`).
     pub fn set_str(&mut self, path: &str, text: &str) -> Result<(), ConfigError> {
         let value = crate::paths::parse_value(text).map_err(|message| ConfigError::Invalid {

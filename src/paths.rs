@@ -82,9 +82,26 @@ pub fn set<T: Serialize + DeserializeOwned>(
     value: toml::Value,
     optional: &[&str],
 ) -> Result<T, PathError> {
+    set_many(settings, &[(path.to_string(), value)], optional).map_err(|(_, e)| e)
+}
+
+/// [`set`] for several paths with one conversion; the error names the path.
+pub fn set_many<T: Serialize + DeserializeOwned>(
+    settings: &T,
+    assignments: &[(String, toml::Value)],
+    optional: &[&str],
+) -> Result<T, (String, PathError)> {
     let mut root = toml::Value::try_from(settings).expect("settings serialize");
+    for (path, value) in assignments {
+        assign(&mut root, path, value.clone(), optional).map_err(|e| (path.clone(), e))?;
+    }
+    let last = assignments.last().map_or(String::new(), |(p, _)| p.clone());
+    root.try_into().map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
+}
+
+fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {
     let is_optional = optional.contains(&path);
-    let leaf = slot(&mut root, path, is_optional).ok_or(PathError::Unknown)?;
+    let leaf = slot(root, path, is_optional).ok_or(PathError::Unknown)?;
     let converted = match (&*leaf, &value) {
         (toml::Value::Float(_), toml::Value::Float(_)) => value,
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
@@ -113,6 +130,5 @@ pub fn set<T: Serialize + DeserializeOwned>(
         _ => converted,
     };
     *leaf = converted;
-    root.try_into()
-        .map_err(|e: toml::de::Error| PathError::Type(e.message().to_string()))
+    Ok(())
 }

@@ -35,9 +35,7 @@ impl BipedModel {
     /// The configuration of one job: the base with the job's assignments.
     pub fn config_for(&self, job: &JobSpec) -> Result<Config, String> {
         let mut c = self.base.clone();
-        for (p, v) in &job.assignments {
-            c.set(p, v.clone()).map_err(|e| e.to_string())?;
-        }
+        c.set_many(&job.assignments).map_err(|e| e.to_string())?;
         Ok(c)
     }
 

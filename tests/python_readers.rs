@@ -106,3 +106,30 @@ fn polars_and_pandas_read_the_summary_with_the_right_types_and_values() {
     assert!(o.status.success(), "python check failed:\n{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).starts_with("ok: 24 rows"));
 }
+
+#[test]
+fn the_shipped_sweeps_run_end_to_end_and_load_in_polars() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let d = scratch("shipped");
+    for (name, jobs) in [("quick", 36), ("noise_breakdown", 1296)] {
+        let spec = root.join(format!("sweeps/{name}.toml"));
+        let out = d.join(name);
+        let o = gaitsweep(&["run", s(&spec), "--out", s(&out)]);
+        ok(&o);
+        let code = format!(
+            "import polars as pl\n\
+             df = pl.read_parquet('{}')\n\
+             assert df.height == {jobs}, df.height\n\
+             assert df['status'].dtype == pl.String and df['learner.learning_rate'].dtype == pl.Float64\n\
+             assert df['fell'].dtype == pl.Boolean and df['strides'].dtype == pl.Int64\n\
+             ok = df.filter(pl.col('status') == 'ok')\n\
+             assert ok.height > 0\n\
+             g = ok.group_by('learner.learning_rate').agg(pl.col('split.sla_late').mean(), pl.len())\n\
+             print(g.sort('learner.learning_rate'))\n",
+            out.join("summary.parquet").display()
+        );
+        let py = Command::new(venv_python()).args(["-c", &code]).output().unwrap();
+        println!("{name}: {}", stdout(&py));
+        assert!(py.status.success(), "{name}: {}{}", stdout(&py), stderr(&py));
+    }
+}

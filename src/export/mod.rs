@@ -126,14 +126,16 @@ pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
 }
 
 /// Runs `write` on a temporary file beside `path` and renames it into place
-/// once complete; on any error the temporary file is removed.
+/// once complete; on any error the temporary file is removed. The rename
+/// makes the file appear whole or not at all to any reader and after any
+/// process crash (kill -9). There is no fsync: power-loss durability is not
+/// promised, and fsyncs cost more than short jobs here.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut File) -> std::io::Result<()>) -> std::io::Result<()> {
     let tmp = temporary_name(path);
     let result = (|| {
         let mut f = File::create(&tmp)?;
         write(&mut f)?;
         f.flush()?;
-        f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
