@@ -24,8 +24,41 @@ fn main() {
     base.set("protocol.strides", toml::Value::Integer(500)).unwrap();
     let model = BipedModel::new(base).unwrap();
     let spec = parse(SPEC, "b").unwrap();
-    let loaded = LoadedSpec { spec: spec.clone(), path: "b".into(), text: SPEC.into(), overrides: vec![] };
+    let loaded = LoadedSpec {
+        spec: spec.clone(),
+        path: "b".into(),
+        text: SPEC.into(),
+        overrides: vec![],
+    };
     let plan = Plan::new(&spec, &model).unwrap();
+    if mode == "scale" {
+        // Whole classic-split jobs on 1 thread, then on 2 std threads at once.
+        let job = gaitsweep::job::Job::new(Config::default()).unwrap();
+        let t = std::time::Instant::now();
+        for s in 0..8 {
+            std::hint::black_box(job.run(s));
+        }
+        let one = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        std::thread::scope(|sc| {
+            for k in 0..2 {
+                let job = &job;
+                sc.spawn(move || {
+                    for s in 0..8 {
+                        std::hint::black_box(job.run(s + 8 * k));
+                    }
+                });
+            }
+        });
+        let two = t.elapsed().as_secs_f64();
+        println!(
+            "8 jobs on 1 thread {:.1} ms, 16 jobs on 2 threads {:.1} ms, efficiency {:.2}",
+            one * 1e3,
+            two * 1e3,
+            2.0 * one / two
+        );
+        return;
+    }
     if mode == "ab" {
         // Alternate direct and engine runs; medians control for drift of a noisy machine.
         let dir = std::env::temp_dir().join(format!("gaitsweep-phases-{}", std::process::id()));
@@ -47,7 +80,14 @@ fn main() {
             d.push(t.elapsed().as_secs_f64());
             let _ = std::fs::remove_dir_all(&dir);
             let t = std::time::Instant::now();
-            let opts = RunOptions { out: dir.clone(), threads: 1, shard: Shard::ALL, fresh: false, yes: false, max_jobs: None };
+            let opts = RunOptions {
+                out: dir.clone(),
+                threads: 1,
+                shard: Shard::ALL,
+                fresh: false,
+                yes: false,
+                max_jobs: None,
+            };
             run(&loaded, &model, &opts, &mut Silent, &AtomicBool::new(false)).unwrap();
             e.push(t.elapsed().as_secs_f64());
         }
@@ -56,7 +96,13 @@ fn main() {
             v[v.len() / 2]
         };
         let (md, me, mp) = (med(&mut d), med(&mut e), med(&mut p1));
-        println!("median direct {:.1} ms, direct in a 1-thread pool {:.1} ms, engine {:.1} ms, engine/direct {:.3}", md * 1e3, mp * 1e3, me * 1e3, me / md);
+        println!(
+            "median direct {:.1} ms, direct in a 1-thread pool {:.1} ms, engine {:.1} ms, engine/direct {:.3}",
+            md * 1e3,
+            mp * 1e3,
+            me * 1e3,
+            me / md
+        );
         let _ = std::fs::remove_dir_all(&dir);
         return;
     }
@@ -67,7 +113,14 @@ fn main() {
         _ => {
             let dir = std::env::temp_dir().join(format!("gaitsweep-phases-{}", std::process::id()));
             let _ = std::fs::remove_dir_all(&dir);
-            let opts = RunOptions { out: dir.clone(), threads: 1, shard: Shard::ALL, fresh: false, yes: false, max_jobs: None };
+            let opts = RunOptions {
+                out: dir.clone(),
+                threads: 1,
+                shard: Shard::ALL,
+                fresh: false,
+                yes: false,
+                max_jobs: None,
+            };
             run(&loaded, &model, &opts, &mut Silent, &AtomicBool::new(false)).unwrap();
             let _ = std::fs::remove_dir_all(&dir);
         }

@@ -29,7 +29,12 @@ fn sweep_throughput(c: &mut Criterion) {
     base.set("protocol.strides", toml::Value::Integer(STRIDES)).unwrap();
     let model = BipedModel::new(base).unwrap();
     let spec = parse(SPEC, "bench.toml").unwrap();
-    let loaded = LoadedSpec { spec: spec.clone(), path: "bench.toml".into(), text: SPEC.into(), overrides: vec![] };
+    let loaded = LoadedSpec {
+        spec: spec.clone(),
+        path: "bench.toml".into(),
+        text: SPEC.into(),
+        overrides: vec![],
+    };
     let plan = Plan::new(&spec, &model).unwrap();
     let jobs = plan.jobs.len();
     let dir = std::env::temp_dir().join(format!("gaitsweep-bench-{}", std::process::id()));
@@ -58,7 +63,14 @@ fn sweep_throughput(c: &mut Criterion) {
         g.bench_function(format!("engine-{threads}-threads"), |b| {
             b.iter(|| {
                 let _ = std::fs::remove_dir_all(&dir);
-                let opts = RunOptions { out: dir.clone(), threads, shard: Shard::ALL, fresh: false, yes: false, max_jobs: None };
+                let opts = RunOptions {
+                    out: dir.clone(),
+                    threads,
+                    shard: Shard::ALL,
+                    fresh: false,
+                    yes: false,
+                    max_jobs: None,
+                };
                 let r = run(&loaded, &model, &opts, &mut Silent, &AtomicBool::new(false)).unwrap();
                 assert_eq!(r.ran, jobs);
             })

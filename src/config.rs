@@ -265,12 +265,16 @@ impl Config {
     /// a sweep job does with its swept values.
     pub fn set_many(&mut self, assignments: &[(String, toml::Value)]) -> Result<(), ConfigError> {
         let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
-            crate::paths::PathError::Unknown => {
-                ConfigError::UnknownPath { path: path.clone(), nearest: nearest(&path, &self.paths()) }
-            }
+            crate::paths::PathError::Unknown => ConfigError::UnknownPath {
+                path: path.clone(),
+                nearest: nearest(&path, &self.paths()),
+            },
             crate::paths::PathError::Type(message) => ConfigError::Invalid {
                 path: path.clone(),
-                value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
+                value: assignments
+                    .iter()
+                    .find(|(p, _)| *p == path)
+                    .map_or(String::new(), |(_, v)| v.to_string()),
                 message,
             },
         })?;

@@ -96,7 +96,8 @@ pub fn set_many<T: Serialize + DeserializeOwned>(
         assign(&mut root, path, value.clone(), optional).map_err(|e| (path.clone(), e))?;
     }
     let last = assignments.last().map_or(String::new(), |(p, _)| p.clone());
-    root.try_into().map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
+    root.try_into()
+        .map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
 }
 
 fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {

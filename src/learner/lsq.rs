@@ -4,7 +4,7 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::{DMatrix, Matrix4, SMatrix, Vector4};
+use nalgebra::{Matrix4, SMatrix, Vector4};
 
 /// Number of regressors besides the intercept: `s[2..5]` (4) and `p` (8).
 pub const REGRESSORS: usize = 12;
@@ -59,11 +59,14 @@ impl std::fmt::Display for FitFailure {
 }
 
 /// The last `N` strides: regressors `(s_i[2..5], p_i)` and outputs
-/// `(s_{i+1}[2..5], J_hat_i)`.
+/// `(s_{i+1}[2..5], J_hat_i)`, and the work space of their fit.
 #[derive(Debug, Clone)]
 pub struct Window {
     capacity: usize,
     rows: VecDeque<([f64; REGRESSORS], [f64; OUTPUTS])>,
+    /// Column-major `N x 12` regressors and `N x 5` outputs, reused every fit.
+    x: Vec<f64>,
+    y: Vec<f64>,
 }
 
 impl Window {
@@ -72,6 +75,8 @@ impl Window {
         Window {
             capacity,
             rows: VecDeque::with_capacity(capacity + 1),
+            x: vec![0.0; capacity * REGRESSORS],
+            y: vec![0.0; capacity * OUTPUTS],
         }
     }
 
@@ -101,11 +106,15 @@ impl Window {
 
     /// Least squares over the window with an intercept (MODEL.md §5 item 9).
     ///
-    /// Solved by Householder QR (nalgebra) on the mean-centred regressors
-    /// with unit-norm columns: the same solution as the reference's QR on
-    /// the raw 13-column matrix, without the near-collinearity of the
-    /// parameter columns with the intercept, and with a rank test on `R`.
-    pub fn fit(&self) -> Result<LinearModel, FitFailure> {
+    /// Householder QR on the mean-centred regressors with unit-norm columns:
+    /// the same solution as the reference's QR on the raw 13-column matrix
+    /// (the intercept drops out of the centred problem), without the
+    /// near-collinearity of the parameter columns with the intercept, and
+    /// with a rank test on `R`. Written out here rather than through
+    /// nalgebra's dynamic QR because it runs every stride: it works in place
+    /// in buffers allocated once, with no heap traffic (the test checks it
+    /// against nalgebra's QR).
+    pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
         let n = self.rows.len();
         let mut xm = [0.0; REGRESSORS];
         let mut ym = [0.0; OUTPUTS];
@@ -119,56 +128,72 @@ impl Window {
         }
         xm.iter_mut().for_each(|v| *v /= n as f64);
         ym.iter_mut().for_each(|v| *v /= n as f64);
-
-        let mut x = DMatrix::<f64>::zeros(n, REGRESSORS);
-        let mut y = DMatrix::<f64>::zeros(n, OUTPUTS);
+        let (x, y) = (&mut self.x[..n * REGRESSORS], &mut self.y[..n * OUTPUTS]);
         for (i, (xr, yr)) in self.rows.iter().enumerate() {
             for j in 0..REGRESSORS {
-                x[(i, j)] = xr[j] - xm[j];
+                x[j * n + i] = xr[j] - xm[j];
             }
             for k in 0..OUTPUTS {
-                y[(i, k)] = yr[k] - ym[k];
+                y[k * n + i] = yr[k] - ym[k];
             }
         }
         let mut scale = [0.0; REGRESSORS];
         for (j, s) in scale.iter_mut().enumerate() {
-            let norm = x.column(j).norm();
+            let col = &mut x[j * n..(j + 1) * n];
+            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(norm > 0.0 && norm.is_finite()) {
                 return Err(FitFailure::RankDeficient { column: j });
             }
             *s = norm;
-            x.column_mut(j).scale_mut(1.0 / norm);
+            col.iter_mut().for_each(|v| *v /= norm);
         }
-        let qr = nalgebra::linalg::QR::new(x);
-        let r = qr.r();
+        // Householder QR: column k of x becomes R's column k (upper part).
+        let mut diag = [0.0; REGRESSORS];
         for k in 0..REGRESSORS {
-            if !(r[(k, k)].abs() >= RANK_TOLERANCE) {
+            let (head, tail) = x.split_at_mut((k + 1) * n);
+            let v = &mut head[k * n + k..(k + 1) * n];
+            // |R_kk|: the distance of column k from the span of the columns before it.
+            let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            if !(norm >= RANK_TOLERANCE) {
                 return Err(FitFailure::RankDeficient { column: k });
             }
+            let alpha = if v[0] > 0.0 { -norm } else { norm };
+            v[0] -= alpha;
+            let vtv = v.iter().map(|a| a * a).sum::<f64>();
+            diag[k] = alpha;
+            let reflect = |col: &mut [f64]| {
+                let dot: f64 = v.iter().zip(col.iter()).map(|(a, b)| a * b).sum();
+                let f = 2.0 * dot / vtv;
+                col.iter_mut().zip(v.iter()).for_each(|(c, a)| *c -= f * a);
+            };
+            for j in (k + 1)..REGRESSORS {
+                reflect(&mut tail[(j - k - 1) * n + k..(j - k) * n]);
+            }
+            for c in 0..OUTPUTS {
+                reflect(&mut y[c * n + k..(c + 1) * n]);
+            }
         }
-        qr.q_tr_mul(&mut y);
+        let r = |i: usize, j: usize| if i == j { diag[i] } else { x[j * n + i] };
         // Back substitution R beta = (Q^T y)[..12].
         let mut beta = [[0.0; OUTPUTS]; REGRESSORS];
-        for k in 0..OUTPUTS {
+        for c in 0..OUTPUTS {
             for i in (0..REGRESSORS).rev() {
-                let mut v = y[(i, k)];
+                let mut v = y[c * n + i];
                 for j in i + 1..REGRESSORS {
-                    v -= r[(i, j)] * beta[j][k];
+                    v -= r(i, j) * beta[j][c];
                 }
-                beta[i][k] = v / r[(i, i)];
+                beta[i][c] = v / r(i, i);
             }
         }
         for (j, row) in beta.iter_mut().enumerate() {
             row.iter_mut().for_each(|b| *b /= scale[j]);
         }
+        // The rows of Q^T y below R hold the residuals.
         let rms = |cols: std::ops::Range<usize>| {
-            let mut ss = 0.0;
             let width = cols.len();
-            for k in cols {
-                for i in REGRESSORS..n {
-                    ss += y[(i, k)] * y[(i, k)];
-                }
-            }
+            let ss: f64 = cols
+                .map(|c| y[c * n + REGRESSORS..(c + 1) * n].iter().map(|v| v * v).sum::<f64>())
+                .sum();
             (ss / (n * width) as f64).sqrt()
         };
         let a = Matrix4::from_fn(|i, j| beta[j][i]);
@@ -258,6 +283,56 @@ mod tests {
         }
         let g0 = m.gradient(false).unwrap();
         assert_eq!(g0.as_slice(), m.h.as_slice());
+    }
+
+    #[test]
+    fn agrees_with_nalgebra_qr_on_noisy_data() {
+        use nalgebra::DMatrix;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
+        let mut w = Window::new(30);
+        let mut rows = Vec::new();
+        for _ in 0..30 {
+            let s = [0.33 + 0.01 * n(), 0.01 * n(), -0.1 + 0.02 * n(), 0.37 + 0.003 * n()];
+            let p: [f64; 8] = std::array::from_fn(|k| 0.3 - 0.01 * k as f64 + 2e-4 * n());
+            let after = [0.33 + 0.01 * n(), 0.01 * n(), -0.1 + 0.02 * n(), 0.37 + 0.003 * n()];
+            let j = 0.05 + 1e-4 * n();
+            w.push(&s, &p, &after, j);
+            rows.push((s, p, after, j));
+        }
+        let m = w.fit().unwrap();
+        // nalgebra's QR on the raw 13-column problem (intercept last).
+        let x = DMatrix::from_fn(30, 13, |i, c| match c {
+            0..=3 => rows[i].0[c],
+            4..=11 => rows[i].1[c - 4],
+            _ => 1.0,
+        });
+        let y = DMatrix::from_fn(30, 5, |i, c| if c < 4 { rows[i].2[c] } else { rows[i].3 });
+        let qr = x.clone().qr();
+        let mut qty = y.clone();
+        qr.q_tr_mul(&mut qty);
+        let r = qr.r();
+        let sol = r.solve_upper_triangular(&qty.rows(0, 13).into_owned()).unwrap();
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!(
+                    (m.a[(i, j)] - sol[(j, i)]).abs() < 1e-9 * (1.0 + sol[(j, i)].abs()),
+                    "A {i}{j}"
+                );
+            }
+            for k in 0..8 {
+                assert!(
+                    (m.b[(i, k)] - sol[(4 + k, i)]).abs() < 1e-9 * (1.0 + sol[(4 + k, i)].abs()),
+                    "B {i}{k}"
+                );
+            }
+        }
+        for k in 0..8 {
+            assert!(
+                (m.h[k] - sol[(4 + k, 4)]).abs() < 1e-9 * (1.0 + sol[(4 + k, 4)].abs()),
+                "H {k}"
+            );
+        }
     }
 
     #[test]
