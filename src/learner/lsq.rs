@@ -178,11 +178,8 @@ impl Window {
         let mut beta = [[0.0; OUTPUTS]; REGRESSORS];
         for c in 0..OUTPUTS {
             for i in (0..REGRESSORS).rev() {
-                let mut v = y[c * n + i];
-                for j in i + 1..REGRESSORS {
-                    v -= r(i, j) * beta[j][c];
-                }
-                beta[i][c] = v / r(i, i);
+                let tail: f64 = (i + 1..REGRESSORS).map(|j| r(i, j) * beta[j][c]).sum();
+                beta[i][c] = (y[c * n + i] - tail) / r(i, i);
             }
         }
         for (j, row) in beta.iter_mut().enumerate() {
