@@ -420,55 +420,64 @@ mod tests {
         }
     }
 
-    /// Fixed-step RK4 on a fine grid, for cross-checks in tests.
-    fn rk4_time_to(a: f64, e: &Exoskeleton, theta0: f64, w0: f64, target: f64) -> (f64, f64) {
+    /// Classic RK4 on `theta'' = sin(theta) - a(t) cos(theta) + tau(theta)`
+    /// from `t0` to `t1` in `n` equal steps; `accel(t)` is piecewise constant
+    /// and `t1 - t0` must not straddle one of its jumps. An independent check:
+    /// integrated to the event time the closed form predicts, the angle must
+    /// land on the event angle.
+    fn rk4(a: f64, e: &Exoskeleton, th0: f64, w0: f64, t0: f64, t1: f64, n: usize) -> (f64, f64) {
         let f = |th: f64| th.sin() - a * th.cos() + e.torque(th);
-        let h = 1e-5;
-        let (mut th, mut w, mut t) = (theta0, w0, 0.0);
-        loop {
+        let h = (t1 - t0) / n as f64;
+        let (mut th, mut w) = (th0, w0);
+        for _ in 0..n {
             let (k1t, k1w) = (w, f(th));
             let (k2t, k2w) = (w + 0.5 * h * k1w, f(th + 0.5 * h * k1t));
             let (k3t, k3w) = (w + 0.5 * h * k2w, f(th + 0.5 * h * k2t));
             let (k4t, k4w) = (w + h * k3w, f(th + h * k3t));
-            let nth = th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
-            let nw = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
-            if nth >= target {
-                // Cubic Hermite would be better; the linear fraction is enough at h = 1e-5.
-                let frac = (target - th) / (nth - th);
-                return (t + frac * h, w + frac * (nw - w));
-            }
-            th = nth;
-            w = nw;
-            t += h;
+            th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
         }
+        (th, w)
     }
 
+    /// The event time and state are right to 1e-11: the angle error at the
+    /// predicted time divided by the rate is the time error.
+    fn assert_event(end: &StanceEnd, th: f64, w: f64) {
+        let dt = (th - end.theta).abs() / end.theta_dot;
+        assert!(dt < 1e-11, "event time off by {dt:e}");
+        assert!(
+            (w - end.theta_dot).abs() < 1e-11,
+            "rate off by {:e}",
+            (w - end.theta_dot).abs()
+        );
+    }
+
+    const STEPS: usize = 40_000;
+
     #[test]
-    fn flat_belt_first_half_matches_a_fine_rk4() {
+    fn flat_belt_first_half_is_exact() {
         let s = Schedule::constant(-0.35, -0.35);
         let e = Exoskeleton::default();
         let end = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
-        let (t, w) = rk4_time_to(0.0, &e, 0.0, 0.31, 0.33);
-        assert!((end.t - t).abs() < 1e-7, "{} vs {}", end.t, t);
-        assert!((end.theta_dot - w).abs() < 1e-7);
+        let (th, w) = rk4(0.0, &e, 0.0, 0.31, 0.0, end.t, STEPS);
+        assert_event(&end, th, w);
         // Energy: theta_dot^2/2 + cos(theta) is conserved.
         let e0 = 0.31f64.powi(2) / 2.0 + 1.0;
         assert!((end.theta_dot.powi(2) / 2.0 + 0.33f64.cos() - e0).abs() < 1e-15);
     }
 
     #[test]
-    fn uphill_second_half_and_accelerating_belt_match_rk4() {
+    fn uphill_second_half_on_an_accelerating_belt_is_exact() {
         let e = Exoskeleton::default();
         // Constant acceleration 0.01 for the whole stance (one segment).
         let s = Schedule::new(vec![0.0, 100.0], vec![-0.35, 0.65], vec![-0.35, -0.35]).unwrap();
         let end = stance(&s, &e).solve(10.0, -0.3, 0.4, 0.0).unwrap();
-        let (t, w) = rk4_time_to(0.01, &e, -0.3, 0.4, 0.0);
-        assert!((end.t - 10.0 - t).abs() < 1e-7, "{} vs {}", end.t - 10.0, t);
-        assert!((end.theta_dot - w).abs() < 1e-7);
+        let (th, w) = rk4(0.01, &e, -0.3, 0.4, 10.0, end.t, STEPS);
+        assert_event(&end, th, w);
     }
 
     #[test]
-    fn exoskeleton_torque_matches_rk4() {
+    fn exoskeleton_torque_is_exact() {
         let s = Schedule::constant(-0.35, -0.35);
         for mag in [0.2, -0.2] {
             let e = Exoskeleton {
@@ -476,34 +485,30 @@ mod tests {
                 ..Default::default()
             };
             let end = stance(&s, &e).solve(0.0, 0.0, 0.33, 0.34).unwrap();
-            let (t, w) = rk4_time_to(0.0, &e, 0.0, 0.33, 0.34);
-            assert!((end.t - t).abs() < 1e-7, "{mag}: {} vs {}", end.t, t);
-            assert!((end.theta_dot - w).abs() < 1e-7);
+            let (th, w) = rk4(0.0, &e, 0.0, 0.33, 0.0, end.t, 4 * STEPS);
+            assert_event(&end, th, w);
         }
     }
 
     #[test]
-    fn crossing_a_knot_splits_the_stance() {
-        // Belt 1 accelerates from t = 0.5 on: the stance crosses the knot.
+    fn crossing_a_knot_splits_the_stance_exactly() {
+        // Belt 1 starts to accelerate at t = 0.5, inside the stance.
         let s = Schedule::new(vec![0.0, 0.5, 100.0], vec![-0.35, -0.35, -10.0], vec![-0.35; 3]).unwrap();
         let e = Exoskeleton::default();
         let end = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
-        // Reference: RK4 to the knot, then RK4 with the new acceleration.
         let a = (-10.0 + 0.35) / 99.5;
-        let f0 = |th: f64| th.sin();
-        let h = 1e-5;
-        let (mut th, mut w) = (0.0f64, 0.31f64);
-        for _ in 0..50_000 {
-            let (k1t, k1w) = (w, f0(th));
-            let (k2t, k2w) = (w + 0.5 * h * k1w, f0(th + 0.5 * h * k1t));
-            let (k3t, k3w) = (w + 0.5 * h * k2w, f0(th + 0.5 * h * k2t));
-            let (k4t, k4w) = (w + h * k3w, f0(th + h * k3t));
-            th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
-            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
-        }
-        let (t2, w2) = rk4_time_to(a, &e, th, w, 0.33);
-        assert!((end.t - (0.5 + t2)).abs() < 1e-7, "{} vs {}", end.t, 0.5 + t2);
-        assert!((end.theta_dot - w2).abs() < 1e-7);
+        let (th, w) = rk4(0.0, &e, 0.0, 0.31, 0.0, 0.5, STEPS);
+        let (th, w) = rk4(a, &e, th, w, 0.5, end.t, STEPS);
+        assert_event(&end, th, w);
+        // The same with the exoskeleton on: quadrature and a knot.
+        let e = Exoskeleton {
+            magnitude: 0.2,
+            ..Default::default()
+        };
+        let end = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
+        let (th, w) = rk4(0.0, &e, 0.0, 0.31, 0.0, 0.5, 4 * STEPS);
+        let (th, w) = rk4(a, &e, th, w, 0.5, end.t, 4 * STEPS);
+        assert_event(&end, th, w);
     }
 
     #[test]

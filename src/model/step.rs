@@ -556,6 +556,54 @@ mod tests {
     }
 
     #[test]
+    fn pushoff_is_perpendicular_to_the_velocity_so_its_work_is_p_squared_over_two() {
+        // v_minus = w (cos, -sin) and e_t = (sin, cos) are orthogonal.
+        let sched = Schedule::constant(-0.35, -0.35);
+        let params = WalkerParams::default();
+        let walker = Walker {
+            schedule: &sched,
+            params: &params,
+        };
+        let out = walker
+            .step(
+                &MidstanceState::INITIAL,
+                0.0,
+                &StrideSetPoints::from_learned(&crate::learner::INITIAL_SET_POINTS).odd,
+                Belt::One,
+                0.0,
+            )
+            .unwrap();
+        assert!((out.de_push - out.pushoff * out.pushoff / 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_consistent_belt_switch_matters_only_on_split_belts() {
+        let p = StrideSetPoints::from_learned(&crate::learner::INITIAL_SET_POINTS);
+        let reference = WalkerParams::default();
+        let consistent = WalkerParams {
+            consistent_belt_switch: true,
+            ..WalkerParams::default()
+        };
+        let tied = Schedule::constant(-0.35, -0.35);
+        let split = Schedule::constant(-0.4, -0.3);
+        let run = |s: &Schedule, w: &WalkerParams| {
+            Walker { schedule: s, params: w }
+                .stride(&MidstanceState::INITIAL, 0.0, &p, [0.0, 0.0])
+                .unwrap()
+        };
+        assert_eq!(run(&tied, &reference), run(&tied, &consistent));
+        let (a, b) = (run(&split, &reference), run(&split, &consistent));
+        // After the odd step's heel strike the new stance foot moves with its
+        // own belt (-0.3) instead of the push-off foot's (-0.4): it is carried
+        // back about 0.1 T2 less.
+        let moved = b.odd.state.y_foot - a.odd.state.y_foot;
+        assert!(
+            moved > 0.5 * 0.1 * a.odd.t_second && moved < 1.5 * 0.1 * a.odd.t_second,
+            "{moved}"
+        );
+    }
+
+    #[test]
     fn swing_cost_formula() {
         let sched = Schedule::constant(-0.35, -0.35);
         let params = WalkerParams::default();
