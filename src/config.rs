@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::learner::LearnerParams;
-use crate::model::{Exoskeleton, Gains, MidstanceState, WalkerParams};
+use crate::model::{Exoskeleton, Gains, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
 use crate::protocol::Protocol;
 
 /// Smallest memory length: the regression has 13 columns (MODEL.md §5).
@@ -144,6 +144,33 @@ impl Default for Physics {
     }
 }
 
+/// Measurements that cost extra simulation, off by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Analysis {
+    /// Every this many strides, the true gradient of the steady-state cost
+    /// at the learner's set-points (central differences on a noise-free copy
+    /// of the walker at the current belt speeds) and its cosine with the
+    /// learner's estimate; 0 = never.
+    pub gradient_check_every: usize,
+    /// Step of the central differences.
+    pub gradient_check_step: f64,
+    /// Strides to settle and strides averaged for each steady-state cost.
+    pub settle_strides: usize,
+    pub average_strides: usize,
+}
+
+impl Default for Analysis {
+    fn default() -> Self {
+        Analysis {
+            gradient_check_every: 0,
+            gradient_check_step: 1e-5,
+            settle_strides: 60,
+            average_strides: 10,
+        }
+    }
+}
+
 /// The whole configuration of a job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -154,7 +181,9 @@ pub struct Config {
     pub learner: LearnerParams,
     pub noise: NoiseLevels,
     pub exo: Exoskeleton,
+    pub periodic_exo: PeriodicExo,
     pub physics: Physics,
+    pub analysis: Analysis,
     pub protocol: Protocol,
 }
 
@@ -304,11 +333,17 @@ impl Config {
         let l = &self.learner;
         v.non_negative("learner.learning_rate", l.learning_rate);
         v.non_negative("learner.exploration_std", l.exploration_std);
-        if l.memory_length < MIN_MEMORY_LENGTH {
+        let columns = MIN_MEMORY_LENGTH
+            + if l.phase_input {
+                crate::learner::lsq::MAX_EXTRA
+            } else {
+                0
+            };
+        if l.memory_length < columns {
             v.fail(
                 "learner.memory_length",
                 l.memory_length,
-                format!("must be at least {MIN_MEMORY_LENGTH}: the regression has 13 columns"),
+                format!("must be at least {columns}: the regression has {columns} columns"),
             );
         }
         if l.memory_length > 100_000 {
@@ -379,7 +414,30 @@ impl Config {
         v.positive("exo.half_width", e.half_width);
         v.finite("exo.start_angle", e.start_angle);
         v.finite("exo.start_time", e.start_time);
+        let pe = &self.periodic_exo;
+        v.finite("periodic_exo.magnitude", pe.magnitude);
+        v.positive("periodic_exo.period", pe.period);
+        if !(pe.width > 0.0 && pe.width <= 1.0) {
+            v.fail(
+                "periodic_exo.width",
+                pe.width,
+                "must be in (0, 1] (a fraction of the period)".into(),
+            );
+        }
+        if !(0.0..1.0).contains(&pe.center) {
+            v.fail(
+                "periodic_exo.center",
+                pe.center,
+                "must be in [0, 1) (a phase of the period)".into(),
+            );
+        }
+        v.finite("periodic_exo.start_time", pe.start_time);
         v.positive("physics.horizon", self.physics.horizon);
+        let a = &self.analysis;
+        v.positive("analysis.gradient_check_step", a.gradient_check_step);
+        if a.average_strides == 0 {
+            v.fail("analysis.average_strides", 0, "must be at least 1".into());
+        }
         self.validate_protocol(&mut v);
         v.result()
     }
@@ -416,6 +474,15 @@ impl Config {
                 }
                 v.finite(&format!("{path}.belt1"), ph.belt1);
                 v.finite(&format!("{path}.belt2"), ph.belt2);
+                for (k, r) in [ph.leg1_inertia, ph.leg2_inertia].into_iter().enumerate() {
+                    if !(r >= 1.0 && r.is_finite()) {
+                        v.fail(
+                            &format!("{path}.leg{}_inertia", k + 1),
+                            r,
+                            "must be a finite inertia ratio >= 1".into(),
+                        );
+                    }
+                }
             }
         }
         if v.first.is_none()
@@ -448,8 +515,26 @@ impl Config {
             energy_weight: self.objective.energy_weight,
             symmetry_multiplier: self.objective.symmetry_multiplier,
             exo: self.exo,
+            periodic_exo: self.periodic_exo,
             consistent_belt_switch: self.physics.consistent_belt_switch,
-            leg_mass: [crate::model::LegMass::NONE; 2],
+            switches: self.switches(),
+        }
+    }
+
+    /// The protocol's per-phase switches in model time.
+    pub fn switches(&self) -> PhaseSwitches {
+        PhaseSwitches {
+            windows: self
+                .protocol
+                .spans()
+                .iter()
+                .map(|s| SwitchWindow {
+                    from: s.start,
+                    until: s.end,
+                    exo: s.exo,
+                    inertia: s.inertia,
+                })
+                .collect(),
         }
     }
 

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use crate::config::{Config, ConfigError};
 use crate::learner::{FitFailure, Learner};
+use crate::model::steady::{Settling, steady_gradient};
 use crate::model::{Belt, MidstanceState, Schedule, StrideFall, StrideSetPoints, Walker, WalkerParams};
 use crate::noise::{NoiseSource, Streams};
 use crate::protocol::PhaseSpan;
@@ -62,6 +63,14 @@ pub struct StrideRecord {
     pub trust_region_clipped: bool,
     /// The context used in this stride.
     pub context: [f64; 2],
+    /// The time-periodic exoskeleton's pulse phase at the stride's first
+    /// midstance, in [0, 1) (NaN without it).
+    pub pulse_phase: f64,
+    /// Gradient checks (`analysis.gradient_check_every`): the norm of the
+    /// true steady-state gradient and its cosine with the learner's
+    /// estimate (NaN on strides without a check).
+    pub true_gradient_norm: f64,
+    pub gradient_cosine: f64,
 }
 
 /// How and where a job fell (MODEL.md §9.2).
@@ -180,12 +189,22 @@ impl Job {
                 + noise.energy_additive * z.energy_additive;
             let after = out.state();
             let sensed_after = sense(&after, noise.state, &z.state);
-            let learned = learner.learn(&sensed, &sensed_after, &prop.p, j_hat);
+            let pulse = &self.walker.periodic_exo;
+            let pulse_phase = if pulse.is_on() { pulse.phase(t) } else { f64::NAN };
+            let features = if cfg.learner.phase_input {
+                let angle = std::f64::consts::TAU * if pulse.is_on() { pulse_phase } else { 0.0 };
+                vec![angle.cos(), angle.sin()]
+            } else {
+                Vec::new()
+            };
+            let learned = learner.learn_with(&sensed, &sensed_after, &prop.p, &features, j_hat);
             if let Some(f) = learned.failure {
                 fit_failures += 1;
                 first_fit_failure.get_or_insert((stride, f));
             }
             let t_end = out.t_end();
+            let (true_gradient_norm, gradient_cosine) =
+                self.gradient_check(i, &after, t_end, &prop.p_bar, &learned.gradient);
             let c = noise.context_level();
             learner.set_context([
                 self.schedule.speed(Belt::One, t_end) * (1.0 + c * z.context[0]),
@@ -228,6 +247,9 @@ impl Job {
                 memory_weight: prop.memory_weight,
                 trust_region_clipped: prop.clipped,
                 context,
+                pulse_phase,
+                true_gradient_norm,
+                gradient_cosine,
             });
             last_pushoff = out.even.t_pushoff;
             state = after;
@@ -241,6 +263,47 @@ impl Job {
             fit_failures,
             first_fit_failure,
             wall_seconds: started.elapsed().as_secs_f64(),
+        }
+    }
+}
+
+impl Job {
+    /// On strides `analysis.gradient_check_every` asks for: the norm of the
+    /// true gradient of the steady-state cost at `p_bar` (central
+    /// differences, noise-free, belts held at their current speeds, starting
+    /// from the current state) and its cosine with the learner's `g`.
+    fn gradient_check(
+        &self,
+        stride: usize,
+        state: &MidstanceState,
+        t: f64,
+        p_bar: &[f64; 8],
+        g: &[f64; 8],
+    ) -> (f64, f64) {
+        let a = &self.config.analysis;
+        if a.gradient_check_every == 0 || !stride.is_multiple_of(a.gradient_check_every) {
+            return (f64::NAN, f64::NAN);
+        }
+        let speeds = [self.schedule.speed(Belt::One, t), self.schedule.speed(Belt::Two, t)];
+        let how = Settling {
+            settle: a.settle_strides,
+            average: a.average_strides,
+        };
+        match steady_gradient(&self.walker, speeds, p_bar, state, t, a.gradient_check_step, how) {
+            Ok(truth) => {
+                let norm = |v: &[f64; 8]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let (nt, ng) = (norm(&truth), norm(g));
+                let dot: f64 = truth.iter().zip(g).map(|(a, b)| a * b).sum();
+                (
+                    nt,
+                    if nt > 0.0 && ng > 0.0 {
+                        dot / (nt * ng)
+                    } else {
+                        f64::NAN
+                    },
+                )
+            }
+            Err(_) => (f64::NAN, f64::NAN),
         }
     }
 }

@@ -175,3 +175,50 @@ mod tests {
         assert!(nan_mean([f64::NAN].into_iter()).is_nan());
     }
 }
+
+/// Phase-locking value `|mean exp(2 pi i phi)|` of phases in [0, 1): 1 when
+/// they all agree (entrained), near 0 when they drift uniformly. NaN
+/// without finite phases.
+pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
+    let (mut c, mut s, mut n) = (0.0, 0.0, 0usize);
+    for p in phases.filter(|p| p.is_finite()) {
+        let a = std::f64::consts::TAU * p;
+        c += a.cos();
+        s += a.sin();
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (c * c + s * s).sqrt() / n as f64
+    }
+}
+
+/// Per phase: the mean gradient cosine over the checks in it, and the
+/// phase-locking of the pulse over its last [`LATE_STRIDES`] strides.
+pub fn phase_extras(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<(f64, f64)> {
+    phases
+        .iter()
+        .map(|p| {
+            let all = within(records, p.start, p.end);
+            let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
+            (
+                nan_mean(all.iter().map(|r| r.gradient_cosine)),
+                phase_locking(late.iter().map(|r| r.pulse_phase)),
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod locking_tests {
+    use super::*;
+
+    #[test]
+    fn locking_is_one_when_locked_and_small_when_drifting() {
+        assert!((phase_locking([0.3; 20].into_iter()) - 1.0).abs() < 1e-12);
+        let drifting = (0..100).map(|i| (i as f64 * 0.137).fract());
+        assert!(phase_locking(drifting) < 0.1);
+        assert!(phase_locking([f64::NAN].into_iter()).is_nan());
+    }
+}

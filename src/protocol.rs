@@ -21,6 +21,26 @@ pub struct ProtocolPhase {
     pub duration: f64,
     pub belt1: f64,
     pub belt2: f64,
+    /// The exoskeletons (`[exo]`, `[periodic_exo]`) act in this phase. If no
+    /// phase says so, they act throughout (from their start time).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub exo: bool,
+    /// Added leg mass: inertia ratio of leg 1 / leg 2 in this phase (>= 1;
+    /// MODEL.md §7).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub leg1_inertia: f64,
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub leg2_inertia: f64,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn one() -> f64 {
+    1.0
+}
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 /// Raw knots in model time (the golden sidecars' `[schedule]`).
@@ -69,6 +89,9 @@ pub struct PhaseSpan {
     pub end: f64,
     pub belt1: f64,
     pub belt2: f64,
+    /// Per-phase switches (see [`ProtocolPhase`]).
+    pub exo: bool,
+    pub inertia: [f64; 2],
 }
 
 impl PhaseSpan {
@@ -168,6 +191,8 @@ impl Protocol {
                         end: c / TAU,
                         belt1: p.belt1,
                         belt2: p.belt2,
+                        exo: p.exo,
+                        inertia: [p.leg1_inertia, p.leg2_inertia],
                     });
                 }
                 spans
@@ -186,6 +211,8 @@ impl Protocol {
                             end: k.t[j + 1],
                             belt1: k.belt1[j],
                             belt2: k.belt2[j],
+                            exo: false,
+                            inertia: [1.0, 1.0],
                         });
                         start = k.t[j + 1];
                     }

@@ -15,6 +15,9 @@ use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, M
 pub struct BipedModel {
     pub base: Config,
     phases: Vec<PhaseSpan>,
+    /// Columns that exist only when the base configuration asks for them.
+    gradient_checks: bool,
+    pulse: bool,
 }
 
 /// Role of a phase in the summary.
@@ -28,6 +31,8 @@ impl BipedModel {
         let job = Job::new(base.clone())?;
         Ok(BipedModel {
             phases: job.phases,
+            gradient_checks: base.analysis.gradient_check_every > 0,
+            pulse: base.periodic_exo.is_on(),
             base,
         })
     }
@@ -105,6 +110,13 @@ impl BipedModel {
                 f(fit.map_or(f64::NAN, |x| x.r2)),
             ]);
         }
+        let extras = crate::metrics::phase_extras(&result.records, &job.phases);
+        if self.gradient_checks {
+            v.extend(extras.iter().map(|e| f(e.0)));
+        }
+        if self.pulse {
+            v.extend(extras.iter().map(|e| f(e.1)));
+        }
         let last = result.records.last();
         for k in 0..8 {
             v.push(f(last.map_or(f64::NAN, |r| r.p_good[k])));
@@ -156,6 +168,16 @@ impl Model for BipedModel {
         for p in self.phases.iter().filter(|p| p.is_split()) {
             for m in ["energy_reduction", "energy_reduction_rel", "sla_tau", "sla_tau_r2"] {
                 c.push(ColumnSpec::new(format!("{}.{m}", p.label), ColumnKind::F64));
+            }
+        }
+        if self.gradient_checks {
+            for p in &self.phases {
+                c.push(ColumnSpec::new(format!("{}.gradient_cosine", p.label), ColumnKind::F64));
+            }
+        }
+        if self.pulse {
+            for p in &self.phases {
+                c.push(ColumnSpec::new(format!("{}.pulse_locking", p.label), ColumnKind::F64));
             }
         }
         for k in 1..=8 {

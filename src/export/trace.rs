@@ -60,5 +60,8 @@ pub fn trace_table(records: &[StrideRecord]) -> Table {
     t.push("trust_region_clipped", b(&|r| r.trust_region_clipped));
     t.push("context1", f(&|r| r.context[0]));
     t.push("context2", f(&|r| r.context[1]));
+    t.push("pulse_phase", f(&|r| r.pulse_phase));
+    t.push("true_gradient_norm", f(&|r| r.true_gradient_norm));
+    t.push("gradient_cosine", f(&|r| r.gradient_cosine));
     t
 }

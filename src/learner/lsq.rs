@@ -8,6 +8,10 @@ use nalgebra::{Matrix4, SMatrix, Vector4};
 
 /// Number of regressors besides the intercept: `s[2..5]` (4) and `p` (8).
 pub const REGRESSORS: usize = 12;
+/// Optional extra inputs of the internal model (the pulse phase features of
+/// the time-periodic exoskeleton), at most this many.
+pub const MAX_EXTRA: usize = 2;
+const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
 /// Columns of the full regression, intercept included (MODEL.md §5 item 9).
 pub const COLUMNS: usize = REGRESSORS + 1;
 /// Outputs: `s_{i+1}[2..5]` (4) and `J_hat` (1).
@@ -63,7 +67,9 @@ impl std::fmt::Display for FitFailure {
 #[derive(Debug, Clone)]
 pub struct Window {
     capacity: usize,
-    rows: VecDeque<([f64; REGRESSORS], [f64; OUTPUTS])>,
+    /// Regressors besides `(s, p)`: 0, or [`MAX_EXTRA`] with the phase input.
+    extra: usize,
+    rows: VecDeque<([f64; MAX_COLS], [f64; OUTPUTS])>,
     /// Column-major `N x 12` regressors and `N x 5` outputs, reused every fit.
     x: Vec<f64>,
     y: Vec<f64>,
@@ -72,19 +78,36 @@ pub struct Window {
 impl Window {
     /// A window of `capacity` strides (`N >= 13`).
     pub fn new(capacity: usize) -> Self {
+        Window::with_extra(capacity, 0)
+    }
+
+    /// A window whose model also takes `extra` exogenous inputs (at most
+    /// [`MAX_EXTRA`]; `N` must exceed `13 + extra`).
+    pub fn with_extra(capacity: usize, extra: usize) -> Self {
+        assert!(extra <= MAX_EXTRA);
         Window {
             capacity,
+            extra,
             rows: VecDeque::with_capacity(capacity + 1),
-            x: vec![0.0; capacity * REGRESSORS],
+            x: vec![0.0; capacity * MAX_COLS],
             y: vec![0.0; capacity * OUTPUTS],
         }
     }
 
-    /// Adds stride `i`, dropping the oldest beyond `N`.
+    /// Adds stride `i`, dropping the oldest beyond `N`. `extra` holds the
+    /// window's extra inputs (ignored beyond its count).
     pub fn push(&mut self, before: &[f64; 4], p: &[f64; 8], after: &[f64; 4], j_hat: f64) {
-        let mut x = [0.0; REGRESSORS];
+        self.push_with(before, p, &[], after, j_hat);
+    }
+
+    /// [`Window::push`] with the extra inputs of this stride.
+    pub fn push_with(&mut self, before: &[f64; 4], p: &[f64; 8], extra: &[f64], after: &[f64; 4], j_hat: f64) {
+        let mut x = [0.0; MAX_COLS];
         x[..4].copy_from_slice(before);
-        x[4..].copy_from_slice(p);
+        x[4..REGRESSORS].copy_from_slice(p);
+        for (slot, v) in x[REGRESSORS..REGRESSORS + self.extra].iter_mut().zip(extra) {
+            *slot = *v;
+        }
         let y = [after[0], after[1], after[2], after[3], j_hat];
         self.rows.push_back((x, y));
         if self.rows.len() > self.capacity {
@@ -116,10 +139,11 @@ impl Window {
     /// against nalgebra's QR).
     pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
         let n = self.rows.len();
-        let mut xm = [0.0; REGRESSORS];
+        let cols = REGRESSORS + self.extra;
+        let mut xm = [0.0; MAX_COLS];
         let mut ym = [0.0; OUTPUTS];
         for (x, y) in &self.rows {
-            for j in 0..REGRESSORS {
+            for j in 0..cols {
                 xm[j] += x[j];
             }
             for k in 0..OUTPUTS {
@@ -128,17 +152,17 @@ impl Window {
         }
         xm.iter_mut().for_each(|v| *v /= n as f64);
         ym.iter_mut().for_each(|v| *v /= n as f64);
-        let (x, y) = (&mut self.x[..n * REGRESSORS], &mut self.y[..n * OUTPUTS]);
+        let (x, y) = (&mut self.x[..n * cols], &mut self.y[..n * OUTPUTS]);
         for (i, (xr, yr)) in self.rows.iter().enumerate() {
-            for j in 0..REGRESSORS {
+            for j in 0..cols {
                 x[j * n + i] = xr[j] - xm[j];
             }
             for k in 0..OUTPUTS {
                 y[k * n + i] = yr[k] - ym[k];
             }
         }
-        let mut scale = [0.0; REGRESSORS];
-        for (j, s) in scale.iter_mut().enumerate() {
+        let mut scale = [0.0; MAX_COLS];
+        for (j, s) in scale.iter_mut().enumerate().take(cols) {
             let col = &mut x[j * n..(j + 1) * n];
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(norm > 0.0 && norm.is_finite()) {
@@ -148,8 +172,8 @@ impl Window {
             col.iter_mut().for_each(|v| *v /= norm);
         }
         // Householder QR: column k of x becomes R's column k (upper part).
-        let mut diag = [0.0; REGRESSORS];
-        for k in 0..REGRESSORS {
+        let mut diag = [0.0; MAX_COLS];
+        for k in 0..cols {
             let (head, tail) = x.split_at_mut((k + 1) * n);
             let v = &mut head[k * n + k..(k + 1) * n];
             // |R_kk|: the distance of column k from the span of the columns before it.
@@ -166,7 +190,7 @@ impl Window {
                 let f = 2.0 * dot / vtv;
                 col.iter_mut().zip(v.iter()).for_each(|(c, a)| *c -= f * a);
             };
-            for j in (k + 1)..REGRESSORS {
+            for j in (k + 1)..cols {
                 reflect(&mut tail[(j - k - 1) * n + k..(j - k) * n]);
             }
             for c in 0..OUTPUTS {
@@ -175,21 +199,21 @@ impl Window {
         }
         let r = |i: usize, j: usize| if i == j { diag[i] } else { x[j * n + i] };
         // Back substitution R beta = (Q^T y)[..12].
-        let mut beta = [[0.0; OUTPUTS]; REGRESSORS];
+        let mut beta = [[0.0; OUTPUTS]; MAX_COLS];
         for c in 0..OUTPUTS {
-            for i in (0..REGRESSORS).rev() {
-                let tail: f64 = (i + 1..REGRESSORS).map(|j| r(i, j) * beta[j][c]).sum();
+            for i in (0..cols).rev() {
+                let tail: f64 = (i + 1..cols).map(|j| r(i, j) * beta[j][c]).sum();
                 beta[i][c] = (y[c * n + i] - tail) / r(i, i);
             }
         }
-        for (j, row) in beta.iter_mut().enumerate() {
+        for (j, row) in beta.iter_mut().enumerate().take(cols) {
             row.iter_mut().for_each(|b| *b /= scale[j]);
         }
         // The rows of Q^T y below R hold the residuals.
-        let rms = |cols: std::ops::Range<usize>| {
-            let width = cols.len();
-            let ss: f64 = cols
-                .map(|c| y[c * n + REGRESSORS..(c + 1) * n].iter().map(|v| v * v).sum::<f64>())
+        let rms = |outputs: std::ops::Range<usize>| {
+            let width = outputs.len();
+            let ss: f64 = outputs
+                .map(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum::<f64>())
                 .sum();
             (ss / (n * width) as f64).sqrt()
         };

@@ -48,6 +48,10 @@ pub struct LearnerParams {
     pub memory_context: [f64; 2],
     /// Initial `p` (and memory `c0`): tied walking at speed 0.35 (MODEL.md §2).
     pub initial_set_points: [f64; 8],
+    /// The internal model also takes the time-periodic exoskeleton's pulse
+    /// phase at the stride's first midstance as an input (its cosine and
+    /// sine, two more regression columns; MODEL.md §7).
+    pub phase_input: bool,
 }
 
 /// Initial `p` of MODEL.md §2.
@@ -79,6 +83,7 @@ impl Default for LearnerParams {
             memory_energy: 0.051,
             memory_context: [-0.35, -0.35],
             initial_set_points: INITIAL_SET_POINTS,
+            phase_input: false,
         }
     }
 }
@@ -138,7 +143,10 @@ impl Learner {
         let p0 = params.initial_set_points;
         Learner {
             memory: Memory::new(p0, params.memory_context, params.memory_energy),
-            window: Window::new(params.memory_length),
+            window: Window::with_extra(
+                params.memory_length,
+                if params.phase_input { lsq::MAX_EXTRA } else { 0 },
+            ),
             p_bar: p0,
             g: [0.0; 8],
             q: [0.0; 8],
@@ -224,6 +232,19 @@ impl Learner {
     /// are the sensed states `s[2..5]` around it, `p` the set-points the
     /// learner believes it tried, `j_hat` the measured cost.
     pub fn learn(&mut self, before: &[f64; 4], after: &[f64; 4], p: &[f64; 8], j_hat: f64) -> Learned {
+        self.learn_with(before, after, p, &[], j_hat)
+    }
+
+    /// [`Learner::learn`] with the extra inputs of the internal model
+    /// (the pulse phase features when `phase_input` is on).
+    pub fn learn_with(
+        &mut self,
+        before: &[f64; 4],
+        after: &[f64; 4],
+        p: &[f64; 8],
+        extra: &[f64],
+        j_hat: f64,
+    ) -> Learned {
         let prop = self.last.expect("learn() follows propose()");
         let mut out = Learned {
             gradient: [0.0; 8],
@@ -236,7 +257,7 @@ impl Learner {
             return out;
         }
         // 8. Keep the stride.
-        self.window.push(before, p, after, j_hat);
+        self.window.push_with(before, p, extra, after, j_hat);
         // 9–10. Fit over the last N strides and derive the gradient.
         self.g = [0.0; 8];
         if self.stride > self.params.memory_length {

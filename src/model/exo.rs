@@ -120,3 +120,103 @@ mod tests {
         assert!((e.work(0.18) - e.work(0.0) - (e.work(0.18) - e.work(0.05))).abs() < 1e-15);
     }
 }
+
+/// The time-periodic exoskeleton of the seed paper (MODEL.md §7, which
+/// gives no reference code; this shape is gaitsweep's): a smooth torque
+/// pulse repeating with a fixed period. With the pulse clock
+/// `phi(t) = frac((t - start_time) / period)` and `d` the circular distance
+/// from `phi` to `center`,
+///
+/// ```text
+/// tau(t) = magnitude * (1 + cos(2 pi d / width)) / 2   for |d| < width / 2, else 0
+/// ```
+///
+/// a raised-cosine pulse lasting `width` of each period (C1-smooth), peaking
+/// at `center`. It depends on time, not on the stance angle, so stance
+/// phases under it are integrated numerically ([`super::ode`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PeriodicExo {
+    /// Peak torque (+ pushes the body forward); 0 turns it off.
+    pub magnitude: f64,
+    /// Period in model time (a stride at speed 0.35 lasts about 3.53).
+    pub period: f64,
+    /// Duration of the pulse as a fraction of the period, in (0, 1].
+    pub width: f64,
+    /// Clock phase of the pulse's peak, in [0, 1).
+    pub center: f64,
+    /// Model time at which the pulse clock starts (and the torque acts).
+    pub start_time: f64,
+}
+
+impl Default for PeriodicExo {
+    fn default() -> Self {
+        PeriodicExo {
+            magnitude: 0.0,
+            period: 3.5,
+            width: 0.2,
+            center: 0.5,
+            start_time: 0.0,
+        }
+    }
+}
+
+impl PeriodicExo {
+    pub fn is_on(&self) -> bool {
+        self.magnitude != 0.0
+    }
+
+    /// The pulse clock phase in [0, 1) at time `t`.
+    pub fn phase(&self, t: f64) -> f64 {
+        ((t - self.start_time) / self.period).rem_euclid(1.0)
+    }
+
+    /// The first time after `t` at which the pulse starts or ends (where the
+    /// torque is not smooth): integration steps stop there.
+    pub fn next_edge_after(&self, t: f64) -> f64 {
+        let k = ((t - self.start_time) / self.period).floor();
+        let mut best = f64::INFINITY;
+        for cycle in [k - 1.0, k, k + 1.0] {
+            for edge in [self.center - self.width / 2.0, self.center + self.width / 2.0] {
+                let at = self.start_time + (cycle + edge) * self.period;
+                if at > t && at < best {
+                    best = at;
+                }
+            }
+        }
+        best
+    }
+
+    /// The torque at time `t` (while acting).
+    pub fn torque(&self, t: f64) -> f64 {
+        let mut d = (self.phase(t) - self.center).abs();
+        d = d.min(1.0 - d);
+        if d < self.width / 2.0 {
+            self.magnitude * 0.5 * (1.0 + (std::f64::consts::TAU * d / self.width).cos())
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod periodic_tests {
+    use super::*;
+
+    #[test]
+    fn raised_cosine_pulse() {
+        let p = PeriodicExo {
+            magnitude: 0.1,
+            period: 4.0,
+            width: 0.25,
+            center: 0.5,
+            start_time: 1.0,
+        };
+        assert_eq!(p.torque(1.0 + 2.0), 0.1); // phase 0.5: the peak
+        assert!((p.torque(1.0 + 2.0 + 0.25) - 0.05).abs() < 1e-15); // a quarter of the width away: half
+        assert_eq!(p.torque(1.0 + 2.0 + 0.5), 0.0); // the edge
+        assert_eq!(p.torque(1.0), 0.0);
+        assert_eq!(p.torque(1.0 + 4.0 + 2.0), 0.1); // one period later
+        assert!((p.phase(1.0 + 4.0 * 7.0 + 1.0) - 0.25).abs() < 1e-12);
+    }
+}

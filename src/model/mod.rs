@@ -3,14 +3,18 @@
 //! files or sweeps.
 
 pub mod exo;
+pub mod ode;
 pub mod schedule;
 pub mod stance;
+pub mod steady;
 pub mod step;
+pub mod switches;
 
-pub use exo::Exoskeleton;
+pub use exo::{Exoskeleton, PeriodicExo};
 pub use schedule::{Belt, Phase, Schedule, ScheduleError, TAU};
 pub use stance::FallKind;
 pub use step::{
-    Gains, LegMass, MidstanceState, StepFall, StepOutcome, StepSetPoints, StrideFall, StrideOutcome, StrideSetPoints,
-    Walker, WalkerParams,
+    Gains, MidstanceState, StepFall, StepOutcome, StepSetPoints, StrideFall, StrideOutcome, StrideSetPoints, Walker,
+    WalkerParams,
 };
+pub use switches::{PhaseSwitches, SwitchWindow};

@@ -29,8 +29,10 @@ use std::f64::consts::FRAC_PI_2;
 
 use serde::{Deserialize, Serialize};
 
-use super::exo::Exoskeleton;
+use super::exo::{Exoskeleton, PeriodicExo};
+use super::ode;
 use super::schedule::{Belt, Schedule};
+use super::switches::PhaseSwitches;
 use crate::numerics::{carlson_rf, integrate};
 
 /// Why a stance phase fell (MODEL.md §9.2).
@@ -86,13 +88,62 @@ pub struct StanceEnd {
     pub theta_dot: f64,
 }
 
+/// The torques on the stance leg besides gravity and the belt's
+/// acceleration (MODEL.md §7), and when they act.
+#[derive(Debug, Clone, Copy)]
+pub struct Torques<'a> {
+    /// The state-dependent exoskeleton (acts for t > its start time).
+    pub exo: &'a Exoskeleton,
+    /// The time-periodic exoskeleton.
+    pub periodic: &'a PeriodicExo,
+    /// Phases that switch the exoskeletons on (if any do).
+    pub switches: &'a PhaseSwitches,
+}
+
+impl Torques<'_> {
+    /// The state-dependent torque acts on the segment starting at `t`.
+    fn state_on(&self, t: f64) -> bool {
+        self.exo.is_on() && t >= self.exo.start_time && self.switches.exo_allowed(t)
+    }
+
+    /// The periodic torque acts on the segment starting at `t`.
+    fn periodic_on(&self, t: f64) -> bool {
+        self.periodic.is_on() && t >= self.periodic.start_time && self.switches.exo_allowed(t)
+    }
+
+    /// The first time after `t` at which either torque may switch.
+    fn next_change_after(&self, t: f64) -> Option<f64> {
+        let mut next: Option<f64> = None;
+        let mut consider = |b: f64| {
+            if b > t {
+                next = Some(next.map_or(b, |n| n.min(b)));
+            }
+        };
+        if self.exo.is_on() {
+            consider(self.exo.start_time);
+        }
+        if self.periodic.is_on() {
+            consider(self.periodic.start_time);
+            if t >= self.periodic.start_time && self.periodic.width < 1.0 {
+                consider(self.periodic.next_edge_after(t));
+            }
+        }
+        if (self.exo.is_on() || self.periodic.is_on())
+            && let Some(b) = self.switches.next_exo_change_after(t)
+        {
+            consider(b);
+        }
+        next
+    }
+}
+
 /// One stance phase to solve: the belt whose acceleration drives the
-/// pendulum, the exoskeleton, and the horizon (MODEL.md §3).
+/// pendulum, the torques, and the horizon (MODEL.md §3).
 #[derive(Debug, Clone, Copy)]
 pub struct Stance<'a> {
     pub schedule: &'a Schedule,
     pub belt: Belt,
-    pub exo: &'a Exoskeleton,
+    pub torques: Torques<'a>,
     /// Longest stance before it counts as a fall (`NoEvent`).
     pub horizon: f64,
 }
@@ -127,12 +178,41 @@ impl Stance<'_> {
             if let Some(k) = self.schedule.next_knot_after(t) {
                 seg_end = seg_end.min(k);
             }
-            let exo_on = self.exo.is_on();
-            if exo_on && t < self.exo.start_time {
-                seg_end = seg_end.min(self.exo.start_time);
+            if let Some(b) = self.torques.next_change_after(t) {
+                seg_end = seg_end.min(b);
             }
-            let torque = (exo_on && t >= self.exo.start_time).then_some(self.exo);
-            let seg = Pendulum::new(self.schedule.acceleration(self.belt, t), torque, theta, w_sq);
+            let torque = self.torques.state_on(t).then_some(self.torques.exo);
+            let a = self.schedule.acceleration(self.belt, t);
+            if self.torques.periodic_on(t) {
+                // Time-dependent torque: numerical integration of this segment.
+                let (r, phi, periodic) = (a.hypot(1.0), a.atan(), self.torques.periodic);
+                let accel = |time: f64, th: f64| {
+                    r * (th - phi).sin() + torque.map_or(0.0, |e| e.torque(th)) + periodic.torque(time)
+                };
+                match ode::to_angle(accel, t, theta, w_sq.sqrt(), target, seg_end) {
+                    ode::Outcome::Event { t: te, w } if !behind => {
+                        return Ok(StanceEnd {
+                            t: te,
+                            theta: target,
+                            theta_dot: w,
+                        });
+                    }
+                    ode::Outcome::Event { t: te, .. } => return fall(FallKind::BelowFoot, te, target),
+                    ode::Outcome::Stopped { t: ts, theta: th } => return fall(FallKind::Stopped, ts, th),
+                    ode::Outcome::LeftRange { t: ts, theta: th } => return fall(FallKind::BelowFoot, ts, th),
+                    ode::Outcome::NonFinite { t: ts } => return fall(FallKind::NonFinite, ts, theta),
+                    ode::Outcome::End { theta: th, w } => {
+                        if seg_end >= t_max {
+                            return fall(FallKind::NoEvent, t_max, th);
+                        }
+                        theta = th;
+                        w_sq = w * w;
+                        t = seg_end;
+                        continue;
+                    }
+                }
+            }
+            let seg = Pendulum::new(a, torque, theta, w_sq);
             let stop = seg.first_stop(theta, target);
             let limit = stop.unwrap_or(target);
             let t_limit = seg.time_to(limit, stop.is_some());
@@ -411,11 +491,25 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, rising: bool) -> f64 {
 mod tests {
     use super::*;
 
+    const NO_PULSE: PeriodicExo = PeriodicExo {
+        magnitude: 0.0,
+        period: 3.5,
+        width: 0.2,
+        center: 0.5,
+        start_time: 0.0,
+    };
+    static NO_SWITCHES: PhaseSwitches = PhaseSwitches { windows: Vec::new() };
+
     fn stance<'a>(s: &'a Schedule, e: &'a Exoskeleton) -> Stance<'a> {
+        let torques = Torques {
+            exo: e,
+            periodic: &NO_PULSE,
+            switches: &NO_SWITCHES,
+        };
         Stance {
             schedule: s,
             belt: Belt::One,
-            exo: e,
+            torques,
             horizon: 30.0,
         }
     }
@@ -509,6 +603,64 @@ mod tests {
         let (th, w) = rk4(0.0, &e, 0.0, 0.31, 0.0, 0.5, 4 * STEPS);
         let (th, w) = rk4(a, &e, th, w, 0.5, end.t, 4 * STEPS);
         assert_event(&end, th, w);
+    }
+
+    #[test]
+    fn a_periodic_pulse_is_integrated_numerically_and_exactly() {
+        // Check the numerical path two ways: with a pulse of zero width it
+        // must agree with the closed form; with a real pulse, with RK4.
+        let s = Schedule::new(vec![0.0, 0.5, 100.0], vec![-0.35, -0.35, -10.0], vec![-0.35; 3]).unwrap();
+        let e = Exoskeleton::default();
+        let closed = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
+        let off = PeriodicExo {
+            magnitude: 1e-300,
+            width: 1e-9,
+            ..NO_PULSE
+        };
+        let st = Stance {
+            torques: Torques {
+                exo: &e,
+                periodic: &off,
+                switches: &NO_SWITCHES,
+            },
+            ..stance(&s, &e)
+        };
+        let numeric = st.solve(0.0, 0.0, 0.31, 0.33).unwrap();
+        assert!((numeric.t - closed.t).abs() < 1e-11, "{} vs {}", numeric.t, closed.t);
+        assert!((numeric.theta_dot - closed.theta_dot).abs() < 1e-11);
+        // A pulse on a flat belt, against RK4 with the time-dependent torque.
+        let flat = Schedule::constant(-0.35, -0.35);
+        let pulse = PeriodicExo {
+            magnitude: 0.05,
+            period: 1.0,
+            width: 0.5,
+            center: 0.5,
+            start_time: 0.0,
+        };
+        let st = Stance {
+            torques: Torques {
+                exo: &e,
+                periodic: &pulse,
+                switches: &NO_SWITCHES,
+            },
+            ..stance(&flat, &e)
+        };
+        let end = st.solve(0.0, 0.0, 0.31, 0.33).unwrap();
+        let f = |t: f64, th: f64| th.sin() + pulse.torque(t);
+        let n = 200_000;
+        let h = end.t / n as f64;
+        let (mut th, mut w, mut t) = (0.0f64, 0.31f64, 0.0f64);
+        for _ in 0..n {
+            let (k1t, k1w) = (w, f(t, th));
+            let (k2t, k2w) = (w + 0.5 * h * k1w, f(t + 0.5 * h, th + 0.5 * h * k1t));
+            let (k3t, k3w) = (w + 0.5 * h * k2w, f(t + 0.5 * h, th + 0.5 * h * k2t));
+            let (k4t, k4w) = (w + h * k3w, f(t + h, th + h * k3t));
+            th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+            t += h;
+        }
+        assert_event(&end, th, w);
+        assert!((end.t - closed.t).abs() > 1e-3, "the pulse changed the stance");
     }
 
     #[test]

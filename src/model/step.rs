@@ -2,9 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::exo::Exoskeleton;
+use super::exo::{Exoskeleton, PeriodicExo};
 use super::schedule::{Belt, Schedule};
-use super::stance::{FallKind, Stance, StanceFall};
+use super::stance::{FallKind, Stance, StanceFall, Torques};
+use super::switches::PhaseSwitches;
 
 /// The midstance state `s` carried from step to step (MODEL.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -161,34 +162,16 @@ pub struct WalkerParams {
     /// Multiplier of the push-off-angle symmetry term (10).
     pub symmetry_multiplier: f64,
     pub exo: Exoskeleton,
+    /// The time-periodic exoskeleton (MODEL.md §7, seed).
+    pub periodic_exo: PeriodicExo,
     /// MODEL.md §9.1: integrate the second half of a step on the landing
     /// foot's belt (physically consistent) instead of the push-off foot's
     /// (the reference).
     pub consistent_belt_switch: bool,
-    /// MODEL.md §7 leg mass: per leg, the inertia ratio (>= 1) and the time
-    /// window `[from, until)` in which it applies.
-    pub leg_mass: [LegMass; 2],
-}
-
-/// Added mass on one leg (MODEL.md §7): while loaded, the realised
-/// `sin(theta_end)` is the commanded one divided by `ratio`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LegMass {
-    pub ratio: f64,
-    pub from: f64,
-    pub until: f64,
-}
-
-impl LegMass {
-    pub const NONE: LegMass = LegMass {
-        ratio: 1.0,
-        from: 0.0,
-        until: 0.0,
-    };
-
-    fn applies_at(&self, t: f64) -> bool {
-        self.ratio != 1.0 && t >= self.from && t < self.until
-    }
+    /// Per-phase switches: when the exoskeletons act, and added leg mass
+    /// (MODEL.md §7: a loaded leg's realised `sin(theta_end)` is the
+    /// commanded one divided by its inertia ratio).
+    pub switches: PhaseSwitches,
 }
 
 impl Default for WalkerParams {
@@ -206,8 +189,9 @@ impl Default for WalkerParams {
             energy_weight: 0.75,
             symmetry_multiplier: 10.0,
             exo: Exoskeleton::default(),
+            periodic_exo: PeriodicExo::default(),
             consistent_belt_switch: false,
-            leg_mass: [LegMass::NONE; 2],
+            switches: PhaseSwitches::default(),
         }
     }
 }
@@ -320,11 +304,17 @@ pub struct Walker<'a> {
 
 impl Walker<'_> {
     fn stance(&self, belt: Belt) -> Stance<'_> {
+        let p = self.params;
+        let torques = Torques {
+            exo: &p.exo,
+            periodic: &p.periodic_exo,
+            switches: &p.switches,
+        };
         Stance {
             schedule: self.schedule,
             belt,
-            exo: &self.params.exo,
-            horizon: self.params.horizon,
+            torques,
+            horizon: p.horizon,
         }
     }
 
@@ -368,9 +358,8 @@ impl Walker<'_> {
             sp.pushoff_nom + g.pushoff_ydot * d_ydot + g.pushoff_y * d_y + g.pushoff_sumy * d_sum + g.pushoff_v * d_v;
         // MODEL.md §7: a loaded leg falls short of its commanded step. The
         // stance leg on `stance_belt` pushes off; the other leg swings and lands.
-        let swing_leg = landing_belt.index();
-        if p.leg_mass[swing_leg].applies_at(t0) {
-            let ratio = p.leg_mass[swing_leg].ratio;
+        let ratio = p.switches.inertia(landing_belt.index(), t0);
+        if ratio != 1.0 {
             theta_end = (theta_end.sin() / ratio).clamp(-1.0, 1.0).asin();
         }
 
