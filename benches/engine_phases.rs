@@ -24,12 +24,7 @@ fn main() {
     base.set("protocol.strides", toml::Value::Integer(500)).unwrap();
     let model = BipedModel::new(base).unwrap();
     let spec = parse(SPEC, "b").unwrap();
-    let loaded = LoadedSpec {
-        spec: spec.clone(),
-        path: "b".into(),
-        text: SPEC.into(),
-        overrides: vec![],
-    };
+    let loaded = LoadedSpec { spec: spec.clone(), path: "b".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
     if mode == "scale" {
         // Whole classic-split jobs on 1 thread, then on 2 std threads at once.

@@ -13,52 +13,23 @@ fn one_stride(c: &mut Criterion) {
     let params = WalkerParams::default();
     let sp = StrideSetPoints::from_learned(&INITIAL_SET_POINTS);
     let tied = Schedule::constant(-0.35, -0.35);
-    let walker = Walker {
-        schedule: &tied,
-        params: &params,
-    };
+    let walker = Walker { schedule: &tied, params: &params };
     c.bench_function("stride/tied", |b| {
-        b.iter(|| {
-            walker
-                .stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0])
-                .unwrap()
-        })
+        b.iter(|| walker.stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0]).unwrap())
     });
     // A stride that crosses a knot of a ramp (belt accelerations switch inside it).
-    let ramp = Schedule::new(
-        vec![0.0, 1.0, 33.0],
-        vec![-0.375, -0.375, -0.5],
-        vec![-0.375, -0.375, -0.25],
-    )
-    .unwrap();
-    let walker = Walker {
-        schedule: &ramp,
-        params: &params,
-    };
+    let ramp = Schedule::new(vec![0.0, 1.0, 33.0], vec![-0.375, -0.375, -0.5], vec![-0.375, -0.375, -0.25]).unwrap();
+    let walker = Walker { schedule: &ramp, params: &params };
     c.bench_function("stride/across-knot", |b| {
-        b.iter(|| {
-            walker
-                .stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0])
-                .unwrap()
-        })
+        b.iter(|| walker.stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0]).unwrap())
     });
     let exo = WalkerParams {
-        exo: gaitsweep::model::Exoskeleton {
-            magnitude: 0.2,
-            ..Default::default()
-        },
+        exo: gaitsweep::model::Exoskeleton { magnitude: 0.2, ..Default::default() },
         ..WalkerParams::default()
     };
-    let walker = Walker {
-        schedule: &tied,
-        params: &exo,
-    };
+    let walker = Walker { schedule: &tied, params: &exo };
     c.bench_function("stride/exoskeleton", |b| {
-        b.iter(|| {
-            walker
-                .stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0])
-                .unwrap()
-        })
+        b.iter(|| walker.stride(black_box(&MidstanceState::INITIAL), black_box(0.0), &sp, [0.0, 0.0]).unwrap())
     });
 }
 

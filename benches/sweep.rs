@@ -29,12 +29,7 @@ fn sweep_throughput(c: &mut Criterion) {
     base.set("protocol.strides", toml::Value::Integer(STRIDES)).unwrap();
     let model = BipedModel::new(base).unwrap();
     let spec = parse(SPEC, "bench.toml").unwrap();
-    let loaded = LoadedSpec {
-        spec: spec.clone(),
-        path: "bench.toml".into(),
-        text: SPEC.into(),
-        overrides: vec![],
-    };
+    let loaded = LoadedSpec { spec: spec.clone(), path: "bench.toml".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
     let jobs = plan.jobs.len();
     let dir = std::env::temp_dir().join(format!("gaitsweep-bench-{}", std::process::id()));

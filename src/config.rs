@@ -49,11 +49,7 @@ pub struct Controller {
 impl Default for Controller {
     fn default() -> Self {
         let w = WalkerParams::default();
-        Controller {
-            v_nominal: w.v_nominal,
-            theta_end_max: w.theta_end_max,
-            gains: w.gains,
-        }
+        Controller { v_nominal: w.v_nominal, theta_end_max: w.theta_end_max, gains: w.gains }
     }
 }
 
@@ -137,10 +133,7 @@ pub struct Physics {
 
 impl Default for Physics {
     fn default() -> Self {
-        Physics {
-            consistent_belt_switch: false,
-            horizon: 30.0,
-        }
+        Physics { consistent_belt_switch: false, horizon: 30.0 }
     }
 }
 
@@ -162,12 +155,7 @@ pub struct Analysis {
 
 impl Default for Analysis {
     fn default() -> Self {
-        Analysis {
-            gradient_check_every: 0,
-            gradient_check_step: 1e-5,
-            settle_strides: 60,
-            average_strides: 10,
-        }
+        Analysis { gradient_check_every: 0, gradient_check_step: 1e-5, settle_strides: 60, average_strides: 10 }
     }
 }
 
@@ -198,11 +186,7 @@ pub enum ConfigError {
     #[error("unknown setting `{path}`{}", suggestion(.nearest))]
     UnknownPath { path: String, nearest: Option<String> },
     #[error("`{path}` = {value}: {message}")]
-    Invalid {
-        path: String,
-        value: String,
-        message: String,
-    },
+    Invalid { path: String, value: String, message: String },
     #[error("unknown preset `{0}` (valid: {valid})", valid = PRESET_NAMES.join(", "))]
     UnknownPreset(String),
     #[error("unknown protocol `{0}`: not a built-in ({valid}) nor a readable file", valid = Protocol::preset_names().join(", "))]
@@ -237,10 +221,8 @@ impl Config {
     /// replace the base's; unknown keys are errors with line and column.
     pub fn overlay_file(base: &Config, path: &Path) -> Result<Config, ConfigError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Parse {
-            origin: origin.clone(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Parse { origin: origin.clone(), message: e.to_string() })?;
         Config::overlay_str(base, &text, &origin)
     }
 
@@ -251,9 +233,7 @@ impl Config {
         let overlay: toml::Table = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
         let mut merged = toml::Table::try_from(base).expect("config serializes");
         merge(&mut merged, overlay);
-        let c: Config = merged
-            .try_into()
-            .map_err(|e: toml::de::Error| parse_error(origin, &e))?;
+        let c: Config = merged.try_into().map_err(|e: toml::de::Error| parse_error(origin, &e))?;
         c.validate()?;
         Ok(c)
     }
@@ -275,15 +255,12 @@ impl Config {
     /// validates the result.
     pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), ConfigError> {
         let updated = crate::paths::set(self, path, value.clone(), OPTIONAL_PATHS).map_err(|e| match e {
-            crate::paths::PathError::Unknown => ConfigError::UnknownPath {
-                path: path.to_string(),
-                nearest: nearest(path, &self.paths()),
-            },
-            crate::paths::PathError::Type(message) => ConfigError::Invalid {
-                path: path.to_string(),
-                value: value.to_string(),
-                message,
-            },
+            crate::paths::PathError::Unknown => {
+                ConfigError::UnknownPath { path: path.to_string(), nearest: nearest(path, &self.paths()) }
+            }
+            crate::paths::PathError::Type(message) => {
+                ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message }
+            }
         })?;
         updated.validate()?;
         *self = updated;
@@ -294,16 +271,12 @@ impl Config {
     /// a sweep job does with its swept values.
     pub fn set_many(&mut self, assignments: &[(String, toml::Value)]) -> Result<(), ConfigError> {
         let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
-            crate::paths::PathError::Unknown => ConfigError::UnknownPath {
-                path: path.clone(),
-                nearest: nearest(&path, &self.paths()),
-            },
+            crate::paths::PathError::Unknown => {
+                ConfigError::UnknownPath { path: path.clone(), nearest: nearest(&path, &self.paths()) }
+            }
             crate::paths::PathError::Type(message) => ConfigError::Invalid {
                 path: path.clone(),
-                value: assignments
-                    .iter()
-                    .find(|(p, _)| *p == path)
-                    .map_or(String::new(), |(_, v)| v.to_string()),
+                value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
                 message,
             },
         })?;
@@ -333,12 +306,7 @@ impl Config {
         let l = &self.learner;
         v.non_negative("learner.learning_rate", l.learning_rate);
         v.non_negative("learner.exploration_std", l.exploration_std);
-        let columns = MIN_MEMORY_LENGTH
-            + if l.phase_input {
-                crate::learner::lsq::MAX_EXTRA
-            } else {
-                0
-            };
+        let columns = MIN_MEMORY_LENGTH + if l.phase_input { crate::learner::lsq::MAX_EXTRA } else { 0 };
         if l.memory_length < columns {
             v.fail(
                 "learner.memory_length",
@@ -347,11 +315,7 @@ impl Config {
             );
         }
         if l.memory_length > 100_000 {
-            v.fail(
-                "learner.memory_length",
-                l.memory_length,
-                "must be at most 100000".into(),
-            );
+            v.fail("learner.memory_length", l.memory_length, "must be at most 100000".into());
         }
         v.unit("learner.toward_memory_rate", l.toward_memory_rate);
         v.non_negative("learner.memory_formation_rate", l.memory_formation_rate);
@@ -390,11 +354,7 @@ impl Config {
         let c = &self.controller;
         v.finite("controller.v_nominal", c.v_nominal);
         if !(c.theta_end_max > 0.0 && c.theta_end_max < std::f64::consts::FRAC_PI_2) {
-            v.fail(
-                "controller.theta_end_max",
-                c.theta_end_max,
-                "must be in (0, pi/2)".into(),
-            );
+            v.fail("controller.theta_end_max", c.theta_end_max, "must be in (0, pi/2)".into());
         }
         let g = &c.gains;
         for (name, x) in [
@@ -418,18 +378,10 @@ impl Config {
         v.finite("periodic_exo.magnitude", pe.magnitude);
         v.positive("periodic_exo.period", pe.period);
         if !(pe.width > 0.0 && pe.width <= 1.0) {
-            v.fail(
-                "periodic_exo.width",
-                pe.width,
-                "must be in (0, 1] (a fraction of the period)".into(),
-            );
+            v.fail("periodic_exo.width", pe.width, "must be in (0, 1] (a fraction of the period)".into());
         }
         if !(0.0..1.0).contains(&pe.center) {
-            v.fail(
-                "periodic_exo.center",
-                pe.center,
-                "must be in [0, 1) (a phase of the period)".into(),
-            );
+            v.fail("periodic_exo.center", pe.center, "must be in [0, 1) (a phase of the period)".into());
         }
         v.finite("periodic_exo.start_time", pe.start_time);
         v.positive("physics.horizon", self.physics.horizon);
@@ -455,11 +407,7 @@ impl Config {
         }
         if p.knots.is_none() {
             if p.phases.is_empty() {
-                v.fail(
-                    "protocol.phases",
-                    "[]",
-                    "a protocol needs at least one phase (or knots)".into(),
-                );
+                v.fail("protocol.phases", "[]", "a protocol needs at least one phase (or knots)".into());
             }
             v.non_negative("protocol.transition", p.transition);
             for (i, ph) in p.phases.iter().enumerate() {
@@ -488,15 +436,7 @@ impl Config {
         if v.first.is_none()
             && let Err(e) = p.schedule()
         {
-            v.fail(
-                if p.knots.is_some() {
-                    "protocol.knots"
-                } else {
-                    "protocol.phases"
-                },
-                "…",
-                e.to_string(),
-            );
+            v.fail(if p.knots.is_some() { "protocol.knots" } else { "protocol.phases" }, "…", e.to_string());
         }
     }
 
@@ -528,12 +468,7 @@ impl Config {
                 .protocol
                 .spans()
                 .iter()
-                .map(|s| SwitchWindow {
-                    from: s.start,
-                    until: s.end,
-                    exo: s.exo,
-                    inertia: s.inertia,
-                })
+                .map(|s| SwitchWindow { from: s.start, until: s.end, exo: s.exo, inertia: s.inertia })
                 .collect(),
         }
     }
@@ -557,10 +492,7 @@ impl Config {
 pub const OPTIONAL_PATHS: &[&str] = &["noise.context", "protocol.fast_belt", "protocol.strides"];
 
 fn parse_error(origin: &str, e: &toml::de::Error) -> ConfigError {
-    ConfigError::Parse {
-        origin: origin.to_string(),
-        message: e.to_string().trim_end().replace('\n', " "),
-    }
+    ConfigError::Parse { origin: origin.to_string(), message: e.to_string().trim_end().replace('\n', " ") }
 }
 
 fn merge(base: &mut toml::Table, overlay: toml::Table) {
@@ -597,11 +529,7 @@ struct Validator {
 impl Validator {
     fn fail(&mut self, path: &str, value: impl std::fmt::Display, message: String) {
         if self.first.is_none() {
-            self.first = Some(ConfigError::Invalid {
-                path: path.to_string(),
-                value: value.to_string(),
-                message,
-            });
+            self.first = Some(ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message });
         }
     }
     fn finite(&mut self, path: &str, x: f64) {
@@ -649,11 +577,7 @@ mod tests {
     fn presets() {
         let s = Config::preset("seed2021").unwrap();
         assert_eq!(
-            (
-                s.learner.toward_memory_rate,
-                s.learner.memory_formation_rate,
-                s.objective.energy_weight
-            ),
+            (s.learner.toward_memory_rate, s.learner.memory_formation_rate, s.objective.energy_weight),
             (0.0, 0.0, 1.0)
         );
         assert_eq!(Config::preset("reference").unwrap(), Config::default());
@@ -690,20 +614,11 @@ mod tests {
     fn bad_paths_and_values_name_the_path_and_what_is_valid() {
         let mut c = Config::default();
         let e = c.set_str("learner.learning_rat", "1").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "unknown setting `learner.learning_rat` (did you mean `learner.learning_rate`?)"
-        );
+        assert_eq!(e.to_string(), "unknown setting `learner.learning_rat` (did you mean `learner.learning_rate`?)");
         let e = c.set_str("noise.energy_additive", "-0.1").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "`noise.energy_additive` = -0.1: must be a finite number >= 0"
-        );
+        assert_eq!(e.to_string(), "`noise.energy_additive` = -0.1: must be a finite number >= 0");
         let e = c.set_str("learner.memory_length", "12").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "`learner.memory_length` = 12: must be at least 13: the regression has 13 columns"
-        );
+        assert_eq!(e.to_string(), "`learner.memory_length` = 12: must be at least 13: the regression has 13 columns");
         let e = c.set_str("learner.memory_length", "30.5").unwrap_err();
         assert!(e.to_string().contains("must be an integer"), "{e}");
         let e = c.set_str("learner.internal_model", "1").unwrap_err();
@@ -720,10 +635,7 @@ mod tests {
     fn non_increasing_knots_are_rejected() {
         let text = "[protocol]\nknots = { t = [0.0, 10.0, 5.0], belt1 = [-0.35, -0.35, -0.35], belt2 = [-0.35, -0.35, -0.35] }\n";
         let e = Config::overlay_str(&Config::default(), text, "x.toml").unwrap_err();
-        assert!(
-            e.to_string().contains("protocol.knots") && e.to_string().contains("strictly increasing"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("protocol.knots") && e.to_string().contains("strictly increasing"), "{e}");
     }
 
     #[test]
@@ -734,9 +646,6 @@ mod tests {
         assert_eq!(c.objective.energy_weight, 1.0);
         let e = Config::overlay_str(&base, "[learner]\nlearning_rat = 0.001\n", "x.toml").unwrap_err();
         let msg = e.to_string();
-        assert!(
-            msg.starts_with("x.toml: ") && msg.contains("line 2") && msg.contains("learning_rat"),
-            "{msg}"
-        );
+        assert!(msg.starts_with("x.toml: ") && msg.contains("line 2") && msg.contains("learning_rat"), "{msg}");
     }
 }

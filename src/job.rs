@@ -108,11 +108,7 @@ impl JobResult {
     }
 
     pub fn us_per_stride(&self) -> f64 {
-        if self.records.is_empty() {
-            f64::NAN
-        } else {
-            self.wall_seconds * 1e6 / self.records.len() as f64
-        }
+        if self.records.is_empty() { f64::NAN } else { self.wall_seconds * 1e6 / self.records.len() as f64 }
     }
 }
 
@@ -155,10 +151,7 @@ impl Job {
         let started = Instant::now();
         let cfg = &self.config;
         let noise = &cfg.noise;
-        let walker = Walker {
-            schedule: &self.schedule,
-            params: &self.walker,
-        };
+        let walker = Walker { schedule: &self.schedule, params: &self.walker };
         let ctx0 = [self.schedule.speed(Belt::One, 0.0), self.schedule.speed(Belt::Two, 0.0)];
         let mut learner = Learner::new(cfg.learner.clone(), ctx0);
         let mut state = cfg.initial_state();
@@ -285,23 +278,13 @@ impl Job {
             return (f64::NAN, f64::NAN);
         }
         let speeds = [self.schedule.speed(Belt::One, t), self.schedule.speed(Belt::Two, t)];
-        let how = Settling {
-            settle: a.settle_strides,
-            average: a.average_strides,
-        };
+        let how = Settling { settle: a.settle_strides, average: a.average_strides };
         match steady_gradient(&self.walker, speeds, p_bar, state, t, a.gradient_check_step, how) {
             Ok(truth) => {
                 let norm = |v: &[f64; 8]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let (nt, ng) = (norm(&truth), norm(g));
                 let dot: f64 = truth.iter().zip(g).map(|(a, b)| a * b).sum();
-                (
-                    nt,
-                    if nt > 0.0 && ng > 0.0 {
-                        dot / (nt * ng)
-                    } else {
-                        f64::NAN
-                    },
-                )
+                (nt, if nt > 0.0 && ng > 0.0 { dot / (nt * ng) } else { f64::NAN })
             }
             Err(_) => (f64::NAN, f64::NAN),
         }
@@ -310,12 +293,7 @@ impl Job {
 
 /// The states the learner regresses on, `s[2..5]`, with sensory noise.
 fn sense(s: &MidstanceState, level: f64, z: &[f64; 4]) -> [f64; 4] {
-    [
-        s.theta_dot + level * z[0],
-        s.y_foot + level * z[1],
-        s.sum_y + level * z[2],
-        s.v_swing + level * z[3],
-    ]
+    [s.theta_dot + level * z[0], s.y_foot + level * z[1], s.sum_y + level * z[2], s.v_swing + level * z[3]]
 }
 
 /// Step length and step time asymmetry of a stride (MODEL.md §8), given
@@ -327,10 +305,7 @@ pub fn asymmetries(fast: Belt, step_length: [f64; 2], stance_time: [f64; 2]) -> 
         Belt::One => (step_length[1], step_length[0], stance_time[0], stance_time[1]),
         Belt::Two => (step_length[0], step_length[1], stance_time[1], stance_time[0]),
     };
-    (
-        (d_fast - d_slow) / (d_fast + d_slow),
-        (t_slow - t_fast) / (t_slow + t_fast),
-    )
+    ((d_fast - d_slow) / (d_fast + d_slow), (t_slow - t_fast) / (t_slow + t_fast))
 }
 
 #[cfg(test)]

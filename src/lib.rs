@@ -16,5 +16,6 @@ pub mod numerics;
 pub mod paths;
 pub mod protocol;
 pub mod reference;
+pub mod report;
 pub mod summary;
 pub mod sweep;

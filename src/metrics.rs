@@ -93,12 +93,8 @@ pub struct ExponentialFit {
 /// `ln tau` (a grid from 0.5 to 20 n strides, then golden-section
 /// refinement). Non-finite points are skipped; `None` with fewer than 10.
 pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
-    let pts: Vec<(f64, f64)> = y
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.is_finite())
-        .map(|(i, v)| (i as f64, *v))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        y.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| (i as f64, *v)).collect();
     let n = pts.len();
     if n < 10 {
         return None;
@@ -128,9 +124,7 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let best = (0..=grid)
-        .min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2))
-        .expect("non-empty");
+    let best = (0..=grid).min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2)).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     for _ in 0..60 {
@@ -145,12 +139,7 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let tau = (0.5 * (a + b)).exp();
     let (asymptote, amplitude, sse) = solve(tau);
     let r2 = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
-    Some(ExponentialFit {
-        asymptote,
-        amplitude,
-        tau,
-        r2,
-    })
+    Some(ExponentialFit { asymptote, amplitude, tau, r2 })
 }
 
 #[cfg(test)]
@@ -187,11 +176,7 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
         s += a.sin();
         n += 1;
     }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (c * c + s * s).sqrt() / n as f64
-    }
+    if n == 0 { f64::NAN } else { (c * c + s * s).sqrt() / n as f64 }
 }
 
 /// Per phase: the mean gradient cosine over the checks in it, and the
@@ -202,10 +187,7 @@ pub fn phase_extras(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<(f64,
         .map(|p| {
             let all = within(records, p.start, p.end);
             let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
-            (
-                nan_mean(all.iter().map(|r| r.gradient_cosine)),
-                phase_locking(late.iter().map(|r| r.pulse_phase)),
-            )
+            (nan_mean(all.iter().map(|r| r.gradient_cosine)), phase_locking(late.iter().map(|r| r.pulse_phase)))
         })
         .collect()
 }

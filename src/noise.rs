@@ -75,9 +75,7 @@ pub struct Streams {
 
 impl Streams {
     pub fn new(seed: u64) -> Self {
-        Streams {
-            rngs: Channel::ALL.map(|c| channel_rng(seed, c)),
-        }
+        Streams { rngs: Channel::ALL.map(|c| channel_rng(seed, c)) }
     }
 
     fn fill<const N: usize>(&mut self, c: Channel) -> [f64; N] {
@@ -123,11 +121,7 @@ pub struct Replay {
 
 impl Replay {
     pub fn new(strides: Vec<StrideDraws>) -> Self {
-        Replay {
-            strides,
-            initial_state: [0.0; 4],
-            next: 0,
-        }
+        Replay { strides, initial_state: [0.0; 4], next: 0 }
     }
 
     /// Number of recorded strides.
@@ -201,10 +195,7 @@ mod tests {
 
     #[test]
     fn replay_feeds_recorded_draws_then_zeros() {
-        let d = StrideDraws {
-            energy_additive: 1.5,
-            ..Default::default()
-        };
+        let d = StrideDraws { energy_additive: 1.5, ..Default::default() };
         let mut r = Replay::new(vec![d]);
         assert_eq!(r.next_stride(), d);
         assert_eq!(r.next_stride(), StrideDraws::default());

@@ -19,26 +19,17 @@ pub fn parse_value(text: &str) -> Result<toml::Value, String> {
         v: toml::Value,
     }
     let t = text.trim();
-    toml::from_str::<V>(&format!("v = {t}"))
-        .map(|v| v.v)
-        .map_err(|_| format!("`{t}` is not a number or boolean"))
+    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| format!("`{t}` is not a number or boolean"))
 }
 
 /// All numeric and boolean leaves under `v`, as dotted paths.
 pub fn leaves(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
     let join = |k: &str| {
-        if prefix.is_empty() {
-            k.to_string()
-        } else {
-            format!("{prefix}.{k}")
-        }
+        if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") }
     };
     match v {
         toml::Value::Table(t) => t.iter().for_each(|(k, v)| leaves(v, &join(k), out)),
-        toml::Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .for_each(|(i, v)| leaves(v, &join(&i.to_string()), out)),
+        toml::Value::Array(a) => a.iter().enumerate().for_each(|(i, v)| leaves(v, &join(&i.to_string()), out)),
         toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::Boolean(_) => out.push(prefix.to_string()),
         _ => {}
     }
@@ -96,8 +87,7 @@ pub fn set_many<T: Serialize + DeserializeOwned>(
         assign(&mut root, path, value.clone(), optional).map_err(|e| (path.clone(), e))?;
     }
     let last = assignments.last().map_or(String::new(), |(p, _)| p.clone());
-    root.try_into()
-        .map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
+    root.try_into().map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
 }
 
 fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {

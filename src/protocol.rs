@@ -8,7 +8,16 @@ use crate::model::schedule::{Phase, knots_from_phases, run_length_strides};
 use crate::model::{Belt, Schedule, TAU};
 
 /// Built-in protocols: name and TOML text (the files in `protocols/`).
-pub const PRESETS: &[(&str, &str)] = &[("classic-split", include_str!("../protocols/classic-split.toml"))];
+pub const PRESETS: &[(&str, &str)] = &[
+    ("classic-split", include_str!("../protocols/classic-split.toml")),
+    ("split-savings", include_str!("../protocols/split-savings.toml")),
+    ("tied-speed-changes", include_str!("../protocols/tied-speed-changes.toml")),
+    ("gradual-split", include_str!("../protocols/gradual-split.toml")),
+    ("exoskeleton", include_str!("../protocols/exoskeleton.toml")),
+    ("exoskeleton-long", include_str!("../protocols/exoskeleton-long.toml")),
+    ("leg-mass", include_str!("../protocols/leg-mass.toml")),
+    ("periodic-exo", include_str!("../protocols/periodic-exo.toml")),
+];
 
 /// One phase: a duration in seconds (its ramp included) and belt speeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -21,6 +30,9 @@ pub struct ProtocolPhase {
     pub duration: f64,
     pub belt1: f64,
     pub belt2: f64,
+    /// Ramp into this phase in seconds; default: the protocol's `transition`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<f64>,
     /// The exoskeletons (`[exo]`, `[periodic_exo]`) act in this phase. If no
     /// phase says so, they act throughout (from their start time).
     #[serde(default, skip_serializing_if = "is_false")]
@@ -128,11 +140,7 @@ impl Protocol {
     fn physical_phases(&self) -> Vec<Phase> {
         self.phases
             .iter()
-            .map(|p| Phase {
-                duration: p.duration,
-                belt1: p.belt1,
-                belt2: p.belt2,
-            })
+            .map(|p| Phase { duration: p.duration, belt1: p.belt1, belt2: p.belt2, ramp: p.ramp })
             .collect()
     }
 
@@ -172,9 +180,7 @@ impl Protocol {
     /// a phase and the ramp before it belongs to it.
     pub fn spans(&self) -> Vec<PhaseSpan> {
         let label_for = |i: usize, v1: f64, v2: f64, given: Option<&String>| {
-            given
-                .cloned()
-                .unwrap_or_else(|| format!("{}{}", if v1 == v2 { "tied" } else { "split" }, i + 1))
+            given.cloned().unwrap_or_else(|| format!("{}{}", if v1 == v2 { "tied" } else { "split" }, i + 1))
         };
         match &self.knots {
             None => {
@@ -182,7 +188,7 @@ impl Protocol {
                 let mut c = 0.0;
                 for (i, p) in self.phases.iter().enumerate() {
                     let start = c / TAU;
-                    let ramp = if i == 0 { 0.0 } else { self.transition };
+                    let ramp = if i == 0 { 0.0 } else { p.ramp.unwrap_or(self.transition) };
                     c += p.duration;
                     spans.push(PhaseSpan {
                         label: label_for(i, p.belt1, p.belt2, p.label.as_ref()),
@@ -234,19 +240,14 @@ impl Protocol {
         if !path.is_file() {
             return Err(ConfigError::UnknownProtocol(name_or_file.to_string()));
         }
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Parse {
-            origin: name_or_file.to_string(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Parse { origin: name_or_file.to_string(), message: e.to_string() })?;
         let mut p: Protocol = toml::from_str(&text).map_err(|e| ConfigError::Parse {
             origin: name_or_file.to_string(),
             message: e.to_string().trim_end().replace('\n', " "),
         })?;
         if p.name.is_empty() {
-            p.name = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            p.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         }
         Ok(p)
     }

@@ -116,25 +116,17 @@ struct Table {
 impl Table {
     fn read(path: &Path) -> Result<Table, ReferenceError> {
         let p = path.display().to_string();
-        let mut rdr = csv::Reader::from_path(path).map_err(|e| ReferenceError::Read {
-            path: p.clone(),
-            message: e.to_string(),
-        })?;
+        let mut rdr = csv::Reader::from_path(path)
+            .map_err(|e| ReferenceError::Read { path: p.clone(), message: e.to_string() })?;
         let headers: Vec<String> = rdr
             .headers()
-            .map_err(|e| ReferenceError::Format {
-                path: p.clone(),
-                message: e.to_string(),
-            })?
+            .map_err(|e| ReferenceError::Format { path: p.clone(), message: e.to_string() })?
             .iter()
             .map(str::to_string)
             .collect();
         let mut rows = Vec::new();
         for (i, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|e| ReferenceError::Format {
-                path: p.clone(),
-                message: e.to_string(),
-            })?;
+            let rec = rec.map_err(|e| ReferenceError::Format { path: p.clone(), message: e.to_string() })?;
             let row = rec
                 .iter()
                 .enumerate()
@@ -173,10 +165,7 @@ impl Table {
 }
 
 fn format_err(path: &Path, message: impl Into<String>) -> ReferenceError {
-    ReferenceError::Format {
-        path: path.display().to_string(),
-        message: message.into(),
-    }
+    ReferenceError::Format { path: path.display().to_string(), message: message.into() }
 }
 
 /// The sidecar of a CSV: the same stem with `.toml`.
@@ -187,17 +176,13 @@ pub fn sidecar_path(csv: &Path) -> PathBuf {
 /// Replays the case in `csv` (with its sidecar) and compares.
 pub fn verify(csv: &Path) -> Result<Report, ReferenceError> {
     let side_path = sidecar_path(csv);
-    let text = std::fs::read_to_string(&side_path).map_err(|e| ReferenceError::Read {
-        path: side_path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(&side_path)
+        .map_err(|e| ReferenceError::Read { path: side_path.display().to_string(), message: e.to_string() })?;
     let sidecar: Sidecar =
         toml::from_str(&text).map_err(|e| format_err(&side_path, e.to_string().trim_end().replace('\n', " ")))?;
     let mut config = Config::default();
-    apply_settings(&mut config, &sidecar.settings, "").map_err(|source| ReferenceError::Config {
-        path: side_path.display().to_string(),
-        source,
-    })?;
+    apply_settings(&mut config, &sidecar.settings, "")
+        .map_err(|source| ReferenceError::Config { path: side_path.display().to_string(), source })?;
     let table = Table::read(csv)?;
     if table.rows.is_empty() {
         return Err(format_err(csv, "no data rows"));
@@ -206,10 +191,7 @@ pub fn verify(csv: &Path) -> Result<Report, ReferenceError> {
         "stride_map" => replay_stride_map(&sidecar, &config, &table, csv, &side_path)?,
         "learning" => replay_learning(&sidecar, config, &table, csv, &side_path)?,
         other => {
-            return Err(format_err(
-                &side_path,
-                format!("unknown kind `{other}` (valid: stride_map, learning)"),
-            ));
+            return Err(format_err(&side_path, format!("unknown kind `{other}` (valid: stride_map, learning)")));
         }
     };
     compare(&sidecar, &table, &ours, &ours_fell, notes, &side_path)
@@ -218,11 +200,7 @@ pub fn verify(csv: &Path) -> Result<Report, ReferenceError> {
 /// Applies every key of the sidecar's settings tables as a dotted path.
 fn apply_settings(config: &mut Config, table: &toml::Table, prefix: &str) -> Result<(), ConfigError> {
     for (k, v) in table {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match v {
             toml::Value::Table(t) => apply_settings(config, t, &path)?,
             other => config.set(&path, other.clone())?,
@@ -238,9 +216,7 @@ fn schedule_of(s: &SidecarSchedule, path: &Path) -> Result<Schedule, ReferenceEr
 type Replayed = (BTreeMap<String, Vec<f64>>, Vec<bool>, Vec<String>);
 
 fn column<'a>(table: &'a Table, name: &str, csv: &Path) -> Result<impl Fn(&[f64]) -> f64 + use<'a>, ReferenceError> {
-    let i = table
-        .index(name)
-        .ok_or_else(|| format_err(csv, format!("missing input column `{name}`")))?;
+    let i = table.index(name).ok_or_else(|| format_err(csv, format!("missing input column `{name}`")))?;
     Ok(move |row: &[f64]| row[i])
 }
 
@@ -252,10 +228,7 @@ fn replay_stride_map(
     side_path: &Path,
 ) -> Result<Replayed, ReferenceError> {
     if config.noise.velocity != 0.0 {
-        return Err(format_err(
-            side_path,
-            "a stride map records no velocity draws: noise.velocity must be 0",
-        ));
+        return Err(format_err(side_path, "a stride map records no velocity draws: noise.velocity must be 0"));
     }
     let mut schedules = BTreeMap::new();
     for (i, s) in sidecar.schedules.iter().enumerate() {
@@ -265,20 +238,10 @@ fn replay_stride_map(
         schedules.insert(s.id.unwrap_or(1), schedule_of(s, side_path)?);
     }
     let get = |n: &str| column(table, n, csv);
-    let (sched_id, exo_on, exo_mag, exo_half, exo_start) = (
-        get("schedule")?,
-        get("exo")?,
-        get("exo_mag")?,
-        get("exo_half")?,
-        get("exo_start")?,
-    );
-    let (t_start, td0, yf0, sy0, vs0) = (
-        get("t_start")?,
-        get("theta_dot0")?,
-        get("y_foot0")?,
-        get("sum_y0")?,
-        get("v_swing0")?,
-    );
+    let (sched_id, exo_on, exo_mag, exo_half, exo_start) =
+        (get("schedule")?, get("exo")?, get("exo_mag")?, get("exo_half")?, get("exo_start")?);
+    let (t_start, td0, yf0, sy0, vs0) =
+        (get("t_start")?, get("theta_dot0")?, get("y_foot0")?, get("sum_y0")?, get("v_swing0")?);
     let p: Vec<_> = (1..=10).map(|k| get(&format!("p{k}"))).collect::<Result<_, _>>()?;
     let names = [
         "objective",
@@ -316,22 +279,11 @@ fn replay_stride_map(
                 start_time: 0.0,
             }
         } else {
-            Exoskeleton {
-                magnitude: 0.0,
-                ..params.exo
-            }
+            Exoskeleton { magnitude: 0.0, ..params.exo }
         };
-        let walker = Walker {
-            schedule,
-            params: &params,
-        };
-        let s = MidstanceState {
-            theta: 0.0,
-            theta_dot: td0(row),
-            y_foot: yf0(row),
-            sum_y: sy0(row),
-            v_swing: vs0(row),
-        };
+        let walker = Walker { schedule, params: &params };
+        let s =
+            MidstanceState { theta: 0.0, theta_dot: td0(row), y_foot: yf0(row), sum_y: sy0(row), v_swing: vs0(row) };
         let ten: [f64; 10] = std::array::from_fn(|k| p[k](row));
         let t0 = t_start(row);
         let values: [f64; 18] = match walker.stride(&s, t0, &StrideSetPoints::from_ten(&ten), [0.0, 0.0]) {
@@ -378,54 +330,32 @@ fn replay_learning(
     csv: &Path,
     side_path: &Path,
 ) -> Result<Replayed, ReferenceError> {
-    let s = sidecar
-        .schedule
-        .as_ref()
-        .ok_or_else(|| format_err(side_path, "a learning case needs a [schedule]"))?;
+    let s = sidecar.schedule.as_ref().ok_or_else(|| format_err(side_path, "a learning case needs a [schedule]"))?;
     let strides = sidecar.strides.unwrap_or(table.rows.len());
     if strides > table.rows.len() {
         return Err(format_err(
             csv,
-            format!(
-                "the sidecar asks for {strides} strides but the csv has {} rows",
-                table.rows.len()
-            ),
+            format!("the sidecar asks for {strides} strides but the csv has {} rows", table.rows.len()),
         ));
     }
-    for (level, what) in [
-        (config.noise.state, "noise.state"),
-        (config.noise.motor_unresolved, "noise.motor_unresolved"),
-    ] {
+    for (level, what) in
+        [(config.noise.state, "noise.state"), (config.noise.motor_unresolved, "noise.motor_unresolved")]
+    {
         if level != 0.0 {
-            return Err(format_err(
-                side_path,
-                format!("{what} is set but the golden format records no such draws"),
-            ));
+            return Err(format_err(side_path, format!("{what} is set but the golden format records no such draws")));
         }
     }
-    config.protocol.knots = Some(Knots {
-        t: s.t.clone(),
-        belt1: s.belt1.clone(),
-        belt2: s.belt2.clone(),
-    });
+    config.protocol.knots = Some(Knots { t: s.t.clone(), belt1: s.belt1.clone(), belt2: s.belt2.clone() });
     config.protocol.phases.clear();
     config.protocol.name = "reference".into();
     config.protocol.fast_belt = s.fast_belt;
     config.protocol.strides = Some(strides);
-    let job = Job::new(config).map_err(|source| ReferenceError::Config {
-        path: side_path.display().to_string(),
-        source,
-    })?;
+    let job =
+        Job::new(config).map_err(|source| ReferenceError::Config { path: side_path.display().to_string(), source })?;
     let get = |n: &str| column(table, n, csv);
-    let explore: Vec<_> = (1..=8)
-        .map(|k| get(&format!("noise_explore{k}")))
-        .collect::<Result<_, _>>()?;
-    let velocity: Vec<_> = (1..=2)
-        .map(|k| get(&format!("noise_velocity{k}")))
-        .collect::<Result<_, _>>()?;
-    let context: Vec<_> = (1..=2)
-        .map(|k| get(&format!("noise_context{k}")))
-        .collect::<Result<_, _>>()?;
+    let explore: Vec<_> = (1..=8).map(|k| get(&format!("noise_explore{k}"))).collect::<Result<_, _>>()?;
+    let velocity: Vec<_> = (1..=2).map(|k| get(&format!("noise_velocity{k}"))).collect::<Result<_, _>>()?;
+    let context: Vec<_> = (1..=2).map(|k| get(&format!("noise_context{k}"))).collect::<Result<_, _>>()?;
     let (em, ea) = (get("noise_energy_mult")?, get("noise_energy_add")?);
     let draws = table.rows[..strides]
         .iter()
@@ -495,19 +425,13 @@ fn compare(
     for pattern in &c.columns {
         let names = table.matching(pattern);
         if names.is_empty() {
-            return Err(format_err(
-                side_path,
-                format!("compared column `{pattern}` matches no column of the csv"),
-            ));
+            return Err(format_err(side_path, format!("compared column `{pattern}` matches no column of the csv")));
         }
         let tol = c.by_column.get(pattern).copied().unwrap_or_default();
         let (absolute, relative) = (tol.absolute.unwrap_or(c.absolute), tol.relative.unwrap_or(c.relative));
         for name in names {
             let ours_col = ours.get(&name).ok_or_else(|| {
-                format_err(
-                    side_path,
-                    format!("column `{name}` is not an output this replay produces"),
-                )
+                format_err(side_path, format!("column `{name}` is not an output this replay produces"))
             })?;
             let j = table.index(&name).expect("matched");
             let mut rep = ColumnReport {

@@ -51,9 +51,7 @@ impl BipedModel {
     }
 
     fn aftereffect_phases(&self) -> Vec<usize> {
-        (1..self.phases.len())
-            .filter(|&i| !self.phases[i].is_split() && self.phases[i - 1].is_split())
-            .collect()
+        (1..self.phases.len()).filter(|&i| !self.phases[i].is_split() && self.phases[i - 1].is_split()).collect()
     }
 
     fn values(&self, job: &Job, result: &JobResult) -> Vec<Cell> {
@@ -63,9 +61,7 @@ impl BipedModel {
             Cell::I64(result.strides_walked() as i64),
             Cell::I64(result.strides_requested as i64),
             Cell::I64(result.fit_failures as i64),
-            result
-                .first_fit_failure
-                .map_or(Cell::Null, |(s, _)| Cell::I64(s as i64)),
+            result.first_fit_failure.map_or(Cell::Null, |(s, _)| Cell::I64(s as i64)),
         ];
         let sums = phase_summaries(&result.records, &job.phases);
         for s in &sums {
@@ -129,8 +125,7 @@ impl Model for BipedModel {
     fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, String> {
         let mut c = self.base.clone();
         c.set(path, value.clone()).map_err(|e| e.to_string())?;
-        c.get(path)
-            .ok_or_else(|| format!("`{path}` is not a number or boolean setting"))
+        c.get(path).ok_or_else(|| format!("`{path}` is not a number or boolean setting"))
     }
 
     fn base_value(&self, path: &str) -> Option<toml::Value> {
@@ -146,23 +141,13 @@ impl Model for BipedModel {
             ColumnSpec::new("first_fit_failure_stride", ColumnKind::I64),
         ];
         for p in &self.phases {
-            for m in [
-                "energy_early",
-                "energy_late",
-                "sla_early",
-                "sla_late",
-                "sta_early",
-                "sta_late",
-            ] {
+            for m in ["energy_early", "energy_late", "sla_early", "sla_late", "sta_early", "sta_late"] {
                 c.push(ColumnSpec::new(format!("{}.{m}", p.label), ColumnKind::F64));
             }
         }
         for i in self.aftereffect_phases() {
             for m in ["sla_aftereffect", "sta_aftereffect"] {
-                c.push(ColumnSpec::new(
-                    format!("{}.{m}", self.phases[i].label),
-                    ColumnKind::F64,
-                ));
+                c.push(ColumnSpec::new(format!("{}.{m}", self.phases[i].label), ColumnKind::F64));
             }
         }
         for p in self.phases.iter().filter(|p| p.is_split()) {
@@ -235,11 +220,7 @@ impl Model for BipedModel {
     fn estimate(&self, spec: &JobSpec) -> Estimate {
         const CALIBRATION_STRIDES: usize = 300;
         let Ok(mut config) = self.config_for(spec) else {
-            return Estimate {
-                seconds: 0.0,
-                trace_rows: 0,
-                trace_row_bytes: 0,
-            };
+            return Estimate { seconds: 0.0, trace_rows: 0, trace_row_bytes: 0 };
         };
         let full = Job::new(config.clone()).map(|j| j.strides).unwrap_or(0);
         let short = full.min(CALIBRATION_STRIDES);
@@ -252,10 +233,6 @@ impl Model for BipedModel {
             Err(_) => 0.0,
         };
         // ~110 columns of 8 bytes, uncompressed.
-        Estimate {
-            seconds,
-            trace_rows: full as u64,
-            trace_row_bytes: 900,
-        }
+        Estimate { seconds, trace_rows: full as u64, trace_row_bytes: 900 }
     }
 }

@@ -4,10 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn gaitsweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitsweep"))
-        .args(args)
-        .output()
-        .expect("binary runs")
+    Command::new(env!("CARGO_BIN_EXE_gaitsweep")).args(args).output().expect("binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -22,9 +19,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn reference(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference")
-        .join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference").join(name)
 }
 
 #[test]
@@ -48,20 +43,10 @@ fn simulate_human_summary_and_a_fall() {
     let o = gaitsweep(&["simulate", "--strides", "50"]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        out.contains("walked 50 of 50 strides, did not fall") && out.contains("µs per stride"),
-        "{out}"
-    );
+    assert!(out.contains("walked 50 of 50 strides, did not fall") && out.contains("µs per stride"), "{out}");
     // A push-off angle behind the body: the first step never pushes off and
     // the body reaches the ground.
-    let o = gaitsweep(&[
-        "simulate",
-        "--strides",
-        "50",
-        "--json",
-        "--set",
-        "learner.initial_set_points.0=-0.1",
-    ]);
+    let o = gaitsweep(&["simulate", "--strides", "50", "--json", "--set", "learner.initial_set_points.0=-0.1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["fell"], true);
@@ -89,13 +74,7 @@ fn simulate_writes_a_typed_trace_with_the_config() {
     let md = r.metadata().file_metadata();
     assert_eq!(md.num_rows(), 40);
     let kv = md.key_value_metadata().unwrap();
-    let toml_text = kv
-        .iter()
-        .find(|e| e.key == "gaitsweep.config")
-        .unwrap()
-        .value
-        .clone()
-        .unwrap();
+    let toml_text = kv.iter().find(|e| e.key == "gaitsweep.config").unwrap().value.clone().unwrap();
     let c: gaitsweep::config::Config = toml::from_str(&toml_text).unwrap();
     assert_eq!(c.learner.learning_rate, 3e-4);
     let schema = md.schema_descr();
@@ -119,24 +98,12 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_no_output() {
     let trace = d.join("t.parquet");
     let t = trace.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (
-            vec!["--set", "learner.learning_rat=1"],
-            "did you mean `learner.learning_rate`",
-        ),
-        (
-            vec!["--set", "noise.energy_additive=-1"],
-            "`noise.energy_additive` = -1: must be a finite number >= 0",
-        ),
+        (vec!["--set", "learner.learning_rat=1"], "did you mean `learner.learning_rate`"),
+        (vec!["--set", "noise.energy_additive=-1"], "`noise.energy_additive` = -1: must be a finite number >= 0"),
         (vec!["--set", "learner.memory_length=5"], "must be at least 13"),
         (vec!["--set", "learner.learning_rate"], "expected PATH=VALUE"),
-        (
-            vec!["--set", "learner.learning_rate=fast"],
-            "is not a number or boolean",
-        ),
-        (
-            vec!["--preset", "nope"],
-            "unknown preset `nope` (valid: reference, seed2021)",
-        ),
+        (vec!["--set", "learner.learning_rate=fast"], "is not a number or boolean"),
+        (vec!["--preset", "nope"], "unknown preset `nope` (valid: reference, seed2021)"),
         (vec!["--protocol", "nope"], "unknown protocol `nope`"),
         (vec!["--strides", "0"], "--strides must be at least 1"),
     ];
@@ -154,10 +121,7 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_no_output() {
     let o = gaitsweep(&["simulate", "--config", cfg.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(
-        e.contains("c.toml") && e.contains("line 3") && e.contains("exploration"),
-        "{e}"
-    );
+    assert!(e.contains("c.toml") && e.contains("line 3") && e.contains("exploration"), "{e}");
     // Malformed TOML.
     std::fs::write(&cfg, "[learner\n").unwrap();
     let o = gaitsweep(&["simulate", "--config", cfg.to_str().unwrap()]);
@@ -205,12 +169,7 @@ fn verify_reference_works_on_other_files_in_the_format_and_can_fail() {
             .replace("\"emet*\" = { absolute = 1e-6 }", "\"emet*\" = { absolute = 1e-7 }")
     });
     let o = gaitsweep(&["verify-reference", short.to_str().unwrap()]);
-    assert!(
-        o.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        stderr(&o)
-    );
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("100 rows"));
 
     // A stride map whose recorded outputs were perturbed fails, naming the column.
@@ -229,10 +188,7 @@ fn verify_reference_works_on_other_files_in_the_format_and_can_fail() {
     let o = gaitsweep(&["verify-reference", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        out.lines().any(|l| l.starts_with("t_end") && l.ends_with("FAIL")),
-        "{out}"
-    );
+    assert!(out.lines().any(|l| l.starts_with("t_end") && l.ends_with("FAIL")), "{out}");
 
     // A fall the reference did not have: mark a walking row as fallen.
     let d3 = scratch("verify3");
@@ -249,17 +205,8 @@ fn verify_reference_works_on_other_files_in_the_format_and_can_fail() {
 
     // A sidecar with an unknown setting is bad input.
     let d4 = scratch("verify4");
-    let bad = edited_case(
-        &d4,
-        "stride_map.csv",
-        |s| s.to_string(),
-        |t| t.replace("[noise]", "[noise]\nvelocty = 0.0"),
-    );
+    let bad = edited_case(&d4, "stride_map.csv", |s| s.to_string(), |t| t.replace("[noise]", "[noise]\nvelocty = 0.0"));
     let o = gaitsweep(&["verify-reference", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("noise.velocty") && stderr(&o).contains("noise.velocity"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("noise.velocty") && stderr(&o).contains("noise.velocity"), "{}", stderr(&o));
 }

@@ -29,11 +29,7 @@ fn venv_python() -> PathBuf {
         .arg(&reqs)
         .status()
         .unwrap();
-    assert!(
-        st.success(),
-        "pip could not install {} (PyPI must be reachable)",
-        reqs.display()
-    );
+    assert!(st.success(), "pip could not install {} (PyPI must be reachable)", reqs.display());
     std::fs::write(&stamp, wanted).unwrap();
     python
 }
@@ -53,11 +49,8 @@ fn expected_from_rust(dir: &Path) -> serde_json::Value {
     let store = Store::new(dir);
     let m = store.read_manifest().unwrap().unwrap();
     let rows = store.read_rows(&m.schema).unwrap();
-    let columns: serde_json::Map<String, serde_json::Value> = m
-        .schema
-        .iter()
-        .map(|c| (c.name.clone(), kind_name(c.kind).into()))
-        .collect();
+    let columns: serde_json::Map<String, serde_json::Value> =
+        m.schema.iter().map(|c| (c.name.clone(), kind_name(c.kind).into())).collect();
     // A few rows, every column, as the Rust side holds them.
     let mut values = Vec::new();
     for r in rows.iter().take(4) {
@@ -83,12 +76,8 @@ fn polars_and_pandas_read_the_summary_with_the_right_types_and_values() {
     ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
     let expected = expected_from_rust(&out);
     // The summary has every kind of column.
-    let kinds: std::collections::HashSet<_> = expected["columns"]
-        .as_object()
-        .unwrap()
-        .values()
-        .map(|v| v.as_str().unwrap().to_string())
-        .collect();
+    let kinds: std::collections::HashSet<_> =
+        expected["columns"].as_object().unwrap().values().map(|v| v.as_str().unwrap().to_string()).collect();
     for k in ["float", "int", "str", "bool"] {
         assert!(kinds.contains(k), "no {k} column");
     }
@@ -96,12 +85,7 @@ fn polars_and_pandas_read_the_summary_with_the_right_types_and_values() {
     std::fs::write(&exp_path, serde_json::to_string_pretty(&expected).unwrap()).unwrap();
     let python = venv_python();
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/check_summary.py");
-    let o = Command::new(&python)
-        .arg(&script)
-        .arg(out.join("summary.parquet"))
-        .arg(&exp_path)
-        .output()
-        .unwrap();
+    let o = Command::new(&python).arg(&script).arg(out.join("summary.parquet")).arg(&exp_path).output().unwrap();
     println!("{}", stdout(&o));
     assert!(o.status.success(), "python check failed:\n{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).starts_with("ok: 24 rows"));

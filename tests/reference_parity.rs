@@ -5,11 +5,7 @@ use std::path::PathBuf;
 
 fn reference_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
-    assert!(
-        dir.is_dir(),
-        "golden data not found at {} (CI puts ../shared beside the checkout)",
-        dir.display()
-    );
+    assert!(dir.is_dir(), "golden data not found at {} (CI puts ../shared beside the checkout)", dir.display());
     dir
 }
 

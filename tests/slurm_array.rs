@@ -20,17 +20,8 @@ fn cluster_script() -> PathBuf {
 
 impl Cluster {
     fn start(dir: &Path) -> Cluster {
-        let stop = Command::new("bash")
-            .arg(cluster_script())
-            .arg("stop")
-            .arg(dir)
-            .status()
-            .unwrap();
-        assert!(
-            stop.success(),
-            "could not clear an earlier cluster in {}",
-            dir.display()
-        );
+        let stop = Command::new("bash").arg(cluster_script()).arg("stop").arg(dir).status().unwrap();
+        assert!(stop.success(), "could not clear an earlier cluster in {}", dir.display());
         let o = Command::new("bash")
             .arg(cluster_script())
             .arg("start")
@@ -55,11 +46,7 @@ impl Cluster {
 
 impl Drop for Cluster {
     fn drop(&mut self) {
-        let _ = Command::new("bash")
-            .arg(cluster_script())
-            .arg("stop")
-            .arg(&self.dir)
-            .status();
+        let _ = Command::new("bash").arg(cluster_script()).arg("stop").arg(&self.dir).status();
     }
 }
 
@@ -69,14 +56,7 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
     let cluster = Cluster::start(&d.join("cluster"));
     let spec = write(&d, "small.toml", SMALL_SPEC);
     let single = d.join("single");
-    ok(&gaitsweep(&[
-        "run",
-        s(&spec),
-        "--out",
-        s(&single),
-        "--set",
-        "replicates=2",
-    ]));
+    ok(&gaitsweep(&["run", s(&spec), "--out", s(&single), "--set", "replicates=2"]));
 
     // Write the script from another folder: it must use absolute paths.
     let elsewhere = d.join("elsewhere");
@@ -102,16 +82,9 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
         .unwrap();
     ok(&o);
     let script = out.join("small.sbatch");
-    assert!(
-        stdout(&o).contains("sbatch") && stdout(&o).contains("merge"),
-        "{}",
-        stdout(&o)
-    );
+    assert!(stdout(&o).contains("sbatch") && stdout(&o).contains("merge"), "{}", stdout(&o));
     let text = std::fs::read_to_string(&script).unwrap();
-    assert!(
-        text.contains("#SBATCH --array=1-3") && text.contains("--shard \"${SLURM_ARRAY_TASK_ID}/3\""),
-        "{text}"
-    );
+    assert!(text.contains("#SBATCH --array=1-3") && text.contains("--shard \"${SLURM_ARRAY_TASK_ID}/3\""), "{text}");
     assert!(text.contains(&format!("--out {}", out.display())));
 
     let sub = Command::new("sbatch")
@@ -121,17 +94,9 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
         .current_dir("/")
         .output()
         .unwrap();
-    assert!(
-        sub.status.success(),
-        "sbatch --wait failed:\n{}{}",
-        stdout(&sub),
-        stderr(&sub)
-    );
+    assert!(sub.status.success(), "sbatch --wait failed:\n{}{}", stdout(&sub), stderr(&sub));
     // Every task logged its shard.
-    let logs: Vec<_> = std::fs::read_dir(out.join("slurm"))
-        .unwrap()
-        .filter_map(Result::ok)
-        .collect();
+    let logs: Vec<_> = std::fs::read_dir(out.join("slurm")).unwrap().filter_map(Result::ok).collect();
     assert_eq!(logs.len(), 3, "one log per array task");
     ok(&gaitsweep(&["merge", s(&out)]));
     assert!(

@@ -37,10 +37,7 @@ fn planning_counts_order_ids_and_seeds() {
     assert_eq!((lr(6), im(6)), (5e-5, false));
     assert_eq!(lr(12), 1e-4);
     // multiples_of: the multiplier is kept too.
-    assert_eq!(
-        plan.jobs[3].multipliers,
-        vec![("noise.motor_unresolved".to_string(), 0.5)]
-    );
+    assert_eq!(plan.jobs[3].multipliers, vec![("noise.motor_unresolved".to_string(), 0.5)]);
     // Seeds: the same for every cell of a replicate, different across replicates.
     for j in &plan.jobs {
         assert_eq!(j.seed, plan.jobs[j.replicate as usize].seed);
@@ -49,11 +46,7 @@ fn planning_counts_order_ids_and_seeds() {
     // Traces: internal model on, replicate 0.
     let traced: Vec<_> = plan.jobs.iter().filter(|j| j.traced).collect();
     assert_eq!(traced.len(), 4);
-    assert!(
-        traced
-            .iter()
-            .all(|j| j.replicate == 0 && j.assignments[1].1.as_bool() == Some(true))
-    );
+    assert!(traced.iter().all(|j| j.replicate == 0 && j.assignments[1].1.as_bool() == Some(true)));
     // Ids are unique.
     let mut ids: Vec<_> = plan.jobs.iter().map(|j| j.id.clone()).collect();
     ids.sort();
@@ -64,9 +57,7 @@ fn planning_counts_order_ids_and_seeds() {
 #[test]
 fn adding_an_axis_value_or_a_replicate_renumbers_nothing() {
     let before = plan_of(SMALL_SPEC);
-    let more = SMALL_SPEC
-        .replace("[5e-5, 1e-4]", "[5e-5, 1e-4, 2e-4]")
-        .replace("replicates = 3", "replicates = 4");
+    let more = SMALL_SPEC.replace("[5e-5, 1e-4]", "[5e-5, 1e-4, 2e-4]").replace("replicates = 3", "replicates = 4");
     let after = plan_of(&more);
     assert_eq!(after.jobs.len(), 3 * 2 * 2 * 4);
     for j in &before.jobs {
@@ -100,10 +91,7 @@ fn run_sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 }
 
 fn outputs(dir: &Path) -> (Vec<u8>, Vec<u8>) {
-    (
-        bytes(&dir.join("summary.parquet")),
-        bytes(&dir.join("traces/traces.parquet")),
-    )
+    (bytes(&dir.join("summary.parquet")), bytes(&dir.join("traces/traces.parquet")))
 }
 
 #[test]
@@ -164,10 +152,7 @@ fn wait_for_jobs(dir: &Path, n: usize, child: &mut std::process::Child) {
         if lines >= n {
             return;
         }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be interrupted"
-        );
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be interrupted");
         assert!(start.elapsed() < Duration::from_secs(120), "no progress");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -203,11 +188,7 @@ fn ctrl_c_and_kill_9_lose_nothing_that_finished() {
         let o = child.wait_with_output().unwrap();
         assert_eq!(o.status.code(), expect_code, "{sig}: {}", stderr(&o));
         if sig == "-INT" {
-            assert!(
-                stderr(&o).contains("run the same command again to resume"),
-                "{}",
-                stderr(&o)
-            );
+            assert!(stderr(&o).contains("run the same command again to resume"), "{}", stderr(&o));
         }
         assert!(!out.join("summary.parquet").exists());
         let o = run_sweep(&spec, &out, &["--threads", "2"]);
@@ -238,12 +219,7 @@ name = "fall"
     let rows = read_summary(&out);
     let fell = rows.iter().find(|r| r["status"] == "fell").unwrap();
     assert_eq!(fell["status_stride"], 1);
-    assert!(
-        fell["status_reason"]
-            .as_str()
-            .unwrap()
-            .contains("body at or below the foot")
-    );
+    assert!(fell["status_reason"].as_str().unwrap().contains("body at or below the foot"));
     assert_eq!(fell["strides"], 0);
     assert_eq!(fell["fell"], true);
 }
@@ -283,27 +259,14 @@ fn read_summary(dir: &Path) -> Vec<serde_json::Map<String, serde_json::Value>> {
 #[test]
 fn a_locked_folder_is_refused() {
     let d = scratch("lock");
-    let spec = write(
-        &d,
-        "small.toml",
-        &SMALL_SPEC.replace("replicates = 3", "replicates = 1"),
-    );
+    let spec = write(&d, "small.toml", &SMALL_SPEC.replace("replicates = 3", "replicates = 1"));
     let out = d.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    let lock = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(out.join(".lock"))
-        .unwrap();
+    let lock = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(out.join(".lock")).unwrap();
     lock.lock().unwrap();
     let o = run_sweep(&spec, &out, &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("another gaitsweep run is writing into this folder"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("another gaitsweep run is writing into this folder"), "{}", stderr(&o));
     // A shard run is refused too while an unsharded one holds the folder.
     let o = run_sweep(&spec, &out, &["--shard", "1/2"]);
     assert_eq!(o.status.code(), Some(2));
@@ -318,26 +281,10 @@ fn bad_input_is_one_clear_line_exit_2_and_nothing_written() {
     let base = "name = \"b\"\n[set]\n\"protocol.strides\" = 20\n";
     let cases: Vec<(String, Vec<&str>, &str)> = vec![
         ("name = \"b\"\n[grid\n".into(), vec![], "line 2"),
-        (
-            format!("replicats = 2\n{base}"),
-            vec![],
-            "unknown top-level key `replicats` (did you mean `replicates`?)",
-        ),
-        (
-            format!("{base}[grid]\n\"learner.learning_rat\" = [1e-4]\n"),
-            vec![],
-            "did you mean `learner.learning_rate`",
-        ),
-        (
-            format!("{base}[grid]\n\"learner.learning_rate\" = []\n"),
-            vec![],
-            "is empty",
-        ),
-        (
-            format!("{base}[grid]\n\"learner.learning_rate\" = [\"fast\"]\n"),
-            vec![],
-            "is not a number",
-        ),
+        (format!("replicats = 2\n{base}"), vec![], "unknown top-level key `replicats` (did you mean `replicates`?)"),
+        (format!("{base}[grid]\n\"learner.learning_rat\" = [1e-4]\n"), vec![], "did you mean `learner.learning_rate`"),
+        (format!("{base}[grid]\n\"learner.learning_rate\" = []\n"), vec![], "is empty"),
+        (format!("{base}[grid]\n\"learner.learning_rate\" = [\"fast\"]\n"), vec![], "is not a number"),
         (
             format!("{base}[grid]\n\"learner.learning_rate\" = {{ linspace = [0, 1, 0] }}\n"),
             vec![],
@@ -353,22 +300,14 @@ fn bad_input_is_one_clear_line_exit_2_and_nothing_written() {
             vec![],
             "`noise.energy_additive` = -0.1: must be a finite number >= 0",
         ),
-        (
-            format!("{base}[grid]\n\"learner.memory_length\" = [10]\n"),
-            vec![],
-            "must be at least 13",
-        ),
+        (format!("{base}[grid]\n\"learner.memory_length\" = [10]\n"), vec![], "must be at least 13"),
         (
             format!("{base}[[zip]]\n\"noise.state\" = [0, 1e-4]\n\"noise.velocity\" = [0, 1e-4, 2e-4]\n"),
             vec![],
             "zipped axes need equal lengths",
         ),
         (format!("{base}[set]\n\"learner.foo\" = 1\n"), vec![], "duplicate key"),
-        (
-            "name = \"b\"\n[set]\n\"learner.fo\" = 1\n".to_string(),
-            vec![],
-            "unknown setting `learner.fo`",
-        ),
+        ("name = \"b\"\n[set]\n\"learner.fo\" = 1\n".to_string(), vec![], "unknown setting `learner.fo`"),
         (base.into(), vec!["--shard", "3/2"], "expected I/N with 1 <= I <= N"),
         (base.into(), vec!["--shard", "0/0"], "expected I/N with 1 <= I <= N"),
         (
@@ -397,10 +336,7 @@ fn bad_input_is_one_clear_line_exit_2_and_nothing_written() {
             assert_eq!(o.status.code(), Some(2), "{cmd} {text:?} {extra:?}: {e}");
             assert!(e.contains(want), "{cmd} {text:?}: wanted {want:?} in {e:?}");
             assert_eq!(e.trim_end().lines().count(), 1, "one line: {e:?}");
-            assert!(
-                e.contains("bad.toml") || e.contains("--set") || e.contains("shard"),
-                "names the file: {e}"
-            );
+            assert!(e.contains("bad.toml") || e.contains("--set") || e.contains("shard"), "names the file: {e}");
             assert!(!out.exists(), "{cmd} {text:?} wrote {}", out.display());
         }
     }
@@ -412,11 +348,7 @@ fn bad_input_is_one_clear_line_exit_2_and_nothing_written() {
     let other = write(&d, "b.toml", &base.replace("= 20", "= 30"));
     let o = run_sweep(&other, &out, &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("holds results of a different sweep"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("holds results of a different sweep"), "{}", stderr(&o));
     assert_eq!(before, bytes(&out.join("summary.parquet")));
     // A folder that is not a sweep folder at all.
     let foreign = d.join("foreign");
@@ -434,10 +366,7 @@ fn plan_prints_axes_jobs_time_and_size_as_text_and_json() {
     let o = gaitsweep(&["plan", s(&spec)]);
     ok(&o);
     let out = stdout(&o);
-    assert!(
-        out.contains("learner.learning_rate (2 values)") && out.contains("24 jobs (4 with traces)"),
-        "{out}"
-    );
+    assert!(out.contains("learner.learning_rate (2 values)") && out.contains("24 jobs (4 with traces)"), "{out}");
     assert!(out.contains("estimated run time") && out.contains("estimated output"));
     let o = gaitsweep(&[
         "plan",
@@ -462,11 +391,7 @@ fn overrides_are_recorded_with_the_results() {
     let d = scratch("overrides");
     let spec = write(&d, "small.toml", SMALL_SPEC);
     let out = d.join("out");
-    ok(&run_sweep(
-        &spec,
-        &out,
-        &["--set", "replicates=1", "--set", "grid.learner.learning_rate=[1e-4]"],
-    ));
+    ok(&run_sweep(&spec, &out, &["--set", "replicates=1", "--set", "grid.learner.learning_rate=[1e-4]"]));
     let rows = read_summary(&out);
     assert_eq!(rows.len(), 4);
     let f = std::fs::File::open(out.join("summary.parquet")).unwrap();
@@ -474,10 +399,7 @@ fn overrides_are_recorded_with_the_results() {
     use parquet::file::reader::FileReader;
     let kv = r.metadata().file_metadata().key_value_metadata().unwrap().clone();
     let get = |k: &str| kv.iter().find(|e| e.key == k).and_then(|e| e.value.clone()).unwrap();
-    assert_eq!(
-        get("gaitsweep.overrides"),
-        r#"["replicates=1","grid.learner.learning_rate=[1e-4]"]"#
-    );
+    assert_eq!(get("gaitsweep.overrides"), r#"["replicates=1","grid.learner.learning_rate=[1e-4]"]"#);
     assert!(get("gaitsweep.sweep_spec").contains("name = \"small\""));
     let base: Config = toml::from_str(&get("gaitsweep.base_config")).unwrap();
     assert_eq!(base.protocol.strides, Some(200));

@@ -46,6 +46,17 @@ enum Command {
     },
     /// Write an sbatch script running a sweep as a Slurm job array of shards.
     Slurm(SlurmArgs),
+    /// Statistics and figures of a sweep's results, into DIR/report/.
+    Report {
+        /// The sweep's output folder (with summary.parquet).
+        dir: PathBuf,
+        /// The unresolved-noise column (default: the first swept noise.* axis that includes 0).
+        #[arg(long, value_name = "COLUMN")]
+        noise: Option<String>,
+        /// The learning-rate column (default: learner.learning_rate).
+        #[arg(long, value_name = "COLUMN")]
+        rate: Option<String>,
+    },
 }
 
 #[derive(Args)]
@@ -159,16 +170,10 @@ pub struct CliError {
 
 impl CliError {
     pub fn input(message: impl Into<String>) -> Self {
-        CliError {
-            code: 2,
-            message: message.into(),
-        }
+        CliError { code: 2, message: message.into() }
     }
     pub fn failure(message: impl Into<String>) -> Self {
-        CliError {
-            code: 1,
-            message: message.into(),
-        }
+        CliError { code: 1, message: message.into() }
     }
 }
 
@@ -206,6 +211,7 @@ pub fn main() -> ExitCode {
             time: a.time,
             cpus: a.cpus,
         }),
+        Command::Report { dir, noise, rate } => report(&dir, noise, rate),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -221,11 +227,7 @@ pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
     s.split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
         .filter(|(p, v)| !p.is_empty() && !v.is_empty())
-        .ok_or_else(|| {
-            CliError::input(format!(
-                "--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4"
-            ))
-        })
+        .ok_or_else(|| CliError::input(format!("--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4")))
 }
 
 impl ConfigArgs {
@@ -281,21 +283,11 @@ fn simulate(a: SimulateArgs) -> Result<(), CliError> {
 /// Refuses an output path whose folder does not exist or whose extension is wrong.
 pub fn check_output_path(path: &Path, ext: &str) -> Result<(), CliError> {
     if path.extension().and_then(|e| e.to_str()) != Some(ext) {
-        return Err(CliError::input(format!(
-            "{}: the output file must end in .{ext}",
-            path.display()
-        )));
+        return Err(CliError::input(format!("{}: the output file must end in .{ext}", path.display())));
     }
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
-        return Err(CliError::input(format!(
-            "{}: folder {} does not exist",
-            path.display(),
-            dir.display()
-        )));
+        return Err(CliError::input(format!("{}: folder {} does not exist", path.display(), dir.display())));
     }
     Ok(())
 }
@@ -313,11 +305,7 @@ fn fall_json(result: &JobResult) -> serde_json::Value {
 
 fn simulate_json(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u64) -> serde_json::Value {
     let finite = |x: f64| {
-        if x.is_finite() {
-            serde_json::json!(x)
-        } else {
-            serde_json::Value::Null
-        }
+        if x.is_finite() { serde_json::json!(x) } else { serde_json::Value::Null }
     };
     let phase_json: Vec<_> = phases
         .iter()
@@ -365,16 +353,9 @@ fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: 
         "{:<10} {:>11}  {:>17}  {:>17}  {:>17}",
         "phase", "strides", "energy rate", "step length asym", "step time asym"
     );
-    println!(
-        "{:<10} {:>11}  {:>17}  {:>17}  {:>17}",
-        "", "", "early     late", "early     late", "early     late"
-    );
+    println!("{:<10} {:>11}  {:>17}  {:>17}  {:>17}", "", "", "early     late", "early     late", "early     late");
     for p in phases {
-        let span = if p.first_stride == 0 {
-            "-".to_string()
-        } else {
-            format!("{}-{}", p.first_stride, p.last_stride)
-        };
+        let span = if p.first_stride == 0 { "-".to_string() } else { format!("{}-{}", p.first_stride, p.last_stride) };
         println!(
             "{:<10} {:>11}  {:>8.5} {:>8.5}  {:>+8.4} {:>+8.4}  {:>+8.4} {:>+8.4}",
             p.label,
@@ -390,25 +371,41 @@ fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: 
     println!("(early: first {EARLY_STRIDES} strides after the ramp; late: last {LATE_STRIDES} strides of the phase)");
     if result.fit_failures > 0 {
         let (s, why) = result.first_fit_failure.expect("counted");
+        println!("warning: the learner's fit failed in {} strides, first at stride {s}: {why}", result.fit_failures);
+    }
+    println!("wall time {:.4} s, {:.2} µs per stride", result.wall_seconds, result.us_per_stride());
+}
+
+fn report(dir: &Path, noise: Option<String>, rate: Option<String>) -> Result<(), CliError> {
+    let opts = crate::report::ReportOptions { noise, rate };
+    let r = crate::report::report(dir, &opts).map_err(|e| CliError::input(e.to_string()))?;
+    match &r.noise_axis {
+        Some(n) => println!("unresolved noise axis: {n}"),
+        None => println!("no unresolved noise axis"),
+    }
+    for b in &r.breakdown {
+        let group: Vec<String> = b.group.iter().map(|(k, v)| format!("{k}={}", crate::report::fmt_num(*v))).collect();
+        let f = |x: Option<f64>| x.map_or("beyond the tested levels".to_string(), crate::report::fmt_num);
         println!(
-            "warning: the learner's fit failed in {} strides, first at stride {s}: {why}",
-            result.fit_failures
+            "{:<7} {}: learning halves at noise {} (95 % range {} .. {})",
+            b.measure,
+            group.join(" "),
+            f(b.half),
+            f(b.half_low),
+            f(b.half_high)
         );
     }
-    println!(
-        "wall time {:.4} s, {:.2} µs per stride",
-        result.wall_seconds,
-        result.us_per_stride()
-    );
+    for n in &r.notes {
+        println!("note: {n}");
+    }
+    println!("wrote {} files into {}", r.files.len() + 1, dir.join("report").display());
+    Ok(())
 }
 
 fn verify_reference(csv: &Path) -> Result<(), CliError> {
     let report = crate::reference::verify(csv).map_err(|e| CliError::input(e.to_string()))?;
     println!("{} case {}: {} rows", report.kind, csv.display(), report.rows);
-    println!(
-        "{:<22} {:>12} {:>6}  {:<22} {:>9}",
-        "column", "max |diff|", "row", "tolerance", "of tol"
-    );
+    println!("{:<22} {:>12} {:>6}  {:<22} {:>9}", "column", "max |diff|", "row", "tolerance", "of tol");
     for c in &report.columns {
         println!(
             "{:<22} {:>12.3e} {:>6}  {:<22} {:>8.1}%  {}",

@@ -24,30 +24,15 @@ pub struct Terminal {
 
 impl Terminal {
     pub fn new() -> Self {
-        Terminal {
-            bar: None,
-            started: Instant::now(),
-            last_log: Instant::now(),
-            total: 0,
-            done: 0,
-            ran: 0,
-            failed: 0,
-        }
+        Terminal { bar: None, started: Instant::now(), last_log: Instant::now(), total: 0, done: 0, ran: 0, failed: 0 }
     }
 
     fn line(&self) -> String {
         let secs = self.started.elapsed().as_secs_f64();
         let rate = if secs > 0.0 { self.ran as f64 / secs } else { 0.0 };
         let left = self.total - self.done;
-        let eta = if rate > 0.0 {
-            format!("{:.0} s", left as f64 / rate)
-        } else {
-            "?".into()
-        };
-        format!(
-            "{}/{} jobs, {rate:.1} jobs/s, ETA {eta}, {} fell or failed",
-            self.done, self.total, self.failed
-        )
+        let eta = if rate > 0.0 { format!("{:.0} s", left as f64 / rate) } else { "?".into() };
+        format!("{}/{} jobs, {rate:.1} jobs/s, ETA {eta}, {} fell or failed", self.done, self.total, self.failed)
     }
 }
 

@@ -23,11 +23,7 @@ impl From<crate::sweep::store::StoreError> for CliError {
 
 impl From<RunError> for CliError {
     fn from(e: RunError) -> Self {
-        if e.is_input() {
-            CliError::input(e.to_string())
-        } else {
-            CliError::failure(e.to_string())
-        }
+        if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) }
     }
 }
 
@@ -41,18 +37,12 @@ pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
         c = Config::overlay_file(&c, &loaded.relative(cf))?;
     }
     if let Some(p) = &b.protocol {
-        let arg = if Protocol::preset(p).is_some() {
-            p.clone()
-        } else {
-            loaded.relative(p).display().to_string()
-        };
+        let arg = if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() };
         c.protocol = Protocol::load(&arg).map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
-        c.validate()
-            .map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
+        c.validate().map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
     }
     for (path, v) in &loaded.spec.set {
-        c.set(path, v.clone())
-            .map_err(|e| CliError::input(format!("{origin}: [set] {e}")))?;
+        c.set(path, v.clone()).map_err(|e| CliError::input(format!("{origin}: [set] {e}")))?;
     }
     Ok(c)
 }
@@ -104,11 +94,7 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
     let threads = threads.unwrap_or_else(default_threads).max(1);
     // Calibrate on up to three jobs spread over the plan.
     let n = plan.jobs.len();
-    let samples: Vec<usize> = if n <= 3 {
-        (0..n).collect()
-    } else {
-        vec![0, n / 2, n - 1]
-    };
+    let samples: Vec<usize> = if n <= 3 { (0..n).collect() } else { vec![0, n / 2, n - 1] };
     let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.jobs[i])).collect();
     let per_job = est.iter().map(|e| e.seconds).sum::<f64>() / est.len().max(1) as f64;
     let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
@@ -161,11 +147,7 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
                 );
             }
         }
-        println!(
-            "  {} cells x {} replicates = {n} jobs ({traced} with traces)",
-            plan.cells(),
-            plan.replicates
-        );
+        println!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
         println!(
             "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
             human_seconds(seconds),
@@ -223,16 +205,8 @@ pub fn run(c: RunCommand) -> Result<(), CliError> {
         "{}: {} jobs in {}{}; ran {} ({} ok, {} fell, {} error) in {}, {:.1} jobs/s",
         opts.out.display(),
         r.jobs_in_shard,
-        if shard == Shard::ALL {
-            "the sweep".to_string()
-        } else {
-            format!("shard {shard}")
-        },
-        if r.already_done > 0 {
-            format!(", {} already done", r.already_done)
-        } else {
-            String::new()
-        },
+        if shard == Shard::ALL { "the sweep".to_string() } else { format!("shard {shard}") },
+        if r.already_done > 0 { format!(", {} already done", r.already_done) } else { String::new() },
         r.ran,
         r.ok,
         r.fell,
@@ -246,26 +220,16 @@ pub fn run(c: RunCommand) -> Result<(), CliError> {
             Store::new(&opts.out).summary_path().display(),
             m.rows,
             if m.traces > 0 {
-                format!(
-                    " and {} ({} traces)",
-                    Store::new(&opts.out).traces_path().display(),
-                    m.traces
-                )
+                format!(" and {} ({} traces)", Store::new(&opts.out).traces_path().display(), m.traces)
             } else {
                 String::new()
             }
         );
     } else if !r.interrupted {
-        println!(
-            "shard done; when every shard is, run: gaitsweep merge {}",
-            opts.out.display()
-        );
+        println!("shard done; when every shard is, run: gaitsweep merge {}", opts.out.display());
     }
     if r.interrupted && max_jobs.is_some_and(|m| r.ran >= m) {
-        println!(
-            "stopped after {} jobs as asked (--max-jobs); run the same command again to continue",
-            r.ran
-        );
+        println!("stopped after {} jobs as asked (--max-jobs); run the same command again to continue", r.ran);
         return Ok(());
     }
     if r.interrupted {
@@ -288,12 +252,7 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
     };
     let (r, _) = crate::sweep::run::merge_dir(dir, &model_for)?;
     let store = Store::new(dir);
-    println!(
-        "wrote {} ({} rows, {} traces)",
-        store.summary_path().display(),
-        r.rows,
-        r.traces
-    );
+    println!("wrote {} ({} rows, {} traces)", store.summary_path().display(), r.rows, r.traces);
     if r.missing > 0 {
         eprintln!(
             "warning: {} jobs of the plan have no results yet (run the sweep or its shards again to finish them)",
@@ -378,12 +337,7 @@ pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
         args.push("--yes".into());
     }
     let mut script = String::from("#!/bin/bash\n");
-    script += &format!(
-        "# gaitsweep sweep `{}`: {} jobs in {} shards.\n",
-        plan.name,
-        plan.jobs.len(),
-        o.shards
-    );
+    script += &format!("# gaitsweep sweep `{}`: {} jobs in {} shards.\n", plan.name, plan.jobs.len(), o.shards);
     script += "# Each array task runs one shard into the same folder; any array scheduler works the same way.\n";
     script += &format!("#SBATCH --job-name=gaitsweep-{}\n", plan.name);
     script += &format!("#SBATCH --array=1-{}\n", o.shards);
@@ -404,10 +358,6 @@ pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
     println!("wrote {}", path.display());
     println!("submit:   sbatch {}", sh_quote(&path.display().to_string()));
     println!("          (or sbatch --wait ... to block until every shard is done)");
-    println!(
-        "then:     {} merge {}",
-        sh_quote(&exe.display().to_string()),
-        sh_quote(&out.display().to_string())
-    );
+    println!("then:     {} merge {}", sh_quote(&exe.display().to_string()), sh_quote(&out.display().to_string()));
     Ok(())
 }

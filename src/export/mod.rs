@@ -92,11 +92,7 @@ impl Table {
             .columns
             .iter()
             .map(|(n, c)| {
-                Field::new(
-                    n,
-                    c.data_type(),
-                    matches!(c, Column::F64(_) | Column::OptI64(_) | Column::OptBool(_)),
-                )
+                Field::new(n, c.data_type(), matches!(c, Column::F64(_) | Column::OptI64(_) | Column::OptBool(_)))
             })
             .collect();
         let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_array()).collect();
@@ -108,10 +104,7 @@ impl Table {
 /// with `metadata` as key-value metadata, atomically.
 pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<()> {
     let batch = table.to_batch().map_err(std::io::Error::other)?;
-    let kv = metadata
-        .iter()
-        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-        .collect();
+    let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
     let props = WriterProperties::builder()
         .set_compression(Compression::UNCOMPRESSED)
         .set_key_value_metadata(Some(kv))
@@ -146,11 +139,119 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut File) -> std::io::Resul
 
 /// The temporary name used while `path` is being written.
 pub fn temporary_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Reads a Parquet table written by gaitsweep (float, integer, boolean and
+/// string columns) back into typed columns; float nulls become NaN.
+pub fn read_parquet(path: &Path) -> std::io::Result<(Table, Vec<(String, String)>)> {
+    use arrow_array::Array;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let file = File::open(path)?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(std::io::Error::other)?;
+    let meta: Vec<(String, String)> = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| kv.iter().map(|e| (e.key.clone(), e.value.clone().unwrap_or_default())).collect())
+        .unwrap_or_default();
+    let schema = builder.schema().clone();
+    let mut cols: Vec<Column> = schema
+        .fields()
+        .iter()
+        .map(|f| match f.data_type() {
+            DataType::Float64 => Ok(Column::F64(Vec::new())),
+            DataType::Int64 => Ok(Column::OptI64(Vec::new())),
+            DataType::UInt32 => Ok(Column::OptI64(Vec::new())),
+            DataType::Boolean => Ok(Column::OptBool(Vec::new())),
+            DataType::Utf8 => Ok(Column::Str(Vec::new())),
+            other => Err(std::io::Error::other(format!("column {}: unsupported type {other}", f.name()))),
+        })
+        .collect::<Result<_, _>>()?;
+    for batch in builder.build().map_err(std::io::Error::other)? {
+        let batch = batch.map_err(std::io::Error::other)?;
+        for (col, arr) in cols.iter_mut().zip(batch.columns()) {
+            let a = arr.as_any();
+            let n = arr.len();
+            match col {
+                Column::F64(v) => {
+                    let x = a.downcast_ref::<Float64Array>().expect("typed by schema");
+                    v.extend((0..n).map(|i| if x.is_null(i) { f64::NAN } else { x.value(i) }));
+                }
+                Column::OptI64(v) => {
+                    if let Some(x) = a.downcast_ref::<Int64Array>() {
+                        v.extend((0..n).map(|i| (!x.is_null(i)).then(|| x.value(i))));
+                    } else {
+                        let x = a.downcast_ref::<UInt32Array>().expect("typed by schema");
+                        v.extend((0..n).map(|i| (!x.is_null(i)).then(|| x.value(i) as i64)));
+                    }
+                }
+                Column::OptBool(v) => {
+                    let x = a.downcast_ref::<BooleanArray>().expect("typed by schema");
+                    v.extend((0..n).map(|i| (!x.is_null(i)).then(|| x.value(i))));
+                }
+                Column::Str(v) => {
+                    let x = a.downcast_ref::<StringArray>().expect("typed by schema");
+                    v.extend((0..n).map(|i| x.value(i).to_string()));
+                }
+                _ => unreachable!("only the readable kinds are created"),
+            }
+        }
+    }
+    let columns = schema.fields().iter().map(|f| f.name().clone()).zip(cols).collect();
+    Ok((Table { columns }, meta))
+}
+
+impl Table {
+    /// A column by name.
+    pub fn get(&self, name: &str) -> Option<&Column> {
+        self.columns.iter().find(|(n, _)| n == name).map(|(_, c)| c)
+    }
+
+    /// A column's values as floats (integers converted, nulls NaN), if numeric.
+    pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
+        Some(match self.get(name)? {
+            Column::F64(v) => v.clone(),
+            Column::I64(v) => v.iter().map(|x| *x as f64).collect(),
+            Column::U32(v) => v.iter().map(|x| *x as f64).collect(),
+            Column::OptI64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
+            Column::Bool(v) => v.iter().map(|x| if *x { 1.0 } else { 0.0 }).collect(),
+            Column::OptBool(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })).collect(),
+            Column::Str(_) => return None,
+        })
+    }
+
+    /// Writes the table as CSV (header, then rows; NaN as empty).
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        write_atomic(path, |f| {
+            let mut w = csv::Writer::from_writer(f);
+            w.write_record(self.columns.iter().map(|(n, _)| n.as_str())).map_err(std::io::Error::other)?;
+            for i in 0..self.rows() {
+                let row: Vec<String> = self
+                    .columns
+                    .iter()
+                    .map(|(_, c)| match c {
+                        Column::F64(v) => {
+                            if v[i].is_nan() {
+                                String::new()
+                            } else {
+                                format!("{:?}", v[i])
+                            }
+                        }
+                        Column::I64(v) => v[i].to_string(),
+                        Column::U32(v) => v[i].to_string(),
+                        Column::Bool(v) => v[i].to_string(),
+                        Column::Str(v) => v[i].clone(),
+                        Column::OptI64(v) => v[i].map_or(String::new(), |x| x.to_string()),
+                        Column::OptBool(v) => v[i].map_or(String::new(), |x| x.to_string()),
+                    })
+                    .collect();
+                w.write_record(&row).map_err(std::io::Error::other)?;
+            }
+            w.flush()
+        })
+    }
 }
 
 #[cfg(test)]

@@ -50,11 +50,7 @@ impl std::fmt::Display for FitFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FitFailure::RankDeficient { column } => {
-                let name = if *column < 4 {
-                    format!("state s[{}]", column + 2)
-                } else {
-                    format!("p[{}]", column - 3)
-                };
+                let name = if *column < 4 { format!("state s[{}]", column + 2) } else { format!("p[{}]", column - 3) };
                 write!(f, "rank-deficient regression ({name} is not resolved from the others)")
             }
             FitFailure::SingularDynamics => write!(f, "fitted dynamics have no steady state (I - A singular)"),
@@ -212,23 +208,14 @@ impl Window {
         // The rows of Q^T y below R hold the residuals.
         let rms = |outputs: std::ops::Range<usize>| {
             let width = outputs.len();
-            let ss: f64 = outputs
-                .map(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum::<f64>())
-                .sum();
+            let ss: f64 = outputs.map(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum::<f64>()).sum();
             (ss / (n * width) as f64).sqrt()
         };
         let a = Matrix4::from_fn(|i, j| beta[j][i]);
         let b = SMatrix::<f64, 4, 8>::from_fn(|i, k| beta[4 + k][i]);
         let f = SMatrix::<f64, 1, 4>::from_fn(|_, j| beta[j][4]);
         let h = SMatrix::<f64, 1, 8>::from_fn(|_, k| beta[4 + k][4]);
-        Ok(LinearModel {
-            a,
-            b,
-            f,
-            h,
-            cost_residual: rms(4..5),
-            dynamics_residual: rms(0..4),
-        })
+        Ok(LinearModel { a, b, f, h, cost_residual: rms(4..5), dynamics_residual: rms(0..4) })
     }
 }
 
@@ -248,11 +235,7 @@ impl LinearModel {
         } else {
             g.copy_from_slice(self.h.as_slice());
         }
-        if g.iter().all(|v| v.is_finite()) {
-            Ok(g)
-        } else {
-            Err(FitFailure::SingularDynamics)
-        }
+        if g.iter().all(|v| v.is_finite()) { Ok(g) } else { Err(FitFailure::SingularDynamics) }
     }
 }
 
@@ -280,12 +263,7 @@ mod tests {
             let pv = nalgebra::SVector::<f64, 8>::from_column_slice(&p);
             let next = a * sv + b * pv + Vector4::repeat(0.01);
             let j = (f * sv + h * pv)[0] + 0.05;
-            let after = [
-                next[0] + 1e-3 * n(),
-                next[1] + 1e-3 * n(),
-                next[2] + 1e-3 * n(),
-                next[3] + 1e-3 * n(),
-            ];
+            let after = [next[0] + 1e-3 * n(), next[1] + 1e-3 * n(), next[2] + 1e-3 * n(), next[3] + 1e-3 * n()];
             // The exact outputs go into the window; the state moves on with noise so it is not collinear.
             w.push(&s, &p, &[next[0], next[1], next[2], next[3]], j);
             s = after;
@@ -336,23 +314,14 @@ mod tests {
         let sol = r.solve_upper_triangular(&qty.rows(0, 13).into_owned()).unwrap();
         for i in 0..4 {
             for j in 0..4 {
-                assert!(
-                    (m.a[(i, j)] - sol[(j, i)]).abs() < 1e-9 * (1.0 + sol[(j, i)].abs()),
-                    "A {i}{j}"
-                );
+                assert!((m.a[(i, j)] - sol[(j, i)]).abs() < 1e-9 * (1.0 + sol[(j, i)].abs()), "A {i}{j}");
             }
             for k in 0..8 {
-                assert!(
-                    (m.b[(i, k)] - sol[(4 + k, i)]).abs() < 1e-9 * (1.0 + sol[(4 + k, i)].abs()),
-                    "B {i}{k}"
-                );
+                assert!((m.b[(i, k)] - sol[(4 + k, i)]).abs() < 1e-9 * (1.0 + sol[(4 + k, i)].abs()), "B {i}{k}");
             }
         }
         for k in 0..8 {
-            assert!(
-                (m.h[k] - sol[(4 + k, 4)]).abs() < 1e-9 * (1.0 + sol[(4 + k, 4)].abs()),
-                "H {k}"
-            );
+            assert!((m.h[k] - sol[(4 + k, 4)]).abs() < 1e-9 * (1.0 + sol[(4 + k, 4)].abs()), "H {k}");
         }
     }
 
@@ -360,12 +329,7 @@ mod tests {
     fn constant_parameters_are_rank_deficient() {
         let mut w = Window::new(20);
         for i in 0..20 {
-            let s = [
-                0.3 + 0.01 * (i as f64).sin(),
-                0.01 * i as f64,
-                (i as f64).cos(),
-                0.35 + 1e-3 * (i * i) as f64,
-            ];
+            let s = [0.3 + 0.01 * (i as f64).sin(), 0.01 * i as f64, (i as f64).cos(), 0.35 + 1e-3 * (i * i) as f64];
             w.push(&s, &[0.33; 8], &s, 0.05);
         }
         assert!(matches!(w.fit(), Err(FitFailure::RankDeficient { column: 4 })));

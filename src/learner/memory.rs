@@ -16,13 +16,7 @@ pub struct Memory {
 
 impl Memory {
     pub fn new(c0: [f64; 8], ctx0: [f64; 2], e0: f64) -> Self {
-        Memory {
-            c0,
-            ctx0,
-            s: [[0.0; 2]; 8],
-            e0,
-            e: [0.0; 2],
-        }
+        Memory { c0, ctx0, s: [[0.0; 2]; 8], e0, e: [0.0; 2] }
     }
 
     fn delta(&self, ctx: &[f64; 2]) -> [f64; 2] {

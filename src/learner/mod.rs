@@ -143,10 +143,7 @@ impl Learner {
         let p0 = params.initial_set_points;
         Learner {
             memory: Memory::new(p0, params.memory_context, params.memory_energy),
-            window: Window::with_extra(
-                params.memory_length,
-                if params.phase_input { lsq::MAX_EXTRA } else { 0 },
-            ),
+            window: Window::with_extra(params.memory_length, if params.phase_input { lsq::MAX_EXTRA } else { 0 }),
             p_bar: p0,
             g: [0.0; 8],
             q: [0.0; 8],
@@ -214,16 +211,7 @@ impl Learner {
             self.p_bar[k] += weight * d[k] + step[k];
         }
         let p = std::array::from_fn(|k| self.p_bar[k] + xi[k]);
-        let prop = Proposal {
-            p,
-            p_bar: self.p_bar,
-            p_mem,
-            e_mem,
-            cosine,
-            memory_weight: weight,
-            step_norm,
-            clipped,
-        };
+        let prop = Proposal { p, p_bar: self.p_bar, p_mem, e_mem, cosine, memory_weight: weight, step_norm, clipped };
         self.last = Some(prop);
         prop
     }
@@ -277,13 +265,7 @@ impl Learner {
         // 11. Memory formation.
         let worse_direction = prop.cosine.is_some_and(|c| c < 0.0);
         if self.stride >= 2 && (j_hat < prop.e_mem || worse_direction) {
-            self.memory.form(
-                &self.p_bar,
-                j_hat,
-                &self.ctx,
-                self.params.memory_formation_rate,
-                self.params.memory_step,
-            );
+            self.memory.form(&self.p_bar, j_hat, &self.ctx, self.params.memory_formation_rate, self.params.memory_step);
             out.memory_formed = true;
         }
         out
@@ -305,10 +287,7 @@ mod tests {
 
     #[test]
     fn trust_region_clips_long_steps() {
-        let params = LearnerParams {
-            toward_memory_rate: 0.0,
-            ..Default::default()
-        };
+        let params = LearnerParams { toward_memory_rate: 0.0, ..Default::default() };
         let mut l = Learner::new(params.clone(), [-0.35, -0.35]);
         l.g = [1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let p0 = l.p_bar;
@@ -324,13 +303,7 @@ mod tests {
         assert!(!prop.clipped);
         assert!((prop.step_norm - 0.00012).abs() < 1e-18);
         // Off: the long step goes through.
-        let mut l = Learner::new(
-            LearnerParams {
-                trust_region: 0.0,
-                ..params
-            },
-            [-0.35, -0.35],
-        );
+        let mut l = Learner::new(LearnerParams { trust_region: 0.0, ..params }, [-0.35, -0.35]);
         l.g = [1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         assert!((l.propose(&[0.0; 8]).step_norm - 0.12).abs() < 1e-15);
     }
@@ -347,13 +320,7 @@ mod tests {
 
     #[test]
     fn disabled_learner_keeps_its_set_points() {
-        let mut l = Learner::new(
-            LearnerParams {
-                enabled: false,
-                ..Default::default()
-            },
-            [-0.35, -0.35],
-        );
+        let mut l = Learner::new(LearnerParams { enabled: false, ..Default::default() }, [-0.35, -0.35]);
         for _ in 0..50 {
             let prop = l.propose(&[1.0; 8]);
             assert_eq!(prop.p, INITIAL_SET_POINTS);

@@ -21,12 +21,7 @@ pub struct Exoskeleton {
 impl Default for Exoskeleton {
     /// The reference's shape (h = 0.1, p0 = 0.1) with the torque off.
     fn default() -> Self {
-        Exoskeleton {
-            magnitude: 0.0,
-            half_width: 0.1,
-            start_angle: 0.1,
-            start_time: 0.0,
-        }
+        Exoskeleton { magnitude: 0.0, half_width: 0.1, start_angle: 0.1, start_time: 0.0 }
     }
 }
 
@@ -87,10 +82,7 @@ mod tests {
 
     #[test]
     fn triangle_peaks_at_start_plus_half_width() {
-        let e = Exoskeleton {
-            magnitude: 0.2,
-            ..Default::default()
-        };
+        let e = Exoskeleton { magnitude: 0.2, ..Default::default() };
         assert_eq!(e.torque(0.05), 0.0);
         assert!((e.torque(0.15) - 0.1).abs() < 1e-15);
         assert_eq!(e.torque(0.2), 0.2);
@@ -100,12 +92,7 @@ mod tests {
 
     #[test]
     fn work_is_the_integral_of_the_torque() {
-        let e = Exoskeleton {
-            magnitude: -0.2,
-            half_width: 0.1,
-            start_angle: 0.05,
-            start_time: 0.0,
-        };
+        let e = Exoskeleton { magnitude: -0.2, half_width: 0.1, start_angle: 0.05, start_time: 0.0 };
         // Total area of the triangle: a h.
         assert!((e.work(1.0) - -0.02).abs() < 1e-15);
         // Midpoint rule on a fine grid.
@@ -151,13 +138,7 @@ pub struct PeriodicExo {
 
 impl Default for PeriodicExo {
     fn default() -> Self {
-        PeriodicExo {
-            magnitude: 0.0,
-            period: 3.5,
-            width: 0.2,
-            center: 0.5,
-            start_time: 0.0,
-        }
+        PeriodicExo { magnitude: 0.0, period: 3.5, width: 0.2, center: 0.5, start_time: 0.0 }
     }
 }
 
@@ -205,13 +186,7 @@ mod periodic_tests {
 
     #[test]
     fn raised_cosine_pulse() {
-        let p = PeriodicExo {
-            magnitude: 0.1,
-            period: 4.0,
-            width: 0.25,
-            center: 0.5,
-            start_time: 1.0,
-        };
+        let p = PeriodicExo { magnitude: 0.1, period: 4.0, width: 0.25, center: 0.5, start_time: 1.0 };
         assert_eq!(p.torque(1.0 + 2.0), 0.1); // phase 0.5: the peak
         assert!((p.torque(1.0 + 2.0 + 0.25) - 0.05).abs() < 1e-15); // a quarter of the width away: half
         assert_eq!(p.torque(1.0 + 2.0 + 0.5), 0.0); // the edge

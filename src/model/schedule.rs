@@ -60,30 +60,17 @@ impl Schedule {
     /// strictly increasing times.
     pub fn new(t: Vec<f64>, belt1: Vec<f64>, belt2: Vec<f64>) -> Result<Self, ScheduleError> {
         if t.len() != belt1.len() || t.len() != belt2.len() {
-            return Err(ScheduleError::Lengths {
-                t: t.len(),
-                belt1: belt1.len(),
-                belt2: belt2.len(),
-            });
+            return Err(ScheduleError::Lengths { t: t.len(), belt1: belt1.len(), belt2: belt2.len() });
         }
         if t.is_empty() {
             return Err(ScheduleError::Empty);
         }
         for i in 0..t.len() {
             if !(t[i].is_finite() && belt1[i].is_finite() && belt2[i].is_finite()) {
-                return Err(ScheduleError::NotFinite {
-                    index: i,
-                    t: t[i],
-                    v1: belt1[i],
-                    v2: belt2[i],
-                });
+                return Err(ScheduleError::NotFinite { index: i, t: t[i], v1: belt1[i], v2: belt2[i] });
             }
             if i > 0 && t[i] <= t[i - 1] {
-                return Err(ScheduleError::NotIncreasing {
-                    index: i,
-                    prev: t[i - 1],
-                    next: t[i],
-                });
+                return Err(ScheduleError::NotIncreasing { index: i, prev: t[i - 1], next: t[i] });
             }
         }
         if t[0] != 0.0 {
@@ -94,10 +81,7 @@ impl Schedule {
 
     /// Constant speeds forever (one knot at 0).
     pub fn constant(v1: f64, v2: f64) -> Self {
-        Schedule {
-            t: vec![0.0],
-            v: [vec![v1], vec![v2]],
-        }
+        Schedule { t: vec![0.0], v: [vec![v1], vec![v2]] }
     }
 
     /// Knot times (model units).
@@ -193,16 +177,19 @@ pub struct Phase {
     pub belt1: f64,
     /// Belt 2 speed.
     pub belt2: f64,
+    /// Ramp into this phase in seconds, if not the protocol's transition time.
+    pub ramp: Option<f64>,
 }
 
 /// Converts phases and a transition time (both in seconds) into knots, as
 /// MODEL.md §1 states: `(0, s_1), (c_1, s_1), (c_1 + tr, s_2), (c_2, s_2), …`,
-/// all times divided by `TAU`.
+/// all times divided by `TAU`. A phase's own `ramp` replaces `tr` for the
+/// ramp into it (a gradual protocol).
 pub fn knots_from_phases(phases: &[Phase], transition_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let (mut t, mut v1, mut v2) = (Vec::new(), Vec::new(), Vec::new());
     let mut c = 0.0;
     for (i, ph) in phases.iter().enumerate() {
-        let start = if i == 0 { 0.0 } else { c + transition_s };
+        let start = if i == 0 { 0.0 } else { c + ph.ramp.unwrap_or(transition_s) };
         t.push(start / TAU);
         v1.push(ph.belt1);
         v2.push(ph.belt2);
@@ -226,12 +213,7 @@ mod tests {
     use super::*;
 
     fn three_knots() -> Schedule {
-        Schedule::new(
-            vec![0.0, 10.0, 20.0],
-            vec![-0.35, -0.35, -0.55],
-            vec![-0.35, -0.25, -0.25],
-        )
-        .unwrap()
+        Schedule::new(vec![0.0, 10.0, 20.0], vec![-0.35, -0.35, -0.55], vec![-0.35, -0.25, -0.25]).unwrap()
     }
 
     #[test]
@@ -275,40 +257,18 @@ mod tests {
             Schedule::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]),
             Err(ScheduleError::NotIncreasing { index: 2, .. })
         ));
-        assert!(matches!(
-            Schedule::new(vec![0.0], vec![0.0, 1.0], vec![0.0]),
-            Err(ScheduleError::Lengths { .. })
-        ));
-        assert!(matches!(
-            Schedule::new(vec![1.0], vec![0.0], vec![0.0]),
-            Err(ScheduleError::FirstNotZero(_))
-        ));
+        assert!(matches!(Schedule::new(vec![0.0], vec![0.0, 1.0], vec![0.0]), Err(ScheduleError::Lengths { .. })));
+        assert!(matches!(Schedule::new(vec![1.0], vec![0.0], vec![0.0]), Err(ScheduleError::FirstNotZero(_))));
     }
 
     #[test]
     fn classic_split_runs_3950_strides() {
         let m = 60.0;
         let phases = [
-            Phase {
-                duration: 9.0 * m,
-                belt1: -0.375,
-                belt2: -0.375,
-            },
-            Phase {
-                duration: 1.0 * m,
-                belt1: -0.375,
-                belt2: -0.375,
-            },
-            Phase {
-                duration: 30.0 * m,
-                belt1: -0.5,
-                belt2: -0.25,
-            },
-            Phase {
-                duration: 30.0 * m,
-                belt1: -0.375,
-                belt2: -0.375,
-            },
+            Phase { duration: 9.0 * m, belt1: -0.375, belt2: -0.375, ramp: None },
+            Phase { duration: 1.0 * m, belt1: -0.375, belt2: -0.375, ramp: None },
+            Phase { duration: 30.0 * m, belt1: -0.5, belt2: -0.25, ramp: None },
+            Phase { duration: 30.0 * m, belt1: -0.375, belt2: -0.375, ramp: None },
         ];
         let (t, _, _) = knots_from_phases(&phases, 10.0);
         assert_eq!(t.len(), 8);

@@ -191,11 +191,7 @@ impl Stance<'_> {
                 };
                 match ode::to_angle(accel, t, theta, w_sq.sqrt(), target, seg_end) {
                     ode::Outcome::Event { t: te, w } if !behind => {
-                        return Ok(StanceEnd {
-                            t: te,
-                            theta: target,
-                            theta_dot: w,
-                        });
+                        return Ok(StanceEnd { t: te, theta: target, theta_dot: w });
                     }
                     ode::Outcome::Event { t: te, .. } => return fall(FallKind::BelowFoot, te, target),
                     ode::Outcome::Stopped { t: ts, theta: th } => return fall(FallKind::Stopped, ts, th),
@@ -232,11 +228,7 @@ impl Stance<'_> {
                 if !(w_end > 0.0) {
                     return fall(FallKind::Stopped, t_event, target);
                 }
-                return Ok(StanceEnd {
-                    t: t_event,
-                    theta: target,
-                    theta_dot: w_end.sqrt(),
-                });
+                return Ok(StanceEnd { t: t_event, theta: target, theta_dot: w_end.sqrt() });
             }
             if seg_end >= t_max {
                 return fall(FallKind::NoEvent, t_max, theta);
@@ -331,11 +323,7 @@ impl<'a> Pendulum<'a> {
             let mut x0 = l;
             let mut f0 = self.accel(l);
             for i in 1..=SAMPLES {
-                let x1 = if i == SAMPLES {
-                    r
-                } else {
-                    l + (r - l) * i as f64 / SAMPLES as f64
-                };
+                let x1 = if i == SAMPLES { r } else { l + (r - l) * i as f64 / SAMPLES as f64 };
                 let f1 = self.accel(x1);
                 if f0 * f1 < 0.0 {
                     candidates.push(bisect(|x| self.accel(x), x0, x1, f0 < 0.0));
@@ -417,11 +405,7 @@ impl<'a> Pendulum<'a> {
                 let c = (-2.0 * self.accel(r)).max(f64::MIN_POSITIVE);
                 let f = |s: f64| {
                     let w = self.w_sq(r - s * s);
-                    if w > c * s * s * 1e-3 {
-                        2.0 * s / w.sqrt()
-                    } else {
-                        2.0 / c.sqrt()
-                    }
+                    if w > c * s * s * 1e-3 { 2.0 * s / w.sqrt() } else { 2.0 / c.sqrt() }
                 };
                 total += integrate(f, 0.0, smax, QUAD_TOL);
             } else {
@@ -491,27 +475,12 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, rising: bool) -> f64 {
 mod tests {
     use super::*;
 
-    const NO_PULSE: PeriodicExo = PeriodicExo {
-        magnitude: 0.0,
-        period: 3.5,
-        width: 0.2,
-        center: 0.5,
-        start_time: 0.0,
-    };
+    const NO_PULSE: PeriodicExo = PeriodicExo { magnitude: 0.0, period: 3.5, width: 0.2, center: 0.5, start_time: 0.0 };
     static NO_SWITCHES: PhaseSwitches = PhaseSwitches { windows: Vec::new() };
 
     fn stance<'a>(s: &'a Schedule, e: &'a Exoskeleton) -> Stance<'a> {
-        let torques = Torques {
-            exo: e,
-            periodic: &NO_PULSE,
-            switches: &NO_SWITCHES,
-        };
-        Stance {
-            schedule: s,
-            belt: Belt::One,
-            torques,
-            horizon: 30.0,
-        }
+        let torques = Torques { exo: e, periodic: &NO_PULSE, switches: &NO_SWITCHES };
+        Stance { schedule: s, belt: Belt::One, torques, horizon: 30.0 }
     }
 
     /// Classic RK4 on `theta'' = sin(theta) - a(t) cos(theta) + tau(theta)`
@@ -539,11 +508,7 @@ mod tests {
     fn assert_event(end: &StanceEnd, th: f64, w: f64) {
         let dt = (th - end.theta).abs() / end.theta_dot;
         assert!(dt < 1e-11, "event time off by {dt:e}");
-        assert!(
-            (w - end.theta_dot).abs() < 1e-11,
-            "rate off by {:e}",
-            (w - end.theta_dot).abs()
-        );
+        assert!((w - end.theta_dot).abs() < 1e-11, "rate off by {:e}", (w - end.theta_dot).abs());
     }
 
     const STEPS: usize = 40_000;
@@ -574,10 +539,7 @@ mod tests {
     fn exoskeleton_torque_is_exact() {
         let s = Schedule::constant(-0.35, -0.35);
         for mag in [0.2, -0.2] {
-            let e = Exoskeleton {
-                magnitude: mag,
-                ..Default::default()
-            };
+            let e = Exoskeleton { magnitude: mag, ..Default::default() };
             let end = stance(&s, &e).solve(0.0, 0.0, 0.33, 0.34).unwrap();
             let (th, w) = rk4(0.0, &e, 0.0, 0.33, 0.0, end.t, 4 * STEPS);
             assert_event(&end, th, w);
@@ -595,10 +557,7 @@ mod tests {
         let (th, w) = rk4(a, &e, th, w, 0.5, end.t, STEPS);
         assert_event(&end, th, w);
         // The same with the exoskeleton on: quadrature and a knot.
-        let e = Exoskeleton {
-            magnitude: 0.2,
-            ..Default::default()
-        };
+        let e = Exoskeleton { magnitude: 0.2, ..Default::default() };
         let end = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
         let (th, w) = rk4(0.0, &e, 0.0, 0.31, 0.0, 0.5, 4 * STEPS);
         let (th, w) = rk4(a, &e, th, w, 0.5, end.t, 4 * STEPS);
@@ -612,39 +571,15 @@ mod tests {
         let s = Schedule::new(vec![0.0, 0.5, 100.0], vec![-0.35, -0.35, -10.0], vec![-0.35; 3]).unwrap();
         let e = Exoskeleton::default();
         let closed = stance(&s, &e).solve(0.0, 0.0, 0.31, 0.33).unwrap();
-        let off = PeriodicExo {
-            magnitude: 1e-300,
-            width: 1e-9,
-            ..NO_PULSE
-        };
-        let st = Stance {
-            torques: Torques {
-                exo: &e,
-                periodic: &off,
-                switches: &NO_SWITCHES,
-            },
-            ..stance(&s, &e)
-        };
+        let off = PeriodicExo { magnitude: 1e-300, width: 1e-9, ..NO_PULSE };
+        let st = Stance { torques: Torques { exo: &e, periodic: &off, switches: &NO_SWITCHES }, ..stance(&s, &e) };
         let numeric = st.solve(0.0, 0.0, 0.31, 0.33).unwrap();
         assert!((numeric.t - closed.t).abs() < 1e-11, "{} vs {}", numeric.t, closed.t);
         assert!((numeric.theta_dot - closed.theta_dot).abs() < 1e-11);
         // A pulse on a flat belt, against RK4 with the time-dependent torque.
         let flat = Schedule::constant(-0.35, -0.35);
-        let pulse = PeriodicExo {
-            magnitude: 0.05,
-            period: 1.0,
-            width: 0.5,
-            center: 0.5,
-            start_time: 0.0,
-        };
-        let st = Stance {
-            torques: Torques {
-                exo: &e,
-                periodic: &pulse,
-                switches: &NO_SWITCHES,
-            },
-            ..stance(&flat, &e)
-        };
+        let pulse = PeriodicExo { magnitude: 0.05, period: 1.0, width: 0.5, center: 0.5, start_time: 0.0 };
+        let st = Stance { torques: Torques { exo: &e, periodic: &pulse, switches: &NO_SWITCHES }, ..stance(&flat, &e) };
         let end = st.solve(0.0, 0.0, 0.31, 0.33).unwrap();
         let f = |t: f64, th: f64| th.sin() + pulse.torque(t);
         let n = 200_000;
@@ -686,10 +621,7 @@ mod tests {
     #[test]
     fn resisting_torque_can_stop_the_pendulum() {
         let s = Schedule::constant(-0.35, -0.35);
-        let e = Exoskeleton {
-            magnitude: -0.5,
-            ..Default::default()
-        };
+        let e = Exoskeleton { magnitude: -0.5, ..Default::default() };
         let f = stance(&s, &e).solve(0.0, 0.0, 0.1, 0.33).unwrap_err();
         assert_eq!(f.kind, FallKind::Stopped);
         assert!(f.theta > 0.1 && f.theta < 0.33, "{}", f.theta);

@@ -15,10 +15,7 @@ pub struct Settling {
 
 impl Default for Settling {
     fn default() -> Self {
-        Settling {
-            settle: 60,
-            average: 10,
-        }
+        Settling { settle: 60, average: 10 }
     }
 }
 
@@ -52,10 +49,7 @@ pub fn steady_gait(
     how: Settling,
 ) -> Result<SteadyGait, StrideFall> {
     let schedule = Schedule::constant(speeds[0], speeds[1]);
-    let walker = Walker {
-        schedule: &schedule,
-        params,
-    };
+    let walker = Walker { schedule: &schedule, params };
     let sp = StrideSetPoints::from_learned(p);
     let (mut s, mut time) = (*state, t);
     let (mut sum_j, mut sum_e) = (0.0, 0.0);
@@ -70,10 +64,7 @@ pub fn steady_gait(
             lo = lo.min(out.objective);
             hi = hi.max(out.objective);
             let stance = [out.odd.t_pushoff - last_pushoff, out.even.t_pushoff - out.odd.t_pushoff];
-            last = Some((
-                out,
-                crate::job::asymmetries(fast, [out.odd.step_length, out.even.step_length], stance),
-            ));
+            last = Some((out, crate::job::asymmetries(fast, [out.odd.step_length, out.even.step_length], stance)));
         }
         last_pushoff = out.even.t_pushoff;
         s = out.state();
@@ -135,10 +126,7 @@ mod tests {
         )
         .unwrap();
         assert!(g.spread < 1e-9, "{}", g.spread);
-        assert!(
-            g.step_length_asymmetry.abs() < 1e-5 && g.step_time_asymmetry.abs() < 1e-5,
-            "{g:?}"
-        );
+        assert!(g.step_length_asymmetry.abs() < 1e-5 && g.step_time_asymmetry.abs() < 1e-5, "{g:?}");
         // At lambda = 0.75 and no asymmetry, J = 0.75 E_rate.
         assert!((g.objective - 0.75 * g.energy_rate).abs() < 1e-12);
     }
@@ -158,9 +146,6 @@ mod tests {
         };
         let numeric = (at(1.0) - at(-1.0)) / (2.0 * e);
         let predicted: f64 = g.iter().zip(d).map(|(a, b)| a * b).sum();
-        assert!(
-            (numeric - predicted).abs() < 1e-4 * (1.0 + predicted.abs()),
-            "{numeric} vs {predicted}"
-        );
+        assert!((numeric - predicted).abs() < 1e-4 * (1.0 + predicted.abs()), "{numeric} vs {predicted}");
     }
 }

@@ -24,13 +24,8 @@ pub struct MidstanceState {
 
 impl MidstanceState {
     /// The reference's initial state `s_0` (MODEL.md §2).
-    pub const INITIAL: MidstanceState = MidstanceState {
-        theta: 0.0,
-        theta_dot: 0.310_751_796_902_254,
-        y_foot: 0.0,
-        sum_y: 0.0,
-        v_swing: 0.35,
-    };
+    pub const INITIAL: MidstanceState =
+        MidstanceState { theta: 0.0, theta_dot: 0.310_751_796_902_254, y_foot: 0.0, sum_y: 0.0, v_swing: 0.35 };
 
     /// As the 5-vector `(theta, theta_dot, y_foot, sum_y, v_swing)`.
     pub fn to_array(self) -> [f64; 5] {
@@ -39,13 +34,7 @@ impl MidstanceState {
 
     /// From the 5-vector `(theta, theta_dot, y_foot, sum_y, v_swing)`.
     pub fn from_array(a: [f64; 5]) -> Self {
-        MidstanceState {
-            theta: a[0],
-            theta_dot: a[1],
-            y_foot: a[2],
-            sum_y: a[3],
-            v_swing: a[4],
-        }
+        MidstanceState { theta: a[0], theta_dot: a[1], y_foot: a[2], sum_y: a[3], v_swing: a[4] }
     }
 }
 
@@ -71,40 +60,16 @@ impl StrideSetPoints {
     /// `sumy_nom` are fixed at 0, MODEL.md §2).
     pub fn from_learned(p: &[f64; 8]) -> Self {
         StrideSetPoints {
-            odd: StepSetPoints {
-                theta_end_nom: p[0],
-                ydot_nom: p[1],
-                pushoff_nom: p[2],
-                y_nom: 0.0,
-                sumy_nom: 0.0,
-            },
-            even: StepSetPoints {
-                theta_end_nom: p[3],
-                ydot_nom: p[4],
-                pushoff_nom: p[5],
-                y_nom: p[6],
-                sumy_nom: p[7],
-            },
+            odd: StepSetPoints { theta_end_nom: p[0], ydot_nom: p[1], pushoff_nom: p[2], y_nom: 0.0, sumy_nom: 0.0 },
+            even: StepSetPoints { theta_end_nom: p[3], ydot_nom: p[4], pushoff_nom: p[5], y_nom: p[6], sumy_nom: p[7] },
         }
     }
 
     /// From all ten numbers, odd step first.
     pub fn from_ten(p: &[f64; 10]) -> Self {
         StrideSetPoints {
-            odd: StepSetPoints {
-                theta_end_nom: p[0],
-                ydot_nom: p[1],
-                pushoff_nom: p[2],
-                y_nom: p[3],
-                sumy_nom: p[4],
-            },
-            even: StepSetPoints {
-                theta_end_nom: p[5],
-                ydot_nom: p[6],
-                pushoff_nom: p[7],
-                y_nom: p[8],
-                sumy_nom: p[9],
-            },
+            odd: StepSetPoints { theta_end_nom: p[0], ydot_nom: p[1], pushoff_nom: p[2], y_nom: p[3], sumy_nom: p[4] },
+            even: StepSetPoints { theta_end_nom: p[5], ydot_nom: p[6], pushoff_nom: p[7], y_nom: p[8], sumy_nom: p[9] },
         }
     }
 }
@@ -262,12 +227,7 @@ pub struct StepFall {
 
 impl StepFall {
     fn from_stance(f: StanceFall, half: u8) -> Self {
-        StepFall {
-            kind: f.kind,
-            half,
-            t: f.t,
-            theta: f.theta,
-        }
+        StepFall { kind: f.kind, half, t: f.t, theta: f.theta }
     }
 }
 
@@ -281,16 +241,8 @@ pub struct StrideFall {
 impl std::fmt::Display for StrideFall {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let step = if self.step == 1 { "odd" } else { "even" };
-        let half = if self.fall.half == 1 {
-            "before push-off"
-        } else {
-            "after heel strike"
-        };
-        write!(
-            f,
-            "{}, {step} step {half} (t = {:.4}, theta = {:.4})",
-            self.fall.kind, self.fall.t, self.fall.theta
-        )
+        let half = if self.fall.half == 1 { "before push-off" } else { "after heel strike" };
+        write!(f, "{}, {step} step {half} (t = {:.4}, theta = {:.4})", self.fall.kind, self.fall.t, self.fall.theta)
     }
 }
 
@@ -305,17 +257,8 @@ pub struct Walker<'a> {
 impl Walker<'_> {
     fn stance(&self, belt: Belt) -> Stance<'_> {
         let p = self.params;
-        let torques = Torques {
-            exo: &p.exo,
-            periodic: &p.periodic_exo,
-            switches: &p.switches,
-        };
-        Stance {
-            schedule: self.schedule,
-            belt,
-            torques,
-            horizon: p.horizon,
-        }
+        let torques = Torques { exo: &p.exo, periodic: &p.periodic_exo, switches: &p.switches };
+        Stance { schedule: self.schedule, belt, torques, horizon: p.horizon }
     }
 
     /// Swing cost `C(T, v_from, v_to) = scale sqrt(F'^2 + eps^2)` with
@@ -390,11 +333,7 @@ impl Walker<'_> {
         let y1 = y_foot_t1 + step_length;
 
         // Second half: MODEL.md §9.1 — the reference keeps the push-off foot's belt.
-        let second_belt = if p.consistent_belt_switch {
-            landing_belt
-        } else {
-            stance_belt
-        };
+        let second_belt = if p.consistent_belt_switch { landing_belt } else { stance_belt };
         let second = self
             .stance(second_belt)
             .solve(t1, -theta_end, q_plus_sq.sqrt(), 0.0)
@@ -434,12 +373,7 @@ impl Walker<'_> {
             step_length,
         };
         if !(energy.is_finite() && state.to_array().iter().all(|x| x.is_finite())) {
-            return Err(StepFall {
-                kind: FallKind::NonFinite,
-                half: 2,
-                t: t2,
-                theta: second.theta,
-            });
+            return Err(StepFall { kind: FallKind::NonFinite, half: 2, t: t2, theta: second.theta });
         }
         Ok(out)
     }
@@ -454,9 +388,8 @@ impl Walker<'_> {
         sp: &StrideSetPoints,
         velocity_noise: [f64; 2],
     ) -> Result<StrideOutcome, StrideFall> {
-        let odd = self
-            .step(s, t0, &sp.odd, Belt::One, velocity_noise[0])
-            .map_err(|fall| StrideFall { step: 1, fall })?;
+        let odd =
+            self.step(s, t0, &sp.odd, Belt::One, velocity_noise[0]).map_err(|fall| StrideFall { step: 1, fall })?;
         let even = self
             .step(&odd.state, odd.t_end, &sp.even, Belt::Two, velocity_noise[1])
             .map_err(|fall| StrideFall { step: 2, fall })?;
@@ -464,12 +397,7 @@ impl Walker<'_> {
         let p = &self.params;
         let asym = odd.theta_end - even.theta_end;
         let objective = p.energy_weight * energy_rate + (1.0 - p.energy_weight) * p.symmetry_multiplier * asym * asym;
-        Ok(StrideOutcome {
-            odd,
-            even,
-            energy_rate,
-            objective,
-        })
+        Ok(StrideOutcome { odd, even, energy_rate, objective })
     }
 }
 
@@ -484,25 +412,10 @@ mod tests {
         // w^2 sin^2(2 theta_end) / 2.
         let sched = Schedule::constant(-0.35, -0.35);
         let params = WalkerParams::default();
-        let walker = Walker {
-            schedule: &sched,
-            params: &params,
-        };
-        let s = MidstanceState {
-            theta: 0.0,
-            theta_dot: 0.4,
-            y_foot: 0.0,
-            sum_y: 0.0,
-            v_swing: 0.35,
-        };
+        let walker = Walker { schedule: &sched, params: &params };
+        let s = MidstanceState { theta: 0.0, theta_dot: 0.4, y_foot: 0.0, sum_y: 0.0, v_swing: 0.35 };
         // Choose set-points so that theta_end = 0.3 and P = 0: zero every error.
-        let sp = StepSetPoints {
-            theta_end_nom: 0.3,
-            ydot_nom: 0.4,
-            pushoff_nom: 0.0,
-            y_nom: 0.0,
-            sumy_nom: 0.0,
-        };
+        let sp = StepSetPoints { theta_end_nom: 0.3, ydot_nom: 0.4, pushoff_nom: 0.0, y_nom: 0.0, sumy_nom: 0.0 };
         let out = walker.step(&s, 0.0, &sp, Belt::One, 0.0).unwrap();
         assert!((out.theta_end - 0.3).abs() < 1e-15);
         assert_eq!(out.de_push, 0.0);
@@ -516,10 +429,7 @@ mod tests {
     fn symmetric_step_energy_adds_up() {
         let sched = Schedule::constant(-0.35, -0.35);
         let params = WalkerParams::default();
-        let walker = Walker {
-            schedule: &sched,
-            params: &params,
-        };
+        let walker = Walker { schedule: &sched, params: &params };
         let s = MidstanceState::INITIAL;
         let sp = StepSetPoints {
             theta_end_nom: 0.328221262798818,
@@ -533,11 +443,7 @@ mod tests {
         assert!((out.energy - e).abs() < 1e-15);
         // On the tied belt at the initial set-points the gait is a near-periodic
         // orbit: the speed at the next midstance is close to the start.
-        assert!(
-            (out.state.theta_dot - s.theta_dot).abs() < 0.05,
-            "{}",
-            out.state.theta_dot
-        );
+        assert!((out.state.theta_dot - s.theta_dot).abs() < 0.05, "{}", out.state.theta_dot);
         // Push-off work is positive, heel-strike work negative.
         assert!(out.de_push > 0.0 && out.de_heel < 0.0);
         // Swing cost: 0.9 sqrt(F'^2 + 0.01^2) >= 0.009.
@@ -549,10 +455,7 @@ mod tests {
         // v_minus = w (cos, -sin) and e_t = (sin, cos) are orthogonal.
         let sched = Schedule::constant(-0.35, -0.35);
         let params = WalkerParams::default();
-        let walker = Walker {
-            schedule: &sched,
-            params: &params,
-        };
+        let walker = Walker { schedule: &sched, params: &params };
         let out = walker
             .step(
                 &MidstanceState::INITIAL,
@@ -569,16 +472,11 @@ mod tests {
     fn the_consistent_belt_switch_matters_only_on_split_belts() {
         let p = StrideSetPoints::from_learned(&crate::learner::INITIAL_SET_POINTS);
         let reference = WalkerParams::default();
-        let consistent = WalkerParams {
-            consistent_belt_switch: true,
-            ..WalkerParams::default()
-        };
+        let consistent = WalkerParams { consistent_belt_switch: true, ..WalkerParams::default() };
         let tied = Schedule::constant(-0.35, -0.35);
         let split = Schedule::constant(-0.4, -0.3);
         let run = |s: &Schedule, w: &WalkerParams| {
-            Walker { schedule: s, params: w }
-                .stride(&MidstanceState::INITIAL, 0.0, &p, [0.0, 0.0])
-                .unwrap()
+            Walker { schedule: s, params: w }.stride(&MidstanceState::INITIAL, 0.0, &p, [0.0, 0.0]).unwrap()
         };
         assert_eq!(run(&tied, &reference), run(&tied, &consistent));
         let (a, b) = (run(&split, &reference), run(&split, &consistent));
@@ -586,20 +484,14 @@ mod tests {
         // own belt (-0.3) instead of the push-off foot's (-0.4): it is carried
         // back about 0.1 T2 less.
         let moved = b.odd.state.y_foot - a.odd.state.y_foot;
-        assert!(
-            moved > 0.5 * 0.1 * a.odd.t_second && moved < 1.5 * 0.1 * a.odd.t_second,
-            "{moved}"
-        );
+        assert!(moved > 0.5 * 0.1 * a.odd.t_second && moved < 1.5 * 0.1 * a.odd.t_second, "{moved}");
     }
 
     #[test]
     fn swing_cost_formula() {
         let sched = Schedule::constant(-0.35, -0.35);
         let params = WalkerParams::default();
-        let walker = Walker {
-            schedule: &sched,
-            params: &params,
-        };
+        let walker = Walker { schedule: &sched, params: &params };
         // F' = 0.05 * 0.4 / 4 = 0.005 -> C = 0.9 sqrt(0.005^2 + 0.01^2).
         let c = walker.swing_cost(2.0, -0.35, 0.05);
         assert!((c - 0.9 * (0.005f64.powi(2) + 1e-4).sqrt()).abs() < 1e-16);

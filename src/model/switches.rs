@@ -40,12 +40,7 @@ impl PhaseSwitches {
             return None;
         }
         let now = self.exo_allowed(t);
-        let mut bounds: Vec<f64> = self
-            .windows
-            .iter()
-            .flat_map(|w| [w.from, w.until])
-            .filter(|&b| b > t)
-            .collect();
+        let mut bounds: Vec<f64> = self.windows.iter().flat_map(|w| [w.from, w.until]).filter(|&b| b > t).collect();
         bounds.sort_by(f64::total_cmp);
         bounds.into_iter().find(|&b| self.exo_allowed(b) != now)
     }
@@ -64,30 +59,10 @@ mod tests {
     fn exo_and_mass_follow_the_phases() {
         let s = PhaseSwitches {
             windows: vec![
-                SwitchWindow {
-                    from: 0.0,
-                    until: 10.0,
-                    exo: false,
-                    inertia: [1.0, 1.0],
-                },
-                SwitchWindow {
-                    from: 10.0,
-                    until: 20.0,
-                    exo: true,
-                    inertia: [1.5, 1.0],
-                },
-                SwitchWindow {
-                    from: 20.0,
-                    until: 30.0,
-                    exo: true,
-                    inertia: [1.0, 1.0],
-                },
-                SwitchWindow {
-                    from: 30.0,
-                    until: 40.0,
-                    exo: false,
-                    inertia: [1.0, 1.0],
-                },
+                SwitchWindow { from: 0.0, until: 10.0, exo: false, inertia: [1.0, 1.0] },
+                SwitchWindow { from: 10.0, until: 20.0, exo: true, inertia: [1.5, 1.0] },
+                SwitchWindow { from: 20.0, until: 30.0, exo: true, inertia: [1.0, 1.0] },
+                SwitchWindow { from: 30.0, until: 40.0, exo: false, inertia: [1.0, 1.0] },
             ],
         };
         assert!(!s.exo_allowed(5.0) && s.exo_allowed(10.0) && s.exo_allowed(25.0) && !s.exo_allowed(30.0));

@@ -34,10 +34,7 @@ pub struct ColumnSpec {
 
 impl ColumnSpec {
     pub fn new(name: impl Into<String>, kind: ColumnKind) -> Self {
-        ColumnSpec {
-            name: name.into(),
-            kind,
-        }
+        ColumnSpec { name: name.into(), kind }
     }
 }
 
@@ -182,31 +179,17 @@ pub fn rows_to_table(schema: &[ColumnSpec], rows: &[Vec<Cell>]) -> Table {
     let mut t = Table::default();
     for (j, c) in schema.iter().enumerate() {
         let col = match c.kind {
-            ColumnKind::F64 => Column::F64(
-                rows.iter()
-                    .map(|r| if let Cell::F64(x) = r[j] { x } else { f64::NAN })
-                    .collect(),
-            ),
-            ColumnKind::I64 => Column::OptI64(
-                rows.iter()
-                    .map(|r| if let Cell::I64(x) = r[j] { Some(x) } else { None })
-                    .collect(),
-            ),
-            ColumnKind::Bool => Column::OptBool(
-                rows.iter()
-                    .map(|r| if let Cell::Bool(x) = r[j] { Some(x) } else { None })
-                    .collect(),
-            ),
+            ColumnKind::F64 => {
+                Column::F64(rows.iter().map(|r| if let Cell::F64(x) = r[j] { x } else { f64::NAN }).collect())
+            }
+            ColumnKind::I64 => {
+                Column::OptI64(rows.iter().map(|r| if let Cell::I64(x) = r[j] { Some(x) } else { None }).collect())
+            }
+            ColumnKind::Bool => {
+                Column::OptBool(rows.iter().map(|r| if let Cell::Bool(x) = r[j] { Some(x) } else { None }).collect())
+            }
             ColumnKind::Str => Column::Str(
-                rows.iter()
-                    .map(|r| {
-                        if let Cell::Str(s) = &r[j] {
-                            s.clone()
-                        } else {
-                            String::new()
-                        }
-                    })
-                    .collect(),
+                rows.iter().map(|r| if let Cell::Str(s) = &r[j] { s.clone() } else { String::new() }).collect(),
             ),
         };
         t.push(c.name.clone(), col);

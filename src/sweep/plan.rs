@@ -72,10 +72,7 @@ pub fn canonical_text(v: &toml::Value) -> String {
 /// The stable id of a job: the first 16 hex digits of SHA-256 over its
 /// sorted canonical assignments and replicate.
 pub fn job_id(assignments: &[(String, toml::Value)], replicate: u32) -> String {
-    let mut sorted: Vec<_> = assignments
-        .iter()
-        .map(|(p, v)| format!("{p}={}", canonical_text(v)))
-        .collect();
+    let mut sorted: Vec<_> = assignments.iter().map(|(p, v)| format!("{p}={}", canonical_text(v))).collect();
     sorted.sort();
     let text = format!("gaitsweep job v1\n{}\nreplicate={replicate}", sorted.join("\n"));
     hex16(&text)
@@ -129,43 +126,25 @@ impl Plan {
                     if a.multiples_of.is_some() {
                         vals.push(v.clone());
                     } else {
-                        vals.push(
-                            model
-                                .canonical(&a.path, v)
-                                .map_err(|e| format!("axis `{}`: {e}", a.path))?,
-                        );
+                        vals.push(model.canonical(&a.path, v).map_err(|e| format!("axis `{}`: {e}", a.path))?);
                     }
                 }
                 if let Some(of) = &a.multiples_of {
-                    model
-                        .base_value(of)
-                        .ok_or_else(|| format!("{}: multiples_of `{of}` is not a setting", a.path))?;
+                    model.base_value(of).ok_or_else(|| format!("{}: multiples_of `{of}` is not a setting", a.path))?;
                     // Probe the axis path itself.
-                    model
-                        .base_value(&a.path)
-                        .ok_or_else(|| format!("unknown setting `{}`", a.path))?;
+                    model.base_value(&a.path).ok_or_else(|| format!("unknown setting `{}`", a.path))?;
                 }
                 per_axis.push(vals);
             }
             canon.push(per_axis);
         }
-        let cells: usize = factors
-            .iter()
-            .map(|f| f.len())
-            .try_fold(1usize, |acc, n| acc.checked_mul(n))
-            .ok_or("too many jobs")?;
+        let cells: usize =
+            factors.iter().map(|f| f.len()).try_fold(1usize, |acc, n| acc.checked_mul(n)).ok_or("too many jobs")?;
         let total = cells.checked_mul(spec.replicates as usize).ok_or("too many jobs")?;
-        let swept: Vec<String> = factors
-            .iter()
-            .flat_map(|f| f.axes.iter().map(|a| a.path.clone()))
-            .collect();
+        let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
         let multiple_paths: Vec<(String, String)> = factors
             .iter()
-            .flat_map(|f| {
-                f.axes
-                    .iter()
-                    .filter_map(|a| a.multiples_of.clone().map(|m| (a.path.clone(), m)))
-            })
+            .flat_map(|f| f.axes.iter().filter_map(|a| a.multiples_of.clone().map(|m| (a.path.clone(), m))))
             .collect();
         let mut plan = Plan {
             name: spec.name.clone(),
@@ -251,9 +230,7 @@ impl Plan {
     /// The jobs of shard `i` of `n` (1-based): every n-th job, a balanced
     /// and deterministic split.
     pub fn shard(&self, shard: Shard) -> impl Iterator<Item = &JobSpec> {
-        self.jobs
-            .iter()
-            .filter(move |j| j.index % shard.count == shard.index - 1)
+        self.jobs.iter().filter(move |j| j.index % shard.count == shard.index - 1)
     }
 }
 
@@ -289,10 +266,7 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || format!("shard `{s}`: expected I/N with 1 <= I <= N, e.g. 2/8");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (i, n): (usize, usize) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
+        let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if n == 0 || i == 0 || i > n {
             return Err(bad());
         }
@@ -320,10 +294,7 @@ mod tests {
 
     #[test]
     fn ids_ignore_assignment_order_but_not_values() {
-        let a = vec![
-            ("x".to_string(), toml::Value::Float(1e-4)),
-            ("y".to_string(), toml::Value::Integer(3)),
-        ];
+        let a = vec![("x".to_string(), toml::Value::Float(1e-4)), ("y".to_string(), toml::Value::Integer(3))];
         let b = vec![a[1].clone(), a[0].clone()];
         assert_eq!(job_id(&a, 0), job_id(&b, 0));
         assert_ne!(job_id(&a, 0), job_id(&a, 1));

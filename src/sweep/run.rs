@@ -97,26 +97,12 @@ pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
 }
 
 fn row_of(plan: &Plan, job: &JobSpec, out: &JobOutput) -> Vec<Cell> {
-    let mut row = vec![
-        Cell::Str(job.id.clone()),
-        Cell::I64(job.replicate as i64),
-        Cell::I64(job.seed as i64),
-    ];
+    let mut row = vec![Cell::Str(job.id.clone()), Cell::I64(job.replicate as i64), Cell::I64(job.seed as i64)];
     for path in &plan.swept {
-        row.push(
-            job.assignments
-                .iter()
-                .find(|(p, _)| p == path)
-                .map_or(Cell::Null, |(_, v)| cell_of(v)),
-        );
+        row.push(job.assignments.iter().find(|(p, _)| p == path).map_or(Cell::Null, |(_, v)| cell_of(v)));
     }
     for (path, _) in &plan.multiple_paths {
-        row.push(
-            job.multipliers
-                .iter()
-                .find(|(p, _)| p == path)
-                .map_or(Cell::Null, |(_, m)| Cell::F64(*m)),
-        );
+        row.push(job.multipliers.iter().find(|(p, _)| p == path).map_or(Cell::Null, |(_, m)| Cell::F64(*m)));
     }
     row.push(Cell::Str(out.status.as_str().into()));
     row.push(out.status_stride.map_or(Cell::Null, Cell::I64));
@@ -222,9 +208,7 @@ pub fn run(
         opts.shard.index,
         opts.shard.count,
         std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos())
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos())
     );
     let mut writer = PartWriter::new(&store, stem, m.schema.clone());
     let columns = model.columns().len();
@@ -299,10 +283,7 @@ pub fn run(
                         let p = store.trace_part(&job.id);
                         write_parquet(&p, &t, &out.trace_metadata)
                             .map(|_| out)
-                            .map_err(|source| StoreError::Io {
-                                path: p.display().to_string(),
-                                source,
-                            })
+                            .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
                     }
                     None => Ok(out),
                 };
@@ -331,12 +312,9 @@ pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, Stri
 /// compacts the parts. `model_for` makes the model from the stored base.
 pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(MergeReport, Manifest), RunError> {
     let store = Store::new(dir);
-    let m = store.read_manifest()?.ok_or_else(|| {
-        RunError::Input(format!(
-            "{}: no manifest.json; not a gaitsweep sweep folder",
-            dir.display()
-        ))
-    })?;
+    let m = store
+        .read_manifest()?
+        .ok_or_else(|| RunError::Input(format!("{}: no manifest.json; not a gaitsweep sweep folder", dir.display())))?;
     let _lock = store.lock_exclusive()?;
     let model = model_for(&m).map_err(RunError::Input)?;
     let mut spec = super::spec::parse(&m.spec, &m.spec_path).map_err(|e| RunError::Input(e.to_string()))?;

@@ -7,17 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 /// Top-level keys of a sweep spec.
-pub const SPEC_KEYS: &[&str] = &[
-    "name",
-    "description",
-    "base",
-    "set",
-    "grid",
-    "zip",
-    "replicates",
-    "seed",
-    "output",
-];
+pub const SPEC_KEYS: &[&str] = &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output"];
 
 /// Most values one range may produce.
 pub const MAX_RANGE_VALUES: i64 = 1_000_000;
@@ -69,12 +59,7 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec {
-            traces: TraceMode::None,
-            trace_where: toml::Table::new(),
-            trace_replicates: None,
-            trace_every: 1,
-        }
+        OutputSpec { traces: TraceMode::None, trace_where: toml::Table::new(), trace_replicates: None, trace_every: 1 }
     }
 }
 
@@ -149,24 +134,13 @@ impl LoadedSpec {
     /// Reads and checks a spec, then applies `--set` overrides.
     pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedSpec, SpecError> {
         let origin = path.display().to_string();
-        let err = |message: String| SpecError {
-            origin: origin.clone(),
-            message,
-        };
+        let err = |message: String| SpecError { origin: origin.clone(), message };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
         let mut spec = parse(&text, &origin)?;
         for o in overrides {
-            apply_override(&mut spec, o).map_err(|m| SpecError {
-                origin: format!("--set {o}"),
-                message: m,
-            })?;
+            apply_override(&mut spec, o).map_err(|m| SpecError { origin: format!("--set {o}"), message: m })?;
         }
-        Ok(LoadedSpec {
-            spec,
-            path: path.to_path_buf(),
-            text,
-            overrides: overrides.to_vec(),
-        })
+        Ok(LoadedSpec { spec, path: path.to_path_buf(), text, overrides: overrides.to_vec() })
     }
 
     /// A path in the spec, relative to the spec's folder.
@@ -181,10 +155,7 @@ impl LoadedSpec {
 
 /// Parses spec text; unknown top-level keys get the nearest valid one.
 pub fn parse(text: &str, origin: &str) -> Result<SweepSpec, SpecError> {
-    let err = |message: String| SpecError {
-        origin: origin.to_string(),
-        message,
-    };
+    let err = |message: String| SpecError { origin: origin.to_string(), message };
     let table: toml::Table = toml::from_str(text).map_err(|e| err(one_line(&e)))?;
     for key in table.keys() {
         if !SPEC_KEYS.contains(&key.as_str()) {
@@ -193,10 +164,7 @@ pub fn parse(text: &str, origin: &str) -> Result<SweepSpec, SpecError> {
                 .min_by_key(|k| strsim::levenshtein(k, key))
                 .filter(|k| strsim::levenshtein(k, key) <= 3);
             let hint = near.map(|n| format!(" (did you mean `{n}`?)")).unwrap_or_default();
-            return Err(err(format!(
-                "unknown top-level key `{key}`{hint}; valid keys: {}",
-                SPEC_KEYS.join(", ")
-            )));
+            return Err(err(format!("unknown top-level key `{key}`{hint}; valid keys: {}", SPEC_KEYS.join(", "))));
         }
     }
     let spec: SweepSpec = toml::from_str(text).map_err(|e| err(one_line(&e)))?;
@@ -205,13 +173,7 @@ pub fn parse(text: &str, origin: &str) -> Result<SweepSpec, SpecError> {
 }
 
 fn one_line(e: &toml::de::Error) -> String {
-    e.to_string()
-        .trim_end()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && *l != "|")
-        .collect::<Vec<_>>()
-        .join(" ")
+    e.to_string().trim_end().lines().map(str::trim).filter(|l| !l.is_empty() && *l != "|").collect::<Vec<_>>().join(" ")
 }
 
 fn validate_shape(spec: &SweepSpec) -> Result<(), String> {
@@ -238,17 +200,11 @@ pub fn factors(spec: &SweepSpec) -> Result<Vec<Factor>, String> {
         if spec.set.contains_key(p) {
             return Err(format!("`{p}` is both swept and fixed in [set]"));
         }
-        if !seen.insert(p.to_string()) {
-            Err(format!("`{p}` is swept twice"))
-        } else {
-            Ok(())
-        }
+        if !seen.insert(p.to_string()) { Err(format!("`{p}` is swept twice")) } else { Ok(()) }
     };
     for (path, def) in &spec.grid {
         check_dup(path)?;
-        out.push(Factor {
-            axes: vec![axis(&format!("grid.\"{path}\""), path, def)?],
-        });
+        out.push(Factor { axes: vec![axis(&format!("grid.\"{path}\""), path, def)?] });
     }
     for (i, group) in spec.zip.iter().enumerate() {
         if group.is_empty() {
@@ -332,10 +288,7 @@ fn axis(location: &str, path: &str, def: &toml::Value) -> Result<Axis, String> {
         return Err(format!("{location} is empty: an axis needs at least one value"));
     }
     for v in &values {
-        let ok = matches!(
-            v,
-            toml::Value::Float(_) | toml::Value::Integer(_) | toml::Value::Boolean(_)
-        );
+        let ok = matches!(v, toml::Value::Float(_) | toml::Value::Integer(_) | toml::Value::Boolean(_));
         if !ok || (multiples_of.is_some() && number(v).is_none()) {
             return Err(format!(
                 "{location}: value {v} is not a number{}",
@@ -348,18 +301,11 @@ fn axis(location: &str, path: &str, def: &toml::Value) -> Result<Axis, String> {
             return Err(format!("{location}: value {v} is not finite"));
         }
     }
-    Ok(Axis {
-        path: path.to_string(),
-        values,
-        multiples_of,
-    })
+    Ok(Axis { path: path.to_string(), values, multiples_of })
 }
 
 fn range(location: &str, kind: &str, v: &toml::Value) -> Result<Vec<toml::Value>, String> {
-    let arr = v
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or(format!("{location}.{kind} must be [from, to, n]"))?;
+    let arr = v.as_array().filter(|a| a.len() == 3).ok_or(format!("{location}.{kind} must be [from, to, n]"))?;
     let (from, to) = match (number(&arr[0]), number(&arr[1])) {
         (Some(a), Some(b)) if a.is_finite() && b.is_finite() => (a, b),
         _ => return Err(format!("{location}.{kind}: from and to must be finite numbers")),
@@ -430,14 +376,9 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Stri
                 spec.grid.insert(axis_path.to_string(), value);
             } else if let Some(rest) = path.strip_prefix("zip.") {
                 let (i, axis_path) = rest.split_once('.').ok_or("use zip.<group>.<path>")?;
-                let i: usize = i
-                    .parse()
-                    .map_err(|_| format!("`zip.{i}`: the group must be a number"))?;
+                let i: usize = i.parse().map_err(|_| format!("`zip.{i}`: the group must be a number"))?;
                 let groups = spec.zip.len();
-                let g = spec
-                    .zip
-                    .get_mut(i)
-                    .ok_or(format!("there is no zip group {i} (the spec has {groups})"))?;
+                let g = spec.zip.get_mut(i).ok_or(format!("there is no zip group {i} (the spec has {groups})"))?;
                 if !g.contains_key(axis_path) {
                     return Err(format!("zip group {i} has no axis `{axis_path}`"));
                 }
@@ -445,9 +386,7 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Stri
             } else if let Some(key) = path.strip_prefix("output.") {
                 let mut t = toml::Table::try_from(&spec.output).map_err(|e| e.to_string())?;
                 t.insert(key.to_string(), value);
-                spec.output = t
-                    .try_into()
-                    .map_err(|e: toml::de::Error| format!("`{path}`: {}", e.message()))?;
+                spec.output = t.try_into().map_err(|e: toml::de::Error| format!("`{path}`: {}", e.message()))?;
             } else {
                 let p = path.strip_prefix("set.").unwrap_or(path);
                 if spec.grid.contains_key(p) || spec.zip.iter().any(|g| g.contains_key(p)) {
@@ -513,11 +452,7 @@ preset = "reference"
     #[test]
     fn linspace_includes_both_ends() {
         let s = parse("name = \"x\"\n[grid]\n\"a.b\" = { linspace = [0, 1, 5] }\n", "x").unwrap();
-        let v: Vec<f64> = factors(&s).unwrap()[0].axes[0]
-            .values
-            .iter()
-            .map(|v| v.as_float().unwrap())
-            .collect();
+        let v: Vec<f64> = factors(&s).unwrap()[0].axes[0].values.iter().map(|v| v.as_float().unwrap()).collect();
         assert_eq!(v, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         let s = parse("name = \"x\"\n[grid]\n\"a.b\" = { linspace = [3, 9, 1] }\n", "x").unwrap();
         assert_eq!(factors(&s).unwrap()[0].len(), 1);
@@ -562,11 +497,7 @@ preset = "reference"
         assert_eq!(s.set["learner.memory_length"].as_integer(), Some(40));
         assert_eq!(s.output.traces, TraceMode::All);
         assert!(apply_override(&mut s, "replicates=0").is_err());
-        assert!(
-            apply_override(&mut s, "learner.exploration_std=1")
-                .unwrap_err()
-                .contains("is swept")
-        );
+        assert!(apply_override(&mut s, "learner.exploration_std=1").unwrap_err().contains("is swept"));
         assert!(apply_override(&mut s, "grid.x.y=[]").unwrap_err().contains("is empty"));
     }
 }

@@ -59,10 +59,7 @@ pub enum StoreError {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
-    move |source| StoreError::Io {
-        path: path.display().to_string(),
-        source,
-    }
+    move |source| StoreError::Io { path: path.display().to_string(), source }
 }
 
 /// The git revision this binary was built from.
@@ -119,19 +116,13 @@ impl Store {
     /// something other than a gaitsweep sweep.
     pub fn create(&self) -> Result<(), StoreError> {
         if self.dir.exists() && !self.dir.is_dir() {
-            return Err(StoreError::Input(format!(
-                "{}: exists and is not a folder",
-                self.dir.display()
-            )));
+            return Err(StoreError::Input(format!("{}: exists and is not a folder", self.dir.display())));
         }
         if self.dir.is_dir() && !self.manifest_path().exists() {
-            let foreign = std::fs::read_dir(&self.dir)
-                .map_err(io(&self.dir))?
-                .filter_map(Result::ok)
-                .any(|e| {
-                    let n = e.file_name().to_string_lossy().into_owned();
-                    !(n.starts_with(".lock") || n == "parts")
-                });
+            let foreign = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?.filter_map(Result::ok).any(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                !(n.starts_with(".lock") || n == "parts")
+            });
             if foreign {
                 return Err(StoreError::Input(format!(
                     "{}: the folder is not empty and holds no gaitsweep manifest; choose another --out",
@@ -147,12 +138,7 @@ impl Store {
     pub fn lock(&self, shard: super::Shard) -> Result<Locks, StoreError> {
         let open = |name: &str| {
             let p = self.dir.join(name);
-            OpenOptions::new()
-                .create(true)
-                .truncate(false)
-                .write(true)
-                .open(&p)
-                .map_err(io(&p))
+            OpenOptions::new().create(true).truncate(false).write(true).open(&p).map_err(io(&p))
         };
         let busy = || {
             StoreError::Input(format!(
@@ -162,11 +148,7 @@ impl Store {
         };
         let sweep = open(".lock")?;
         let exclusive = shard.count == 1;
-        let got = if exclusive {
-            sweep.try_lock()
-        } else {
-            sweep.try_lock_shared()
-        };
+        let got = if exclusive { sweep.try_lock() } else { sweep.try_lock_shared() };
         got.map_err(|_| busy())?;
         let mut files = vec![sweep];
         if !exclusive {
@@ -273,14 +255,7 @@ pub const PART_ROWS: usize = 1000;
 impl PartWriter {
     /// `stem` makes this run's file names unique (shard and process).
     pub fn new(store: &Store, stem: String, schema: Vec<ColumnSpec>) -> Self {
-        PartWriter {
-            parts: store.parts(),
-            stem,
-            schema,
-            seq: 0,
-            journal: None,
-            pending: Vec::new(),
-        }
+        PartWriter { parts: store.parts(), stem, schema, seq: 0, journal: None, pending: Vec::new() }
     }
 
     /// Records one finished job: a line in the journal, flushed at once
@@ -326,10 +301,7 @@ impl PartWriter {
 fn part_table(schema: &[ColumnSpec], rows: &[StoredRow]) -> Table {
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
     let mut t = rows_to_table(schema, &cells);
-    t.push(
-        "_wall_seconds",
-        Column::F64(rows.iter().map(|r| r.wall_seconds).collect()),
-    );
+    t.push("_wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
     t.push("_work", Column::I64(rows.iter().map(|r| r.work as i64).collect()));
     t
 }
@@ -353,17 +325,8 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
             if cells.len() != schema.len() {
                 return None;
             }
-            let row = cells
-                .iter()
-                .zip(schema)
-                .map(|(c, s)| Cell::from_json(c, s.kind))
-                .collect::<Option<Vec<_>>>()?;
-            Some(StoredRow {
-                id,
-                row,
-                wall_seconds: v["wall_seconds"].as_f64()?,
-                work: v["work"].as_u64()?,
-            })
+            let row = cells.iter().zip(schema).map(|(c, s)| Cell::from_json(c, s.kind)).collect::<Option<Vec<_>>>()?;
+            Some(StoredRow { id, row, wall_seconds: v["wall_seconds"].as_f64()?, work: v["work"].as_u64()? })
         })();
         match parsed {
             Some(r) => out.push(r),
@@ -381,10 +344,7 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
 fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, StoreError> {
     let f = File::open(p).map_err(io(p))?;
     let bad = |e: parquet::errors::ParquetError| StoreError::Input(format!("{}: unreadable part ({e})", p.display()));
-    let reader = ParquetRecordBatchReaderBuilder::try_new(f)
-        .map_err(bad)?
-        .build()
-        .map_err(bad)?;
+    let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(bad)?.build().map_err(bad)?;
     reader
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| StoreError::Input(format!("{}: unreadable part ({e})", p.display())))
@@ -394,11 +354,7 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
     let mismatch = |what: &str| StoreError::Input(format!("{}: {what} does not fit this sweep's columns", p.display()));
     let mut out = Vec::new();
     for batch in read_batches(p)? {
-        let col = |name: &str| {
-            batch
-                .column_by_name(name)
-                .ok_or_else(|| mismatch(&format!("column `{name}`")))
-        };
+        let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(&format!("column `{name}`")));
         let mut columns = Vec::new();
         for s in schema {
             columns.push(col(&s.name)?.clone());
@@ -408,11 +364,7 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
             .downcast_ref::<Float64Array>()
             .ok_or_else(|| mismatch("_wall_seconds"))?
             .clone();
-        let work = col("_work")?
-            .as_any()
-            .downcast_ref::<Int64Array>()
-            .ok_or_else(|| mismatch("_work"))?
-            .clone();
+        let work = col("_work")?.as_any().downcast_ref::<Int64Array>().ok_or_else(|| mismatch("_work"))?.clone();
         for i in 0..batch.num_rows() {
             let mut row = Vec::with_capacity(schema.len());
             for (s, a) in schema.iter().zip(&columns) {
@@ -422,12 +374,7 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
                 Cell::Str(s) => s.clone(),
                 _ => return Err(mismatch("the job id")),
             };
-            out.push(StoredRow {
-                id,
-                row,
-                wall_seconds: wall.value(i),
-                work: work.value(i) as u64,
-            });
+            out.push(StoredRow { id, row, wall_seconds: wall.value(i), work: work.value(i) as u64 });
         }
     }
     Ok(out)
@@ -435,11 +382,7 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
 
 fn cell_at(a: &dyn Array, i: usize, kind: ColumnKind) -> Option<Cell> {
     if a.is_null(i) {
-        return Some(if kind == ColumnKind::F64 {
-            Cell::F64(f64::NAN)
-        } else {
-            Cell::Null
-        });
+        return Some(if kind == ColumnKind::F64 { Cell::F64(f64::NAN) } else { Cell::Null });
     }
     Some(match kind {
         ColumnKind::F64 => Cell::F64(a.as_any().downcast_ref::<Float64Array>()?.value(i)),
@@ -454,10 +397,7 @@ pub fn table_metadata(m: &Manifest) -> Vec<(String, String)> {
     vec![
         ("gaitsweep.sweep".into(), m.name.clone()),
         ("gaitsweep.sweep_spec".into(), m.spec.clone()),
-        (
-            "gaitsweep.overrides".into(),
-            serde_json::to_string(&m.overrides).expect("strings"),
-        ),
+        ("gaitsweep.overrides".into(), serde_json::to_string(&m.overrides).expect("strings")),
         ("gaitsweep.base_config".into(), m.base_config.clone()),
         ("gaitsweep.identity".into(), m.identity.clone()),
         ("gaitsweep.version".into(), m.version.clone()),
@@ -478,11 +418,8 @@ pub struct MergeReport {
 /// sorted by job id: the bytes depend only on the finished jobs' results.
 pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<MergeReport, StoreError> {
     let wanted: HashSet<&str> = ids.iter().map(String::as_str).collect();
-    let mut rows: Vec<StoredRow> = store
-        .read_rows(&manifest.schema)?
-        .into_iter()
-        .filter(|r| wanted.contains(r.id.as_str()))
-        .collect();
+    let mut rows: Vec<StoredRow> =
+        store.read_rows(&manifest.schema)?.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
     rows.sort_by(|a, b| a.id.cmp(&b.id));
     let meta = table_metadata(manifest);
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
@@ -491,41 +428,23 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
     write_parquet(&sp, &summary, &meta).map_err(io(&sp))?;
     let mut timings = Table::default();
     timings.push("job_id", Column::Str(rows.iter().map(|r| r.id.clone()).collect()));
-    timings.push(
-        "wall_seconds",
-        Column::F64(rows.iter().map(|r| r.wall_seconds).collect()),
-    );
+    timings.push("wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
     timings.push("strides", Column::I64(rows.iter().map(|r| r.work as i64).collect()));
     timings.push(
         "us_per_stride",
         Column::F64(
-            rows.iter()
-                .map(|r| {
-                    if r.work > 0 {
-                        r.wall_seconds * 1e6 / r.work as f64
-                    } else {
-                        f64::NAN
-                    }
-                })
-                .collect(),
+            rows.iter().map(|r| if r.work > 0 { r.wall_seconds * 1e6 / r.work as f64 } else { f64::NAN }).collect(),
         ),
     );
     let tp = store.timings_path();
     write_parquet(&tp, &timings, &meta).map_err(io(&tp))?;
     let traces = merge_traces(store, &rows, &meta)?;
-    Ok(MergeReport {
-        rows: rows.len(),
-        missing: ids.len().saturating_sub(rows.len()),
-        traces,
-    })
+    Ok(MergeReport { rows: rows.len(), missing: ids.len().saturating_sub(rows.len()), traces })
 }
 
 fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) -> Result<usize, StoreError> {
-    let parts: Vec<(&str, PathBuf)> = rows
-        .iter()
-        .map(|r| (r.id.as_str(), store.trace_part(&r.id)))
-        .filter(|(_, p)| p.exists())
-        .collect();
+    let parts: Vec<(&str, PathBuf)> =
+        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
     let out = store.traces_path();
     if parts.is_empty() {
         return Ok(0);
@@ -534,9 +453,7 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
     let props = parquet::file::properties::WriterProperties::builder()
         .set_compression(parquet::basic::Compression::UNCOMPRESSED)
         .set_key_value_metadata(Some(
-            meta.iter()
-                .map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone()))
-                .collect(),
+            meta.iter().map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone())).collect(),
         ))
         .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
         .build();
@@ -589,19 +506,10 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         let store = Store::new(&dir);
         store.create().unwrap();
-        let schema = vec![
-            ColumnSpec::new("job_id", ColumnKind::Str),
-            ColumnSpec::new("x", ColumnKind::F64),
-        ];
+        let schema = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::F64)];
         let mut w = PartWriter::new(&store, "t".into(), schema.clone());
         // Values whose shortest decimal form needs 17 digits.
-        let xs = [
-            0.0019203938167908173,
-            0.1 + 0.2,
-            1e-310,
-            -2.2250738585072014e-308,
-            0.41739589827630397,
-        ];
+        let xs = [0.0019203938167908173, 0.1 + 0.2, 1e-310, -2.2250738585072014e-308, 0.41739589827630397];
         for (i, x) in xs.iter().enumerate() {
             w.push(StoredRow {
                 id: format!("{i}"),

@@ -13,11 +13,7 @@ pub fn gaitsweep(args: &[&str]) -> Output {
 }
 
 pub fn gaitsweep_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("binary runs")
+    Command::new(bin()).args(args).current_dir(dir).output().expect("binary runs")
 }
 
 pub fn stderr(o: &Output) -> String {
@@ -29,13 +25,7 @@ pub fn stdout(o: &Output) -> String {
 }
 
 pub fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        stdout(o),
-        stderr(o)
-    );
+    assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status.code(), stdout(o), stderr(o));
 }
 
 /// A fresh scratch folder for one test.
