@@ -1,0 +1,164 @@
+//! `gaitsweep report` on a synthetic summary with known answers, and on a
+//! real sweep with traces (figures produced).
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use gaitsweep::export::{Column, read_parquet, write_parquet};
+use gaitsweep::sweep::store::{Manifest, Store};
+use gaitsweep::sweep::{Cell, ColumnKind, ColumnSpec, rows_to_table};
+
+/// A summary where learning (split.sla_late - split.sla_early) is
+/// `L0(alpha) / (1 + (k / c(alpha))^2)` with replicate offsets that cancel:
+/// relative learning is exactly 1/2 at k = c(alpha).
+fn synthetic(dir: &Path) {
+    let schema = vec![
+        ColumnSpec::new("job_id", ColumnKind::Str),
+        ColumnSpec::new("replicate", ColumnKind::I64),
+        ColumnSpec::new("seed", ColumnKind::I64),
+        ColumnSpec::new("learner.learning_rate", ColumnKind::F64),
+        ColumnSpec::new("noise.motor_unresolved", ColumnKind::F64),
+        ColumnSpec::new("noise.motor_unresolved/learner.exploration_std", ColumnKind::F64),
+        ColumnSpec::new("status", ColumnKind::Str),
+        ColumnSpec::new("status_stride", ColumnKind::I64),
+        ColumnSpec::new("status_reason", ColumnKind::Str),
+        ColumnSpec::new("fell", ColumnKind::Bool),
+        ColumnSpec::new("split.sla_early", ColumnKind::F64),
+        ColumnSpec::new("split.sla_late", ColumnKind::F64),
+        ColumnSpec::new("split.energy_reduction", ColumnKind::F64),
+        ColumnSpec::new("split.sla_tau", ColumnKind::F64),
+    ];
+    let rates = [1e-5, 1e-4];
+    let half_at: [f64; 2] = [2.0, 0.5]; // c(alpha)
+    let levels: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
+    let mut rows = Vec::new();
+    for (ri, &rate) in rates.iter().enumerate() {
+        for &k in &levels {
+            for rep in 0..3 {
+                let l0 = 0.2 * (ri + 1) as f64;
+                let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
+                // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
+                let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
+                let id = format!("{ri}{k}{rep}");
+                rows.push(vec![
+                    Cell::Str(id),
+                    Cell::I64(rep),
+                    Cell::I64(7),
+                    Cell::F64(rate),
+                    Cell::F64(k * 2e-4),
+                    Cell::F64(k),
+                    Cell::Str("ok".into()),
+                    Cell::Null,
+                    Cell::Str(String::new()),
+                    Cell::Bool(false),
+                    Cell::F64(-0.15),
+                    Cell::F64(-0.15 + learning),
+                    Cell::F64(0.05 * rel),
+                    Cell::F64(500.0),
+                ]);
+            }
+        }
+    }
+    let store = Store::new(dir);
+    store.create().unwrap();
+    let m = Manifest {
+        format: gaitsweep::sweep::store::FORMAT,
+        name: "synthetic".into(),
+        identity: "x".into(),
+        spec: "name = \"synthetic\"\n".into(),
+        spec_path: "synthetic.toml".into(),
+        overrides: vec![],
+        base_config: gaitsweep::config::Config::default().to_toml(),
+        jobs: rows.len(),
+        schema: schema.clone(),
+        version: "0".into(),
+        git_revision: "x".into(),
+    };
+    store.write_manifest(&m).unwrap();
+    write_parquet(&store.summary_path(), &rows_to_table(&schema, &rows), &[]).unwrap();
+}
+
+#[test]
+fn the_report_recovers_known_half_levels_and_confidence_intervals() {
+    let d = scratch("report-synthetic");
+    synthetic(&d);
+    let o = gaitsweep(&["report", s(&d)]);
+    ok(&o);
+    let out = stdout(&o);
+    assert!(out.contains("unresolved noise axis: noise.motor_unresolved/learner.exploration_std"), "{out}");
+    // The half levels are exactly the c(alpha) of the construction.
+    assert!(out.contains("sla     learner.learning_rate=1e-5: learning halves at noise 2 "), "{out}");
+    assert!(out.contains("sla     learner.learning_rate=1e-4: learning halves at noise 0.5 "), "{out}");
+    assert!(out.contains("energy  learner.learning_rate=1e-4: learning halves at noise 0.5 "), "{out}");
+    let (agg, _) = read_parquet(&d.join("report/aggregate.parquet")).unwrap();
+    assert_eq!(agg.rows(), 12);
+    let rate = agg.numbers("learner.learning_rate").unwrap();
+    let k = agg.numbers("noise.motor_unresolved/learner.exploration_std").unwrap();
+    let mean = agg.numbers("learning_sla.mean").unwrap();
+    let ci = agg.numbers("learning_sla.ci95").unwrap();
+    let rel = agg.numbers("learning_sla_rel.mean").unwrap();
+    let rel_ci = agg.numbers("learning_sla_rel.ci95").unwrap();
+    let i = (0..12).find(|&i| rate[i] == 1e-5 && k[i] == 0.0).unwrap();
+    // 0.2 x (0.9, 1.0, 1.1): mean 0.2, sd 0.02, t(0.975, 2) = 4.3027.
+    assert!((mean[i] - 0.2).abs() < 1e-12);
+    assert!((ci[i] - 4.302_652_729_7 * 0.02 / 3f64.sqrt()).abs() < 1e-6, "{}", ci[i]);
+    let j = (0..12).find(|&i| rate[i] == 1e-4 && k[i] == 1.0).unwrap();
+    assert!((rel[j] - 0.2).abs() < 1e-12 && rel_ci[j].abs() < 1e-12, "{} {}", rel[j], rel_ci[j]);
+    // Tables in both formats; the CSV has the same rows.
+    let csv = std::fs::read_to_string(d.join("report/aggregate.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 13);
+    let (b, _) = read_parquet(&d.join("report/breakdown.parquet")).unwrap();
+    assert_eq!(b.rows(), 4);
+    match b.get("measure") {
+        Some(Column::Str(v)) => assert_eq!(v.iter().filter(|m| *m == "sla").count(), 2),
+        _ => panic!("no measure column"),
+    }
+    for f in ["breakdown_sla_0", "heatmap_sla_0", "breakdown_energy_0", "heatmap_energy_0"] {
+        for ext in ["svg", "png"] {
+            let p = d.join(format!("report/figures/{f}.{ext}"));
+            assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
+        }
+    }
+    assert!(std::fs::read_to_string(d.join("report/report.md")).unwrap().contains("half-learning noise level"));
+}
+
+#[test]
+fn the_report_of_a_real_sweep_draws_learning_curves_from_traces() {
+    let d = scratch("report-real");
+    let spec = write(
+        &d,
+        "r.toml",
+        r#"
+name = "r"
+replicates = 2
+[set]
+"protocol.strides" = 700
+"protocol.phases.0.duration" = 60.0
+"protocol.phases.1.duration" = 20.0
+[grid]
+"learner.learning_rate" = [1e-4, 3e-4]
+"noise.energy_additive" = [0.0, 1e-3]
+[output]
+traces = "all"
+trace_every = 2
+"#,
+    );
+    let out = d.join("out");
+    ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
+    let o = gaitsweep(&["report", s(&out)]);
+    ok(&o);
+    assert!(stdout(&o).contains("unresolved noise axis: noise.energy_additive"), "{}", stdout(&o));
+    for ext in ["svg", "png"] {
+        let p = out.join(format!("report/figures/learning_curves.{ext}"));
+        assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
+    }
+    // Bad input: a folder without a summary, an unknown noise column.
+    let o = gaitsweep(&["report", s(&d)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no manifest.json"));
+    let o = gaitsweep(&["report", s(&out), "--noise", "noise.nope"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a swept column"), "{}", stderr(&o));
+}
