@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod model;
 pub mod noise;
 pub mod numerics;
+pub mod optimum;
 pub mod paths;
 pub mod protocol;
 pub mod reference;

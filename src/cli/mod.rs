@@ -46,6 +46,8 @@ enum Command {
     },
     /// Write an sbatch script running a sweep as a Slurm job array of shards.
     Slurm(SlurmArgs),
+    /// The set-points minimising the steady-state cost at constant belt speeds (MODEL.md §10), compared with where learning ends.
+    Optimum(OptimumArgs),
     /// Statistics and figures of a sweep's results, into DIR/report/.
     Report {
         /// The sweep's output folder (with summary.parquet).
@@ -144,6 +146,30 @@ pub struct ConfigArgs {
 }
 
 #[derive(Args)]
+struct OptimumArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Belt 1 speed (non-dimensional, negative).
+    #[arg(long, default_value_t = -0.35, allow_hyphen_values = true)]
+    belt1: f64,
+    /// Belt 2 speed.
+    #[arg(long, default_value_t = -0.35, allow_hyphen_values = true)]
+    belt2: f64,
+    /// Strides of the comparison learning run at these speeds (0: none).
+    #[arg(long, default_value_t = 20000)]
+    learn_strides: usize,
+    /// Seed of the comparison learning run.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Nelder-Mead iterations at most.
+    #[arg(long, default_value_t = 4000)]
+    max_iters: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct SimulateArgs {
     #[command(flatten)]
     config: ConfigArgs,
@@ -212,6 +238,7 @@ pub fn main() -> ExitCode {
             cpus: a.cpus,
         }),
         Command::Report { dir, noise, rate } => report(&dir, noise, rate),
+        Command::Optimum(a) => optimum(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -374,6 +401,123 @@ fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: 
         println!("warning: the learner's fit failed in {} strides, first at stride {s}: {why}", result.fit_failures);
     }
     println!("wall time {:.4} s, {:.2} µs per stride", result.wall_seconds, result.us_per_stride());
+}
+
+fn optimum(a: OptimumArgs) -> Result<(), CliError> {
+    use crate::model::steady::{Settling, steady_gait};
+    use crate::model::{Belt, MidstanceState};
+    let mut config = a.config.resolve()?;
+    for (name, v) in [("--belt1", a.belt1), ("--belt2", a.belt2)] {
+        if !(v.is_finite() && v < 0.0) {
+            return Err(CliError::input(format!(
+                "{name} {v}: belt speeds are negative numbers (the belt moves backwards)"
+            )));
+        }
+    }
+    let speeds = [a.belt1, a.belt2];
+    let fast = if a.belt2.abs() > a.belt1.abs() { Belt::Two } else { Belt::One };
+    let how = Settling { settle: config.analysis.settle_strides, average: config.analysis.average_strides };
+    let start = config.learner.initial_set_points;
+    let params = config.walker_params();
+    let opt = crate::optimum::optimum(&params, speeds, fast, &start, how, a.max_iters).map_err(CliError::failure)?;
+    let from = |p: &[f64; 8]| crate::optimum::approach_state(&params, speeds, p).unwrap_or(MidstanceState::INITIAL);
+    // Where a learning run at these constant speeds ends.
+    let learned = if a.learn_strides > 0 {
+        // Tied at the mean speed for a minute, then these speeds (10 s ramp) for the rest.
+        let mean = 0.5 * (a.belt1 + a.belt2);
+        let long = a.learn_strides as f64 * 5.0 * crate::model::TAU;
+        let phase = |label: &str, duration: f64, belt1: f64, belt2: f64| crate::protocol::ProtocolPhase {
+            label: Some(label.into()),
+            duration,
+            belt1,
+            belt2,
+            ramp: None,
+            exo: false,
+            leg1_inertia: 1.0,
+            leg2_inertia: 1.0,
+        };
+        config.protocol.knots = None;
+        config.protocol.transition = 10.0;
+        config.protocol.phases = vec![phase("approach", 60.0, mean, mean), phase("constant", long, a.belt1, a.belt2)];
+        config.protocol.strides = Some(a.learn_strides);
+        config.protocol.fast_belt = Some(if fast == Belt::Two { 2 } else { 1 });
+        config.protocol.name = "constant".into();
+        let job = Job::new(config.clone())?;
+        let r = job.run(a.seed);
+        let p_end = r.records.last().map(|x| x.p_good);
+        let gait = p_end.and_then(|p| steady_gait(&params, speeds, fast, &p, &from(&p), 0.0, how).ok());
+        Some((r, p_end, gait))
+    } else {
+        None
+    };
+    let start_gait = steady_gait(&params, speeds, fast, &start, &from(&start), 0.0, how).ok();
+    let gait_json = |g: &crate::model::steady::SteadyGait, p: &[f64; 8]| {
+        serde_json::json!({
+            "objective": g.objective, "energy_rate": g.energy_rate,
+            "step_length_asymmetry": g.step_length_asymmetry, "step_time_asymmetry": g.step_time_asymmetry,
+            "theta_end": g.theta_end, "set_points": p,
+        })
+    };
+    if a.json {
+        let learned_json = learned.as_ref().map(|(r, p, g)| {
+            serde_json::json!({
+                "strides": r.strides_walked(), "fell": r.fell(),
+                "steady": match (g, p) { (Some(g), Some(p)) => gait_json(g, p), _ => serde_json::Value::Null },
+            })
+        });
+        let v = serde_json::json!({
+            "speeds": speeds,
+            "start": start_gait.as_ref().map(|g| gait_json(g, &start)),
+            "optimum": gait_json(&opt.gait, &opt.p),
+            "iterations": opt.iterations,
+            "learned": learned_json,
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    println!(
+        "steady-state optimum at belt speeds {} / {} ({} Nelder-Mead iterations)",
+        a.belt1, a.belt2, opt.iterations
+    );
+    let row = |name: &str, f: &dyn Fn(&crate::model::steady::SteadyGait) -> f64| {
+        let cell =
+            |g: Option<&crate::model::steady::SteadyGait>| g.map_or("-".to_string(), |g| format!("{:>12.6}", f(g)));
+        println!(
+            "{name:<24} {:>12} {:>12} {:>12}",
+            cell(start_gait.as_ref()),
+            cell(learned.as_ref().and_then(|l| l.2.as_ref())),
+            cell(Some(&opt.gait))
+        );
+    };
+    println!("{:<24} {:>12} {:>12} {:>12}", "", "start", "learned", "optimum");
+    row("cost J", &|g| g.objective);
+    row("energy rate", &|g| g.energy_rate);
+    row("step length asymmetry", &|g| g.step_length_asymmetry);
+    row("step time asymmetry", &|g| g.step_time_asymmetry);
+    row("theta_end odd", &|g| g.theta_end[0]);
+    row("theta_end even", &|g| g.theta_end[1]);
+    let p_learned = learned.as_ref().and_then(|l| l.1);
+    for k in 0..8 {
+        println!(
+            "{:<24} {:>12.6} {:>12} {:>12.6}",
+            format!("p{}", k + 1),
+            start[k],
+            p_learned.map_or("-".to_string(), |p| format!("{:>12.6}", p[k])),
+            opt.p[k]
+        );
+    }
+    if let Some((r, _, _)) = &learned {
+        println!(
+            "learned: the learner's set-points after {} strides at these speeds (seed {})",
+            r.strides_walked(),
+            a.seed
+        );
+        if let Some(f) = &r.fall {
+            println!("  the learning run {f}");
+        }
+    }
+    println!("(the set-points are redundant through the feedback: compare the gaits, not p)");
+    Ok(())
 }
 
 fn report(dir: &Path, noise: Option<String>, rate: Option<String>) -> Result<(), CliError> {
