@@ -155,7 +155,7 @@ pub struct Analysis {
 
 impl Default for Analysis {
     fn default() -> Self {
-        Analysis { gradient_check_every: 0, gradient_check_step: 1e-5, settle_strides: 60, average_strides: 10 }
+        Analysis { gradient_check_every: 0, gradient_check_step: 1e-5, settle_strides: 200, average_strides: 10 }
     }
 }
 

@@ -146,6 +146,6 @@ mod tests {
         let params = WalkerParams::default();
         let o = optimum(&params, [-0.5, -0.25], Belt::One, &INITIAL_SET_POINTS, Settling::default(), 3000).unwrap();
         assert!(o.gait.objective < o.start_cost - 1e-3, "{} vs {}", o.gait.objective, o.start_cost);
-        assert!(o.gait.spread < 1e-6);
+        assert!(o.gait.spread < 1e-6, "{}", o.gait.spread);
     }
 }

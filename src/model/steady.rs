@@ -15,7 +15,7 @@ pub struct Settling {
 
 impl Default for Settling {
     fn default() -> Self {
-        Settling { settle: 60, average: 10 }
+        Settling { settle: 200, average: 10 }
     }
 }
 
