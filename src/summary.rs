@@ -15,9 +15,6 @@ use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, M
 pub struct BipedModel {
     pub base: Config,
     phases: Vec<PhaseSpan>,
-    /// Columns that exist only when the base configuration asks for them.
-    gradient_checks: bool,
-    pulse: bool,
 }
 
 /// Role of a phase in the summary.
@@ -29,12 +26,7 @@ impl BipedModel {
     pub fn new(base: Config) -> Result<Self, crate::config::ConfigError> {
         base.validate()?;
         let job = Job::new(base.clone())?;
-        Ok(BipedModel {
-            phases: job.phases,
-            gradient_checks: base.analysis.gradient_check_every > 0,
-            pulse: base.periodic_exo.is_on(),
-            base,
-        })
+        Ok(BipedModel { phases: job.phases, base })
     }
 
     /// The configuration of one job: the base with the job's assignments.
@@ -107,12 +99,8 @@ impl BipedModel {
             ]);
         }
         let extras = crate::metrics::phase_extras(&result.records, &job.phases);
-        if self.gradient_checks {
-            v.extend(extras.iter().map(|e| f(e.0)));
-        }
-        if self.pulse {
-            v.extend(extras.iter().map(|e| f(e.1)));
-        }
+        v.extend(extras.iter().map(|e| f(e.0)));
+        v.extend(extras.iter().map(|e| f(e.1)));
         let last = result.records.last();
         for k in 0..8 {
             v.push(f(last.map_or(f64::NAN, |r| r.p_good[k])));
@@ -155,15 +143,12 @@ impl Model for BipedModel {
                 c.push(ColumnSpec::new(format!("{}.{m}", p.label), ColumnKind::F64));
             }
         }
-        if self.gradient_checks {
-            for p in &self.phases {
-                c.push(ColumnSpec::new(format!("{}.gradient_cosine", p.label), ColumnKind::F64));
-            }
+        // Null unless gradient checks are on / the periodic exoskeleton acts.
+        for p in &self.phases {
+            c.push(ColumnSpec::new(format!("{}.gradient_cosine", p.label), ColumnKind::F64));
         }
-        if self.pulse {
-            for p in &self.phases {
-                c.push(ColumnSpec::new(format!("{}.pulse_locking", p.label), ColumnKind::F64));
-            }
+        for p in &self.phases {
+            c.push(ColumnSpec::new(format!("{}.pulse_locking", p.label), ColumnKind::F64));
         }
         for k in 1..=8 {
             c.push(ColumnSpec::new(format!("p_final_{k}"), ColumnKind::F64));

@@ -370,7 +370,11 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let rate_pos = group_names.iter().position(|g| *g == rate);
     let x_label = match noise_name.split_once('/') {
         Some((path, of)) => format!("{path} / {of} (ratio)"),
-        None => format!("{noise_name} (model units)"),
+        None => match noise_name.as_str() {
+            "noise.energy_multiplicative" => format!("{noise_name} (fraction of the cost)"),
+            "noise.energy_additive" => format!("{noise_name} (cost units)"),
+            _ => format!("{noise_name} (model units)"),
+        },
     };
     for (measure, list) in &curves {
         let description = MEASURES.iter().find(|(m, _)| m == measure).map_or("", |(_, d)| d);
