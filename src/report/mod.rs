@@ -302,6 +302,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
 
     // Breakdown: per group, relative learning against the noise level.
     let Some(nv) = noise_col else {
+        learning_curves(dir, &data, &manifest, &rate, None, &out, &mut rep)?;
         write_notes(&out, &rep)?;
         return Ok(rep);
     };
@@ -448,7 +449,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
             }
         }
     }
-    learning_curves(dir, &data, &manifest, &rate, &noise_name, &out, &mut rep)?;
+    learning_curves(dir, &data, &manifest, &rate, Some(&noise_name), &out, &mut rep)?;
     write_notes(&out, &rep)?;
     Ok(rep)
 }
@@ -463,14 +464,15 @@ fn short(path: &str) -> &str {
 }
 
 /// Learning curves of step length and step time asymmetry for chosen cells
-/// (replicate 0 of each learning rate, without and with the most noise),
-/// from the traces.
+/// (replicate 0 of each learning rate, without and with the most noise, or
+/// every traced cell of replicate 0 without a noise axis; at most 6), from
+/// the traces.
 fn learning_curves(
     dir: &Path,
     data: &Data,
     manifest: &Manifest,
     rate: &str,
-    noise: &str,
+    noise: Option<&str>,
     out: &Path,
     rep: &mut Report,
 ) -> Result<(), ReportError> {
@@ -494,14 +496,29 @@ fn learning_curves(
         Some(Column::Str(v)) => v.clone(),
         _ => return Ok(()),
     };
-    let nv = data.col(noise);
+    let nv = noise.map_or_else(|| vec![0.0; data.rows], |n| data.col(n));
     let rv = data.col(rate);
     let max_noise = nv.iter().cloned().filter(|x| x.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    // Without a noise axis, label by every swept value that differs between the cells.
+    let others: Vec<(String, Vec<f64>)> = data
+        .swept
+        .iter()
+        .filter(|c| *c != rate && Some(c.as_str()) != noise)
+        .map(|c| (short(c).to_string(), data.col(c)))
+        .filter(|(_, v)| v.iter().any(|x| *x != v[0]))
+        .collect();
     let mut chosen: Vec<(String, String)> = Vec::new();
     for i in 0..data.rows {
         let traced = ids.iter().any(|id| *id == job_ids[i]);
         if traced && data.replicate[i] == 0.0 && (nv[i] == 0.0 || nv[i] == max_noise) && chosen.len() < 6 {
-            let label = format!("α = {}, noise = {}", fmt_num(rv[i]), fmt_num(nv[i]));
+            let mut label = if rv[i].is_finite() { format!("α = {}", fmt_num(rv[i])) } else { String::new() };
+            if noise.is_some() {
+                label += &format!(", noise = {}", fmt_num(nv[i]));
+            } else {
+                for (name, v) in &others {
+                    label += &format!("{}{name} = {}", if label.is_empty() { "" } else { ", " }, fmt_num(v[i]));
+                }
+            }
             if !chosen.iter().any(|(_, l)| *l == label) {
                 chosen.push((job_ids[i].clone(), label));
             }
