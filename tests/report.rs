@@ -154,6 +154,11 @@ trace_every = 2
         let p = out.join(format!("report/figures/learning_curves.{ext}"));
         assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
     }
+    // Chosen cells: the higher learning rate only, both noise levels, both replicates.
+    ok(&gaitsweep(&["report", s(&out), "--curve", "learner.learning_rate=3e-4"]));
+    let o = gaitsweep(&["report", s(&out), "--curve", "learner.learnin_rate=3e-4"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a swept column"));
     // Bad input: a folder without a summary, an unknown noise column.
     let o = gaitsweep(&["report", s(&d)]);
     assert_eq!(o.status.code(), Some(2));

@@ -58,6 +58,9 @@ enum Command {
         /// The learning-rate column (default: learner.learning_rate).
         #[arg(long, value_name = "COLUMN")]
         rate: Option<String>,
+        /// Learning curves for the traced cells with COLUMN = VALUE (repeatable; all must hold).
+        #[arg(long = "curve", value_name = "COLUMN=VALUE")]
+        curves: Vec<String>,
     },
 }
 
@@ -237,7 +240,7 @@ pub fn main() -> ExitCode {
             time: a.time,
             cpus: a.cpus,
         }),
-        Command::Report { dir, noise, rate } => report(&dir, noise, rate),
+        Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
         Command::Optimum(a) => optimum(a),
     };
     match result {
@@ -520,8 +523,18 @@ fn optimum(a: OptimumArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn report(dir: &Path, noise: Option<String>, rate: Option<String>) -> Result<(), CliError> {
-    let opts = crate::report::ReportOptions { noise, rate };
+fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {
+    let mut parsed = Vec::new();
+    for c in curves {
+        let (col, v) = split_assignment(c)?;
+        let v: f64 = match v {
+            "true" => 1.0,
+            "false" => 0.0,
+            _ => v.parse().map_err(|_| CliError::input(format!("--curve {c}: `{v}` is not a number or boolean")))?,
+        };
+        parsed.push((col.to_string(), v));
+    }
+    let opts = crate::report::ReportOptions { noise, rate, curves: parsed };
     let r = crate::report::report(dir, &opts).map_err(|e| CliError::input(e.to_string()))?;
     match &r.noise_axis {
         Some(n) => println!("unresolved noise axis: {n}"),

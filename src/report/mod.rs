@@ -22,6 +22,9 @@ pub struct ReportOptions {
     pub noise: Option<String>,
     /// The learning-rate axis (default `learner.learning_rate`).
     pub rate: Option<String>,
+    /// Cells for the learning curves: swept column = value conditions (all
+    /// must hold); by default replicate 0 without and with the most noise.
+    pub curves: Vec<(String, f64)>,
 }
 
 /// Errors of a report; all are the user's input.
@@ -198,6 +201,14 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
         None => Vec::new(),
     };
     rep.noise_axis = noise.clone();
+    for (c, _) in &opts.curves {
+        if !data.swept.contains(c) && c != "replicate" {
+            return Err(err(format!(
+                "--curve {c}=...: not a swept column (swept: {}, or replicate)",
+                data.swept.join(", ")
+            )));
+        }
+    }
 
     // Learning measures per job (ok jobs only).
     let split = manifest.schema.iter().find_map(|c| c.name.strip_suffix(".sla_tau").map(str::to_string));
@@ -302,7 +313,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
 
     // Breakdown: per group, relative learning against the noise level.
     let Some(nv) = noise_col else {
-        learning_curves(dir, &data, &manifest, &rate, None, &out, &mut rep)?;
+        learning_curves(dir, &data, &manifest, &rate, None, &opts.curves, &mut rep)?;
         write_notes(&out, &rep)?;
         return Ok(rep);
     };
@@ -449,7 +460,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
             }
         }
     }
-    learning_curves(dir, &data, &manifest, &rate, Some(&noise_name), &out, &mut rep)?;
+    learning_curves(dir, &data, &manifest, &rate, Some(&noise_name), &opts.curves, &mut rep)?;
     write_notes(&out, &rep)?;
     Ok(rep)
 }
@@ -473,9 +484,10 @@ fn learning_curves(
     manifest: &Manifest,
     rate: &str,
     noise: Option<&str>,
-    out: &Path,
+    curves: &[(String, f64)],
     rep: &mut Report,
 ) -> Result<(), ReportError> {
+    let out = dir.join("report");
     let traces = Store::new(dir).traces_path();
     if !traces.exists() {
         rep.notes.push("no traces in this sweep (output.traces): no learning curves".into());
@@ -507,10 +519,18 @@ fn learning_curves(
         .map(|c| (short(c).to_string(), data.col(c)))
         .filter(|(_, v)| v.iter().any(|x| *x != v[0]))
         .collect();
+    let conditions: Vec<(Vec<f64>, f64)> = curves.iter().map(|(c, v)| (data.col(c), *v)).collect();
+    let wanted = |i: usize| {
+        if conditions.is_empty() {
+            data.replicate[i] == 0.0 && (nv[i] == 0.0 || nv[i] == max_noise)
+        } else {
+            conditions.iter().all(|(col, v)| (col[i] - v).abs() <= 1e-12 * v.abs().max(1e-300))
+        }
+    };
     let mut chosen: Vec<(String, String)> = Vec::new();
     for i in 0..data.rows {
         let traced = ids.iter().any(|id| *id == job_ids[i]);
-        if traced && data.replicate[i] == 0.0 && (nv[i] == 0.0 || nv[i] == max_noise) && chosen.len() < 6 {
+        if traced && wanted(i) && chosen.len() < 6 {
             let mut label = if rv[i].is_finite() { format!("α = {}", fmt_num(rv[i])) } else { String::new() };
             if noise.is_some() {
                 label += &format!(", noise = {}", fmt_num(nv[i]));
@@ -525,7 +545,7 @@ fn learning_curves(
         }
     }
     if chosen.is_empty() {
-        rep.notes.push("no traced job of replicate 0 at zero or the highest noise: no learning curves".into());
+        rep.notes.push("no traced job matches the learning-curve cells: no learning curves".into());
         return Ok(());
     }
     let series_of = |vals: &[f64]| -> Vec<figures::Series> {
