@@ -305,17 +305,7 @@ pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
     store.create()?;
     {
         let _lock = store.lock(Shard::ALL)?;
-        let m = manifest(&loaded, &plan, &model);
-        if let Some(old) = store.read_manifest()?
-            && old.identity != m.identity
-        {
-            return Err(CliError::input(format!(
-                "{}: holds results of a different sweep (`{}`); use another --out",
-                out.display(),
-                old.name
-            )));
-        }
-        store.write_manifest(&m)?;
+        crate::sweep::run::claim(&store, &manifest(&loaded, &plan, &model), false, Shard::ALL)?;
     }
     std::fs::create_dir_all(out.join("slurm")).map_err(|e| CliError::failure(format!("{}: {e}", out.display())))?;
     let mut args = vec![

@@ -176,27 +176,7 @@ pub fn run(
     store.create()?;
     let _locks = store.lock(opts.shard)?;
     let m = manifest(loaded, &plan, model);
-    if let Some(old) = store.read_manifest()? {
-        if opts.fresh {
-            if opts.shard != Shard::ALL {
-                return Err(RunError::Input(
-                    "--fresh cannot be combined with --shard (other shards may be writing)".into(),
-                ));
-            }
-            store.clear()?;
-        } else if old.identity != m.identity {
-            return Err(RunError::Input(format!(
-                "{}: holds results of a different sweep (`{}`, identity {}; this one is `{}`, identity {}): \
-                 its base configuration, swept paths, seed or output options differ. Use another --out, or --fresh to discard them",
-                opts.out.display(),
-                old.name,
-                old.identity,
-                m.name,
-                m.identity
-            )));
-        }
-    }
-    store.write_manifest(&m)?;
+    claim(&store, &m, opts.fresh, opts.shard)?;
     let done: std::collections::HashSet<String> = store.read_rows(&m.schema)?.into_iter().map(|r| r.id).collect();
     let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
     let pending: Vec<&JobSpec> = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
@@ -307,6 +287,34 @@ pub fn run(
 
 /// Makes the model of a sweep folder from its manifest's stored base.
 pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, String>;
+
+/// Claims an output folder for the sweep of manifest `m` (the caller holds
+/// its locks): refuses a folder holding a different sweep's results unless
+/// `fresh` (which discards them; not with a shard), then writes `m`.
+pub fn claim(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<(), RunError> {
+    if let Some(old) = store.read_manifest()? {
+        if fresh {
+            if shard != Shard::ALL {
+                return Err(RunError::Input(
+                    "--fresh cannot be combined with --shard (other shards may be writing)".into(),
+                ));
+            }
+            store.clear()?;
+        } else if old.identity != m.identity {
+            return Err(RunError::Input(format!(
+                "{}: holds results of a different sweep (`{}`, identity {}; this one is `{}`, identity {}): \
+                 its base configuration, swept paths, seed or output options differ. Use another --out, or --fresh to discard them",
+                store.dir.display(),
+                old.name,
+                old.identity,
+                m.name,
+                m.identity
+            )));
+        }
+    }
+    store.write_manifest(m)?;
+    Ok(())
+}
 
 /// `gaitsweep merge DIR`: rebuilds the plan from the folder's manifest and
 /// compacts the parts. `model_for` makes the model from the stored base.
