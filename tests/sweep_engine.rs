@@ -222,6 +222,29 @@ name = "fall"
     assert!(fell["status_reason"].as_str().unwrap().contains("body at or below the foot"));
     assert_eq!(fell["strides"], 0);
     assert_eq!(fell["fell"], true);
+
+    // A combination that is valid axis by axis but not together (a ramp
+    // longer than the phase it starts) is an error row, not a crash.
+    let spec = write(
+        &d,
+        "error.toml",
+        r#"
+name = "error"
+[set]
+"protocol.strides" = 30
+[grid]
+"protocol.transition" = [5.0, 20.0]
+"protocol.phases.1.duration" = [15.0, 60.0]
+"#,
+    );
+    let out = d.join("error-out");
+    let o = run_sweep(&spec, &out, &[]);
+    ok(&o);
+    assert!(stdout(&o).contains("3 ok, 0 fell, 1 error"), "{}", stdout(&o));
+    let rows = read_summary(&out);
+    let bad = rows.iter().find(|r| r["status"] == "error").unwrap();
+    assert!(bad["status_reason"].as_str().unwrap().contains("longer than the transition"), "{bad:?}");
+    assert!(bad["strides"].is_null() && bad["split.sla_late"].is_null());
 }
 
 /// The summary as JSON rows, read back through the parquet crate.
