@@ -429,3 +429,20 @@ fn overrides_are_recorded_with_the_results() {
     assert_eq!(get("gaitsweep.version"), env!("CARGO_PKG_VERSION"));
     assert!(!get("gaitsweep.git_revision").is_empty());
 }
+
+#[test]
+fn every_shipped_sweep_spec_plans() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let o = gaitsweep(&["plan", s(&p), "--json"]);
+            ok(&o);
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert!(v["jobs"].as_u64().unwrap() > 0, "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 9, "{n} specs");
+}
