@@ -227,10 +227,43 @@ impl Config {
     }
 
     /// As [`Config::overlay_file`], from text; `origin` names it in errors.
+    ///
+    /// `protocol = "NAME"` (a built-in name, or a protocol file relative to
+    /// `origin`'s folder) stands for that protocol's table.
     pub fn overlay_str(base: &Config, text: &str, origin: &str) -> Result<Config, ConfigError> {
-        // Parse alone first: unknown keys and type errors get their location.
-        let _: Config = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
-        let overlay: toml::Table = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
+        let mut overlay: toml::Table = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
+        let named = match overlay.get("protocol") {
+            Some(toml::Value::String(name)) => Some(name.clone()),
+            _ => None,
+        };
+        match &named {
+            Some(name) => {
+                let arg = if Protocol::preset(name).is_some() {
+                    name.clone()
+                } else {
+                    Path::new(origin).parent().unwrap_or(Path::new(".")).join(name).display().to_string()
+                };
+                let p = Protocol::load(&arg)?;
+                overlay.insert("protocol".into(), toml::Value::try_from(&p).expect("protocol serializes"));
+                // Check the rest alone, for unknown keys with their location.
+                let rest = text
+                    .lines()
+                    .map(|l| {
+                        if l.trim_start().starts_with("protocol") && l.contains('=') && l.contains('"') {
+                            ""
+                        } else {
+                            l
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n");
+                let _: Config = toml::from_str(&rest).map_err(|e| parse_error(origin, &e))?;
+            }
+            // Parse alone first: unknown keys and type errors get their location.
+            None => {
+                let _: Config = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
+            }
+        }
         let mut merged = toml::Table::try_from(base).expect("config serializes");
         merge(&mut merged, overlay);
         let c: Config = merged.try_into().map_err(|e: toml::de::Error| parse_error(origin, &e))?;
@@ -629,6 +662,27 @@ mod tests {
         assert!(e.to_string().contains("not a number or boolean"), "{e}");
         // Nothing changed.
         assert_eq!(c, Config::default());
+    }
+
+    #[test]
+    fn a_config_file_can_name_its_protocol() {
+        let c = Config::overlay_str(
+            &Config::default(),
+            "protocol = \"leg-mass\"\n[learner]\nlearning_rate = 2e-4\n",
+            "c.toml",
+        )
+        .unwrap();
+        assert_eq!(c.protocol.name, "leg-mass");
+        assert_eq!(c.learner.learning_rate, 2e-4);
+        let e = Config::overlay_str(&Config::default(), "protocol = \"nope\"\n", "c.toml").unwrap_err();
+        assert!(e.to_string().contains("unknown protocol"), "{e}");
+        let e = Config::overlay_str(
+            &Config::default(),
+            "protocol = \"leg-mass\"\n[learner]\nlearnig_rate = 2e-4\n",
+            "c.toml",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("line 3") && e.to_string().contains("learnig_rate"), "{e}");
     }
 
     #[test]
