@@ -15,6 +15,8 @@ use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, M
 pub struct BipedModel {
     pub base: Config,
     phases: Vec<PhaseSpan>,
+    /// Number of result columns (error rows fill that many nulls).
+    width: usize,
 }
 
 /// Role of a phase in the summary.
@@ -26,7 +28,9 @@ impl BipedModel {
     pub fn new(base: Config) -> Result<Self, crate::config::ConfigError> {
         base.validate()?;
         let job = Job::new(base.clone())?;
-        Ok(BipedModel { phases: job.phases, base })
+        let mut m = BipedModel { phases: job.phases, base, width: 0 };
+        m.width = m.columns().len();
+        Ok(m)
     }
 
     /// The configuration of one job: the base with the job's assignments.
@@ -157,7 +161,7 @@ impl Model for BipedModel {
     }
 
     fn run(&self, spec: &JobSpec, trace_every: Option<usize>) -> JobOutput {
-        let columns = self.columns().len();
+        let columns = self.width;
         let config = match self.config_for(spec) {
             Ok(c) => c,
             Err(e) => return JobOutput::error(e, columns),
@@ -190,7 +194,11 @@ impl Model for BipedModel {
             status,
             status_stride,
             reason,
-            values: self.values(&job, &result),
+            values: {
+                let v = self.values(&job, &result);
+                debug_assert_eq!(v.len(), self.width, "one value per result column");
+                v
+            },
             trace,
             trace_metadata,
             wall_seconds: result.wall_seconds,
