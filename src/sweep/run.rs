@@ -115,8 +115,10 @@ fn row_of(plan: &Plan, job: &JobSpec, out: &JobOutput) -> Vec<Cell> {
 pub fn identity(loaded: &LoadedSpec, plan: &Plan, model: &dyn Model) -> String {
     let output = toml::to_string(&loaded.spec.output).expect("output spec serializes");
     let multiples: Vec<String> = plan.multiple_paths.iter().map(|(p, o)| format!("{p}/{o}")).collect();
+    // The crate version too: a different model version's results must not mix with these.
     hex16(&format!(
-        "gaitsweep sweep v1\n{}\nswept={}\nmultiples={}\nseed={}\n{output}",
+        "gaitsweep sweep v1 {}\n{}\nswept={}\nmultiples={}\nseed={}\n{output}",
+        env!("CARGO_PKG_VERSION"),
         model.base_description(),
         plan.swept.join(","),
         multiples.join(","),
