@@ -182,10 +182,15 @@ impl Job {
                 + noise.energy_additive * z.energy_additive;
             let after = out.state();
             let sensed_after = sense(&after, noise.state, &z.state);
+            // The pulse clock runs from its start time; the record keeps its
+            // phase where the pulse acts, the learner's phase input always
+            // (a clock stopped outside the pulse would make its columns
+            // constant, and the regression rank-deficient).
             let pulse = &self.walker.periodic_exo;
-            let pulse_phase = if pulse.is_on() { pulse.phase(t) } else { f64::NAN };
+            let acting = pulse.is_on() && t >= pulse.start_time && self.walker.switches.exo_allowed(t);
+            let pulse_phase = if acting { pulse.phase(t) } else { f64::NAN };
             let features = if cfg.learner.phase_input {
-                let angle = std::f64::consts::TAU * if pulse.is_on() { pulse_phase } else { 0.0 };
+                let angle = std::f64::consts::TAU * pulse.phase(t);
                 vec![angle.cos(), angle.sin()]
             } else {
                 Vec::new()
