@@ -446,3 +446,36 @@ fn every_shipped_sweep_spec_plans() {
     }
     assert!(n >= 9, "{n} specs");
 }
+
+#[test]
+fn progress_is_a_bar_on_a_terminal_and_log_lines_otherwise() {
+    let d = scratch("progress");
+    let spec = write(&d, "small.toml", SMALL_SPEC);
+    // Not a terminal: plain lines with done/total, jobs per second, ETA and failures.
+    let o = run_sweep(&spec, &d.join("plain"), &[]);
+    ok(&o);
+    let e = stderr(&o);
+    assert!(
+        e.lines().any(|l| l.starts_with("24/24 jobs")
+            && l.contains("jobs/s")
+            && l.contains("ETA")
+            && l.contains("fell or failed")),
+        "{e}"
+    );
+    // A terminal (util-linux `script` gives the run a pseudo-terminal): the indicatif bar.
+    let cmd = format!("{} run {} --out {}", bin(), s(&spec), s(&d.join("tty")));
+    let o = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .output()
+        .expect("util-linux `script` (Debian's bsdutils, always installed) runs");
+    ok(&o);
+    let screen = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        screen.contains("/24 jobs")
+            && screen.contains("/s")
+            && screen.contains("ETA")
+            && screen.contains("fell or failed"),
+        "{screen}"
+    );
+    assert!(screen.contains('\r') || screen.contains("\u{1b}["), "redrawn in place");
+}
