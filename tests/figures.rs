@@ -215,33 +215,26 @@ fn learning_curves_large_series_deterministic() {
         (2179.0, 3950.0, "washout".to_string()),
     ];
     let stem = dir.join("lc");
-    learning_curves(
-        &stem,
-        "t",
-        "stride number",
-        "step length asymmetry",
-        &top,
-        "step time asymmetry",
-        &bottom,
-        &phases,
-    )
-    .unwrap();
+    let draw = || {
+        learning_curves(
+            &stem,
+            "t",
+            "stride number",
+            "step length asymmetry",
+            &top,
+            "step time asymmetry",
+            &bottom,
+            &phases,
+        )
+        .unwrap()
+    };
+    draw();
     let (svg1, png1) = check_files(&stem);
     let text = String::from_utf8(svg1.clone()).unwrap();
     for name in ["baseline", "split", "washout", "step length asymmetry", "step time asymmetry"] {
         assert!(text.contains(name), "{name} in SVG");
     }
-    learning_curves(
-        &stem,
-        "t",
-        "stride number",
-        "step length asymmetry",
-        &top,
-        "step time asymmetry",
-        &bottom,
-        &phases,
-    )
-    .unwrap();
+    draw();
     let (svg2, png2) = check_files(&stem);
     assert_eq!(svg1, svg2);
     assert_eq!(png1, png2);

@@ -489,16 +489,21 @@ mod tests {
     /// integrated to the event time the closed form predicts, the angle must
     /// land on the event angle.
     fn rk4(a: f64, e: &Exoskeleton, th0: f64, w0: f64, t0: f64, t1: f64, n: usize) -> (f64, f64) {
-        let f = |th: f64| th.sin() - a * th.cos() + e.torque(th);
+        rk4_with(|_, th: f64| th.sin() - a * th.cos() + e.torque(th), th0, w0, t0, t1, n)
+    }
+
+    /// Classic RK4 on `theta'' = f(t, theta)` from `t0` to `t1` in `n` steps.
+    fn rk4_with(f: impl Fn(f64, f64) -> f64, th0: f64, w0: f64, t0: f64, t1: f64, n: usize) -> (f64, f64) {
         let h = (t1 - t0) / n as f64;
-        let (mut th, mut w) = (th0, w0);
+        let (mut th, mut w, mut t) = (th0, w0, t0);
         for _ in 0..n {
-            let (k1t, k1w) = (w, f(th));
-            let (k2t, k2w) = (w + 0.5 * h * k1w, f(th + 0.5 * h * k1t));
-            let (k3t, k3w) = (w + 0.5 * h * k2w, f(th + 0.5 * h * k2t));
-            let (k4t, k4w) = (w + h * k3w, f(th + h * k3t));
+            let (k1t, k1w) = (w, f(t, th));
+            let (k2t, k2w) = (w + 0.5 * h * k1w, f(t + 0.5 * h, th + 0.5 * h * k1t));
+            let (k3t, k3w) = (w + 0.5 * h * k2w, f(t + 0.5 * h, th + 0.5 * h * k2t));
+            let (k4t, k4w) = (w + h * k3w, f(t + h, th + h * k3t));
             th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
             w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+            t += h;
         }
         (th, w)
     }
@@ -581,19 +586,7 @@ mod tests {
         let pulse = PeriodicExo { magnitude: 0.05, period: 1.0, width: 0.5, center: 0.5, start_time: 0.0 };
         let st = Stance { torques: Torques { exo: &e, periodic: &pulse, switches: &NO_SWITCHES }, ..stance(&flat, &e) };
         let end = st.solve(0.0, 0.0, 0.31, 0.33).unwrap();
-        let f = |t: f64, th: f64| th.sin() + pulse.torque(t);
-        let n = 200_000;
-        let h = end.t / n as f64;
-        let (mut th, mut w, mut t) = (0.0f64, 0.31f64, 0.0f64);
-        for _ in 0..n {
-            let (k1t, k1w) = (w, f(t, th));
-            let (k2t, k2w) = (w + 0.5 * h * k1w, f(t + 0.5 * h, th + 0.5 * h * k1t));
-            let (k3t, k3w) = (w + 0.5 * h * k2w, f(t + 0.5 * h, th + 0.5 * h * k2t));
-            let (k4t, k4w) = (w + h * k3w, f(t + h, th + h * k3t));
-            th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
-            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
-            t += h;
-        }
+        let (th, w) = rk4_with(|t, th: f64| th.sin() + pulse.torque(t), 0.0, 0.31, 0.0, end.t, 200_000);
         assert_event(&end, th, w);
         assert!((end.t - closed.t).abs() > 1e-3, "the pulse changed the stance");
     }
