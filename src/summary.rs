@@ -10,6 +10,30 @@ use crate::metrics::{fit_exponential, phase_summaries};
 use crate::protocol::PhaseSpan;
 use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, Status};
 
+/// Names of the per-phase metrics of the summary: the column of metric `m`
+/// of phase `label` is `label.m` ([`phase_column`]).
+pub mod metric {
+    pub const ENERGY_EARLY: &str = "energy_early";
+    pub const ENERGY_LATE: &str = "energy_late";
+    pub const SLA_EARLY: &str = "sla_early";
+    pub const SLA_LATE: &str = "sla_late";
+    pub const STA_EARLY: &str = "sta_early";
+    pub const STA_LATE: &str = "sta_late";
+    pub const SLA_AFTEREFFECT: &str = "sla_aftereffect";
+    pub const STA_AFTEREFFECT: &str = "sta_aftereffect";
+    pub const ENERGY_REDUCTION: &str = "energy_reduction";
+    pub const ENERGY_REDUCTION_REL: &str = "energy_reduction_rel";
+    pub const SLA_TAU: &str = "sla_tau";
+    pub const SLA_TAU_R2: &str = "sla_tau_r2";
+    pub const GRADIENT_COSINE: &str = "gradient_cosine";
+    pub const PULSE_LOCKING: &str = "pulse_locking";
+}
+
+/// The summary column of `metric` in the phase labelled `phase`.
+pub fn phase_column(phase: &str, metric: &str) -> String {
+    format!("{phase}.{metric}")
+}
+
 /// The biped, its learner and a protocol, from a resolved base configuration.
 #[derive(Debug, Clone)]
 pub struct BipedModel {
@@ -133,26 +157,33 @@ impl Model for BipedModel {
             ColumnSpec::new("first_fit_failure_stride", ColumnKind::I64),
         ];
         for p in &self.phases {
-            for m in ["energy_early", "energy_late", "sla_early", "sla_late", "sta_early", "sta_late"] {
-                c.push(ColumnSpec::new(format!("{}.{m}", p.label), ColumnKind::F64));
+            for m in [
+                metric::ENERGY_EARLY,
+                metric::ENERGY_LATE,
+                metric::SLA_EARLY,
+                metric::SLA_LATE,
+                metric::STA_EARLY,
+                metric::STA_LATE,
+            ] {
+                c.push(ColumnSpec::new(phase_column(&p.label, m), ColumnKind::F64));
             }
         }
         for i in self.aftereffect_phases() {
-            for m in ["sla_aftereffect", "sta_aftereffect"] {
-                c.push(ColumnSpec::new(format!("{}.{m}", self.phases[i].label), ColumnKind::F64));
+            for m in [metric::SLA_AFTEREFFECT, metric::STA_AFTEREFFECT] {
+                c.push(ColumnSpec::new(phase_column(&self.phases[i].label, m), ColumnKind::F64));
             }
         }
         for p in self.phases.iter().filter(|p| p.is_split()) {
-            for m in ["energy_reduction", "energy_reduction_rel", "sla_tau", "sla_tau_r2"] {
-                c.push(ColumnSpec::new(format!("{}.{m}", p.label), ColumnKind::F64));
+            for m in [metric::ENERGY_REDUCTION, metric::ENERGY_REDUCTION_REL, metric::SLA_TAU, metric::SLA_TAU_R2] {
+                c.push(ColumnSpec::new(phase_column(&p.label, m), ColumnKind::F64));
             }
         }
         // Null unless gradient checks are on / the periodic exoskeleton acts.
         for p in &self.phases {
-            c.push(ColumnSpec::new(format!("{}.gradient_cosine", p.label), ColumnKind::F64));
+            c.push(ColumnSpec::new(phase_column(&p.label, metric::GRADIENT_COSINE), ColumnKind::F64));
         }
         for p in &self.phases {
-            c.push(ColumnSpec::new(format!("{}.pulse_locking", p.label), ColumnKind::F64));
+            c.push(ColumnSpec::new(phase_column(&p.label, metric::PULSE_LOCKING), ColumnKind::F64));
         }
         for k in 1..=8 {
             c.push(ColumnSpec::new(format!("p_final_{k}"), ColumnKind::F64));
