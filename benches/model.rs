@@ -6,12 +6,11 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use gaitsweep::config::Config;
 use gaitsweep::job::Job;
-use gaitsweep::learner::INITIAL_SET_POINTS;
-use gaitsweep::model::{MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
+use gaitsweep::model::{INITIAL_SET_POINTS, MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
 
 fn one_stride(c: &mut Criterion) {
     let params = WalkerParams::default();
-    let sp = StrideSetPoints::from_learned(&INITIAL_SET_POINTS);
+    let sp = StrideSetPoints::from(&INITIAL_SET_POINTS);
     let tied = Schedule::constant(-0.35, -0.35);
     let walker = Walker { schedule: &tied, params: &params };
     c.bench_function("stride/tied", |b| {
@@ -38,7 +37,7 @@ fn classic_job(c: &mut Criterion) {
     assert_eq!(job.strides, 3950);
     let mut g = c.benchmark_group("job");
     g.sample_size(30);
-    g.bench_function("classic-split", |b| b.iter(|| black_box(job.run(black_box(1)))));
+    g.bench_function("classic-split", |b| b.iter(|| black_box(job.run(black_box(1), &mut []))));
     g.finish();
 }
 

@@ -1,141 +1,24 @@
 //! The one typed configuration of a job: body, controller, objective,
-//! learner, noise, exoskeleton, physics switches and protocol, with the
-//! reference's defaults (MODEL.md), presets, TOML loading and dotted paths.
+//! learner, noise, exoskeletons, physics switches, analysis and protocol,
+//! with the reference's defaults (docs/model.md), presets, TOML loading,
+//! dotted paths, and the one way a configuration is composed from a preset,
+//! a file, a protocol and overrides.
+//!
+//! Each section is the type of the layer that uses it (`model::Body`,
+//! `learner::LearnerParams`, `noise::NoiseLevels`, ...), which owns its
+//! defaults and checks its own ranges.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::diagnostics::{did_you_mean, toml_message};
 use crate::learner::LearnerParams;
-use crate::model::{Exoskeleton, Gains, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
-use crate::protocol::Protocol;
-
-/// Smallest memory length: the regression has 13 columns (MODEL.md §5).
-pub const MIN_MEMORY_LENGTH: usize = 13;
-
-/// The body: initial midstance state and the swing foot (MODEL.md §2, §3).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Body {
-    /// `theta_dot` of the initial state `s_0`.
-    pub initial_theta_dot: f64,
-    /// `v_swing` of the initial state `s_0`.
-    pub initial_v_swing: f64,
-    /// Foot mass in the swing cost.
-    pub foot_mass: f64,
-}
-
-impl Default for Body {
-    fn default() -> Self {
-        Body {
-            initial_theta_dot: MidstanceState::INITIAL.theta_dot,
-            initial_v_swing: MidstanceState::INITIAL.v_swing,
-            foot_mass: 0.05,
-        }
-    }
-}
-
-/// The fixed step-to-step controller (MODEL.md §3).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Controller {
-    /// `V_NOM`, the nominal lab speed of the belt-speed feedback.
-    pub v_nominal: f64,
-    /// Upper clamp of the push-off angle.
-    pub theta_end_max: f64,
-    pub gains: Gains,
-}
-
-impl Default for Controller {
-    fn default() -> Self {
-        let w = WalkerParams::default();
-        Controller { v_nominal: w.v_nominal, theta_end_max: w.theta_end_max, gains: w.gains }
-    }
-}
-
-/// The stride objective and the metabolic constants (MODEL.md §3, §4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Objective {
-    /// `lambda`: weight of the energy rate; 1 = pure energy (seed).
-    pub energy_weight: f64,
-    /// Multiplier of the push-off-angle symmetry term.
-    pub symmetry_multiplier: f64,
-    pub positive_work_efficiency: f64,
-    pub negative_work_efficiency: f64,
-    pub swing_cost_scale: f64,
-    pub swing_cost_epsilon: f64,
-}
-
-impl Default for Objective {
-    fn default() -> Self {
-        let w = WalkerParams::default();
-        Objective {
-            energy_weight: w.energy_weight,
-            symmetry_multiplier: w.symmetry_multiplier,
-            positive_work_efficiency: w.positive_efficiency,
-            negative_work_efficiency: w.negative_efficiency,
-            swing_cost_scale: w.swing_scale,
-            swing_cost_epsilon: w.swing_epsilon,
-        }
-    }
-}
-
-/// Noise levels of MODEL.md §6 (exploration is `learner.exploration_std`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NoiseLevels {
-    /// Velocity feedback noise, per step.
-    pub velocity: f64,
-    /// Multiplicative noise on the measured cost.
-    pub energy_multiplicative: f64,
-    /// Additive noise on the measured cost.
-    pub energy_additive: f64,
-    /// Noise on the sensed belt speeds; unset = `energy_multiplicative`,
-    /// as in the reference.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub context: Option<f64>,
-    /// Sensory noise on the states the learner regresses on.
-    pub state: f64,
-    /// Unresolved motor noise: the body executes `p + eta`, the learner records `p`.
-    pub motor_unresolved: f64,
-}
-
-impl Default for NoiseLevels {
-    fn default() -> Self {
-        NoiseLevels {
-            velocity: 0.0,
-            energy_multiplicative: 0.0001,
-            energy_additive: 0.0,
-            context: None,
-            state: 0.0,
-            motor_unresolved: 0.0,
-        }
-    }
-}
-
-impl NoiseLevels {
-    pub fn context_level(&self) -> f64 {
-        self.context.unwrap_or(self.energy_multiplicative)
-    }
-}
-
-/// Switches of the physics (MODEL.md §3, §9.1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Physics {
-    /// MODEL.md §9.1: the second half of a step on the landing foot's belt.
-    /// Off reproduces the reference.
-    pub consistent_belt_switch: bool,
-    /// Longest stance phase (model time) before it counts as a fall.
-    pub horizon: f64,
-}
-
-impl Default for Physics {
-    fn default() -> Self {
-        Physics { consistent_belt_switch: false, horizon: 30.0 }
-    }
-}
+pub use crate::model::{Body, Controller, Objective, Physics};
+use crate::model::{Exoskeleton, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
+pub use crate::noise::NoiseLevels;
+use crate::protocol::{Protocol, ProtocolError};
+use crate::validate::{Checks, Invalid, Rule};
 
 /// Measurements that cost extra simulation, off by default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -155,7 +38,29 @@ pub struct Analysis {
 
 impl Default for Analysis {
     fn default() -> Self {
-        Analysis { gradient_check_every: 0, gradient_check_step: 1e-5, settle_strides: 200, average_strides: 10 }
+        let how = crate::model::steady::Settling::default();
+        Analysis {
+            gradient_check_every: 0,
+            gradient_check_step: 1e-5,
+            settle_strides: how.settle,
+            average_strides: how.average,
+        }
+    }
+}
+
+impl Analysis {
+    /// Checks the ranges; the error names `prefix.key`.
+    pub fn validate(&self, prefix: &str) -> Result<(), Invalid> {
+        let mut c = Checks::new(prefix);
+        c.positive("gradient_check_step", self.gradient_check_step);
+        let n = self.average_strides;
+        c.require(n >= 1, "average_strides", n, Rule::AtLeast { min: 1 });
+        c.result()
+    }
+
+    /// How each steady-state cost of a gradient check is reached.
+    pub fn settling(&self) -> crate::model::steady::Settling {
+        crate::model::steady::Settling { settle: self.settle_strides, average: self.average_strides }
     }
 }
 
@@ -179,30 +84,57 @@ pub struct Config {
 pub const PRESET_NAMES: &[&str] = &["reference", "seed2021"];
 
 /// A configuration error; `Display` is what the user reads.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    #[error("{origin}: {source}")]
+    Read { origin: String, source: std::io::Error },
     #[error("{origin}: {message}")]
     Parse { origin: String, message: String },
-    #[error("unknown setting `{path}`{}", suggestion(.nearest))]
+    #[error("unknown setting `{path}`{}", did_you_mean(.nearest.as_deref()))]
     UnknownPath { path: String, nearest: Option<String> },
-    #[error("`{path}` = {value}: {message}")]
-    Invalid { path: String, value: String, message: String },
+    /// A value of the wrong type for its setting.
+    #[error("`{path}` = {value}: {reason}")]
+    Type { path: String, value: String, reason: String },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
     #[error("unknown preset `{0}` (valid: {valid})", valid = PRESET_NAMES.join(", "))]
     UnknownPreset(String),
-    #[error("unknown protocol `{0}`: not a built-in ({valid}) nor a readable file", valid = Protocol::preset_names().join(", "))]
-    UnknownProtocol(String),
+    #[error(transparent)]
+    Protocol(#[from] ProtocolError),
 }
 
-fn suggestion(nearest: &Option<String>) -> String {
-    match nearest {
-        Some(n) => format!(" (did you mean `{n}`?)"),
-        None => String::new(),
-    }
+/// The part of a [`Recipe`] an error came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecipePart {
+    Preset,
+    File,
+    Protocol,
+    Set,
+}
+
+/// An error in composing a configuration: which part, and why.
+#[derive(Debug, thiserror::Error)]
+#[error("{source}")]
+pub struct ComposeError {
+    pub part: RecipePart,
+    #[source]
+    pub source: ConfigError,
+}
+
+/// How a configuration is put together, in this order: a preset, a
+/// configuration file laid over it, a protocol (a built-in name or a file
+/// path) replacing its protocol, then dotted-path overrides.
+#[derive(Debug, Clone, Default)]
+pub struct Recipe<'a> {
+    pub preset: Option<&'a str>,
+    pub file: Option<&'a Path>,
+    pub protocol: Option<&'a str>,
+    pub set: &'a [(String, toml::Value)],
 }
 
 impl Config {
-    /// A preset: `reference` (the 2024 defaults of MODEL.md) or `seed2021`
-    /// (the seed paper's learner: kappa = mu = 0, lambda = 1).
+    /// A preset: `reference` (the 2024 defaults of docs/model.md) or
+    /// `seed2021` (the seed paper's learner: kappa = mu = 0, lambda = 1).
     pub fn preset(name: &str) -> Result<Config, ConfigError> {
         let mut c = Config::default();
         match name {
@@ -217,12 +149,26 @@ impl Config {
         Ok(c)
     }
 
+    /// The configuration a recipe describes (preset `reference` if none).
+    pub fn compose(r: &Recipe) -> Result<Config, ComposeError> {
+        let at = |part| move |source| ComposeError { part, source };
+        let mut c = Config::preset(r.preset.unwrap_or("reference")).map_err(at(RecipePart::Preset))?;
+        if let Some(path) = r.file {
+            c = Config::overlay_file(&c, path).map_err(at(RecipePart::File))?;
+        }
+        if let Some(p) = r.protocol {
+            c.protocol = Protocol::load(p).map_err(|e| at(RecipePart::Protocol)(e.into()))?;
+            c.validate().map_err(at(RecipePart::Protocol))?;
+        }
+        c.set_many(r.set).map_err(at(RecipePart::Set))?;
+        Ok(c)
+    }
+
     /// Reads a configuration file on top of `base`: keys present in the file
     /// replace the base's; unknown keys are errors with line and column.
     pub fn overlay_file(base: &Config, path: &Path) -> Result<Config, ConfigError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Parse { origin: origin.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { origin: origin.clone(), source })?;
         Config::overlay_str(base, &text, &origin)
     }
 
@@ -231,13 +177,10 @@ impl Config {
     /// `protocol = "NAME"` (a built-in name, or a protocol file relative to
     /// `origin`'s folder) stands for that protocol's table.
     pub fn overlay_str(base: &Config, text: &str, origin: &str) -> Result<Config, ConfigError> {
-        let mut overlay: toml::Table = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
-        let named = match overlay.get("protocol") {
-            Some(toml::Value::String(name)) => Some(name.clone()),
-            _ => None,
-        };
-        match &named {
-            Some(name) => {
+        let parse = |e: toml::de::Error| ConfigError::Parse { origin: origin.to_string(), message: toml_message(&e) };
+        let mut overlay: toml::Table = toml::from_str(text).map_err(parse)?;
+        match overlay.get("protocol") {
+            Some(toml::Value::String(name)) => {
                 let arg = if Protocol::preset(name).is_some() {
                     name.clone()
                 } else {
@@ -246,27 +189,16 @@ impl Config {
                 let p = Protocol::load(&arg)?;
                 overlay.insert("protocol".into(), toml::Value::try_from(&p).expect("protocol serializes"));
                 // Check the rest alone, for unknown keys with their location.
-                let rest = text
-                    .lines()
-                    .map(|l| {
-                        if l.trim_start().starts_with("protocol") && l.contains('=') && l.contains('"') {
-                            ""
-                        } else {
-                            l
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .join("\n");
-                let _: Config = toml::from_str(&rest).map_err(|e| parse_error(origin, &e))?;
+                let _: Config = toml::from_str(&without_protocol_name(text)).map_err(parse)?;
             }
             // Parse alone first: unknown keys and type errors get their location.
-            None => {
-                let _: Config = toml::from_str(text).map_err(|e| parse_error(origin, &e))?;
+            _ => {
+                let _: Config = toml::from_str(text).map_err(parse)?;
             }
         }
         let mut merged = toml::Table::try_from(base).expect("config serializes");
         merge(&mut merged, overlay);
-        let c: Config = merged.try_into().map_err(|e: toml::de::Error| parse_error(origin, &e))?;
+        let c: Config = merged.try_into().map_err(parse)?;
         c.validate()?;
         Ok(c)
     }
@@ -284,33 +216,30 @@ impl Config {
         out
     }
 
+    fn unknown(&self, path: &str) -> ConfigError {
+        let known = self.paths();
+        let nearest = crate::diagnostics::nearest(path, known.iter().map(String::as_str)).map(str::to_string);
+        ConfigError::UnknownPath { path: path.to_string(), nearest }
+    }
+
     /// Sets one setting by dotted path (e.g. `learner.learning_rate`) and
     /// validates the result.
     pub fn set(&mut self, path: &str, value: toml::Value) -> Result<(), ConfigError> {
-        let updated = crate::paths::set(self, path, value.clone(), OPTIONAL_PATHS).map_err(|e| match e {
-            crate::paths::PathError::Unknown => {
-                ConfigError::UnknownPath { path: path.to_string(), nearest: nearest(path, &self.paths()) }
-            }
-            crate::paths::PathError::Type(message) => {
-                ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message }
-            }
-        })?;
-        updated.validate()?;
-        *self = updated;
-        Ok(())
+        self.set_many(&[(path.to_string(), value)])
     }
 
     /// Sets several settings at once (one conversion, one validation): what
     /// a sweep job does with its swept values.
     pub fn set_many(&mut self, assignments: &[(String, toml::Value)]) -> Result<(), ConfigError> {
+        if assignments.is_empty() {
+            return Ok(());
+        }
         let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
-            crate::paths::PathError::Unknown => {
-                ConfigError::UnknownPath { path: path.clone(), nearest: nearest(&path, &self.paths()) }
-            }
-            crate::paths::PathError::Type(message) => ConfigError::Invalid {
-                path: path.clone(),
+            crate::paths::PathError::Unknown => self.unknown(&path),
+            crate::paths::PathError::Type(reason) => ConfigError::Type {
                 value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
-                message,
+                path,
+                reason,
             },
         })?;
         updated.validate()?;
@@ -320,10 +249,10 @@ impl Config {
 
     /// `set` with the value given as text (`0.001`, `30`, `true`).
     pub fn set_str(&mut self, path: &str, text: &str) -> Result<(), ConfigError> {
-        let value = crate::paths::parse_value(text).map_err(|message| ConfigError::Invalid {
+        let value = crate::paths::parse_value(text).map_err(|reason| ConfigError::Type {
             path: path.to_string(),
             value: text.to_string(),
-            message,
+            reason,
         })?;
         self.set(path, value)
     }
@@ -335,161 +264,30 @@ impl Config {
 
     /// Checks every value's range; the error names the path and what is valid.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let mut v = Validator::default();
-        let l = &self.learner;
-        v.non_negative("learner.learning_rate", l.learning_rate);
-        v.non_negative("learner.exploration_std", l.exploration_std);
-        let columns = MIN_MEMORY_LENGTH + if l.phase_input { crate::learner::lsq::MAX_EXTRA } else { 0 };
-        if l.memory_length < columns {
-            v.fail(
-                "learner.memory_length",
-                l.memory_length,
-                format!("must be at least {columns}: the regression has {columns} columns"),
-            );
-        }
-        if l.memory_length > 100_000 {
-            v.fail("learner.memory_length", l.memory_length, "must be at most 100000".into());
-        }
-        v.unit("learner.toward_memory_rate", l.toward_memory_rate);
-        v.non_negative("learner.memory_formation_rate", l.memory_formation_rate);
-        v.non_negative("learner.cosine_power", l.cosine_power);
-        v.non_negative("learner.trust_region", l.trust_region);
-        if !(l.momentum >= 0.0 && l.momentum < 1.0) {
-            v.fail("learner.momentum", l.momentum, "must be in [0, 1)".into());
-        }
-        v.positive("learner.memory_step", l.memory_step);
-        v.finite("learner.memory_energy", l.memory_energy);
-        for (i, x) in l.memory_context.iter().enumerate() {
-            v.finite(&format!("learner.memory_context.{i}"), *x);
-        }
-        for (i, x) in l.initial_set_points.iter().enumerate() {
-            v.finite(&format!("learner.initial_set_points.{i}"), *x);
-        }
-        let n = &self.noise;
-        v.non_negative("noise.velocity", n.velocity);
-        v.non_negative("noise.energy_multiplicative", n.energy_multiplicative);
-        v.non_negative("noise.energy_additive", n.energy_additive);
-        if let Some(c) = n.context {
-            v.non_negative("noise.context", c);
-        }
-        v.non_negative("noise.state", n.state);
-        v.non_negative("noise.motor_unresolved", n.motor_unresolved);
-        let o = &self.objective;
-        v.unit("objective.energy_weight", o.energy_weight);
-        v.non_negative("objective.symmetry_multiplier", o.symmetry_multiplier);
-        v.positive("objective.positive_work_efficiency", o.positive_work_efficiency);
-        v.positive("objective.negative_work_efficiency", o.negative_work_efficiency);
-        v.non_negative("objective.swing_cost_scale", o.swing_cost_scale);
-        v.non_negative("objective.swing_cost_epsilon", o.swing_cost_epsilon);
-        v.positive("body.initial_theta_dot", self.body.initial_theta_dot);
-        v.finite("body.initial_v_swing", self.body.initial_v_swing);
-        v.non_negative("body.foot_mass", self.body.foot_mass);
-        let c = &self.controller;
-        v.finite("controller.v_nominal", c.v_nominal);
-        if !(c.theta_end_max > 0.0 && c.theta_end_max < std::f64::consts::FRAC_PI_2) {
-            v.fail("controller.theta_end_max", c.theta_end_max, "must be in (0, pi/2)".into());
-        }
-        let g = &c.gains;
-        for (name, x) in [
-            ("pushoff_ydot", g.pushoff_ydot),
-            ("theta_ydot", g.theta_ydot),
-            ("pushoff_y", g.pushoff_y),
-            ("theta_y", g.theta_y),
-            ("pushoff_sumy", g.pushoff_sumy),
-            ("theta_sumy", g.theta_sumy),
-            ("theta_v", g.theta_v),
-            ("pushoff_v", g.pushoff_v),
-        ] {
-            v.finite(&format!("controller.gains.{name}"), x);
-        }
-        let e = &self.exo;
-        v.finite("exo.magnitude", e.magnitude);
-        v.positive("exo.half_width", e.half_width);
-        v.finite("exo.start_angle", e.start_angle);
-        v.finite("exo.start_time", e.start_time);
-        let pe = &self.periodic_exo;
-        v.finite("periodic_exo.magnitude", pe.magnitude);
-        v.positive("periodic_exo.period", pe.period);
-        if !(pe.width > 0.0 && pe.width <= 1.0) {
-            v.fail("periodic_exo.width", pe.width, "must be in (0, 1] (a fraction of the period)".into());
-        }
-        if !(0.0..1.0).contains(&pe.center) {
-            v.fail("periodic_exo.center", pe.center, "must be in [0, 1) (a phase of the period)".into());
-        }
-        v.finite("periodic_exo.start_time", pe.start_time);
-        v.positive("physics.horizon", self.physics.horizon);
-        let a = &self.analysis;
-        v.positive("analysis.gradient_check_step", a.gradient_check_step);
-        if a.average_strides == 0 {
-            v.fail("analysis.average_strides", 0, "must be at least 1".into());
-        }
-        self.validate_protocol(&mut v);
-        v.result()
-    }
-
-    fn validate_protocol(&self, v: &mut Validator) {
-        let p = &self.protocol;
-        if let Some(fb) = p.fast_belt
-            && fb != 1
-            && fb != 2
-        {
-            v.fail("protocol.fast_belt", fb, "must be 1 or 2".into());
-        }
-        if p.strides == Some(0) {
-            v.fail("protocol.strides", 0, "must be at least 1".into());
-        }
-        if p.knots.is_none() {
-            if p.phases.is_empty() {
-                v.fail("protocol.phases", "[]", "a protocol needs at least one phase (or knots)".into());
-            }
-            v.non_negative("protocol.transition", p.transition);
-            for (i, ph) in p.phases.iter().enumerate() {
-                let path = format!("protocol.phases.{i}");
-                v.positive(&format!("{path}.duration"), ph.duration);
-                if i > 0 && ph.duration <= p.transition {
-                    v.fail(
-                        &format!("{path}.duration"),
-                        ph.duration,
-                        format!("must be longer than the transition ({} s) that starts it", p.transition),
-                    );
-                }
-                v.finite(&format!("{path}.belt1"), ph.belt1);
-                v.finite(&format!("{path}.belt2"), ph.belt2);
-                for (k, r) in [ph.leg1_inertia, ph.leg2_inertia].into_iter().enumerate() {
-                    if !(r >= 1.0 && r.is_finite()) {
-                        v.fail(
-                            &format!("{path}.leg{}_inertia", k + 1),
-                            r,
-                            "must be a finite inertia ratio >= 1".into(),
-                        );
-                    }
-                }
-            }
-        }
-        if v.first.is_none()
-            && let Err(e) = p.schedule()
-        {
-            v.fail(if p.knots.is_some() { "protocol.knots" } else { "protocol.phases" }, "…", e.to_string());
-        }
+        let mut c = Checks::new("");
+        c.merge(self.learner.validate("learner"));
+        c.merge(self.noise.validate("noise"));
+        c.merge(self.objective.validate("objective"));
+        c.merge(self.body.validate("body"));
+        c.merge(self.controller.validate("controller"));
+        c.merge(self.exo.validate("exo"));
+        c.merge(self.periodic_exo.validate("periodic_exo"));
+        c.merge(self.physics.validate("physics"));
+        c.merge(self.analysis.validate("analysis"));
+        c.result()?;
+        self.protocol.validate()?;
+        Ok(())
     }
 
     /// The walker's physics parameters from this configuration.
     pub fn walker_params(&self) -> WalkerParams {
         WalkerParams {
-            gains: self.controller.gains,
-            v_nominal: self.controller.v_nominal,
-            theta_end_max: self.controller.theta_end_max,
-            horizon: self.physics.horizon,
-            positive_efficiency: self.objective.positive_work_efficiency,
-            negative_efficiency: self.objective.negative_work_efficiency,
-            foot_mass: self.body.foot_mass,
-            swing_scale: self.objective.swing_cost_scale,
-            swing_epsilon: self.objective.swing_cost_epsilon,
-            energy_weight: self.objective.energy_weight,
-            symmetry_multiplier: self.objective.symmetry_multiplier,
+            body: self.body.clone(),
+            controller: self.controller.clone(),
+            objective: self.objective.clone(),
+            physics: self.physics.clone(),
             exo: self.exo,
             periodic_exo: self.periodic_exo,
-            consistent_belt_switch: self.physics.consistent_belt_switch,
             switches: self.switches(),
         }
     }
@@ -508,11 +306,7 @@ impl Config {
 
     /// The initial midstance state `s_0`.
     pub fn initial_state(&self) -> MidstanceState {
-        MidstanceState {
-            theta_dot: self.body.initial_theta_dot,
-            v_swing: self.body.initial_v_swing,
-            ..MidstanceState::INITIAL
-        }
+        self.body.initial_state()
     }
 
     /// The configuration as TOML text (for metadata and `--print-config`).
@@ -524,8 +318,12 @@ impl Config {
 /// Settings that may be absent (unset) and can still be set by path.
 pub const OPTIONAL_PATHS: &[&str] = &["noise.context", "protocol.fast_belt", "protocol.strides"];
 
-fn parse_error(origin: &str, e: &toml::de::Error) -> ConfigError {
-    ConfigError::Parse { origin: origin.to_string(), message: e.to_string().trim_end().replace('\n', " ") }
+/// The text without its `protocol = "NAME"` line (checked on its own).
+fn without_protocol_name(text: &str) -> String {
+    text.lines()
+        .map(|l| if l.trim_start().starts_with("protocol") && l.contains('=') && l.contains('"') { "" } else { l })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn merge(base: &mut toml::Table, overlay: toml::Table) {
@@ -535,60 +333,6 @@ fn merge(base: &mut toml::Table, overlay: toml::Table) {
             (_, v) => {
                 base.insert(k, v);
             }
-        }
-    }
-}
-
-/// The closest known path, if it is close enough to be a plausible typo.
-pub fn nearest(path: &str, known: &[String]) -> Option<String> {
-    let last = |p: &str| p.rsplit('.').next().unwrap_or(p).to_string();
-    known
-        .iter()
-        .map(|k| {
-            let whole = strsim::levenshtein(path, k);
-            let leaf = strsim::levenshtein(&last(path), &last(k));
-            (whole.min(leaf + 1), k)
-        })
-        .min_by_key(|(d, _)| *d)
-        .filter(|(d, _)| *d <= 1 + path.len() / 3)
-        .map(|(_, k)| k.clone())
-}
-
-#[derive(Default)]
-struct Validator {
-    first: Option<ConfigError>,
-}
-
-impl Validator {
-    fn fail(&mut self, path: &str, value: impl std::fmt::Display, message: String) {
-        if self.first.is_none() {
-            self.first = Some(ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message });
-        }
-    }
-    fn finite(&mut self, path: &str, x: f64) {
-        if !x.is_finite() {
-            self.fail(path, x, "must be a finite number".into());
-        }
-    }
-    fn non_negative(&mut self, path: &str, x: f64) {
-        if !(x >= 0.0 && x.is_finite()) {
-            self.fail(path, x, "must be a finite number >= 0".into());
-        }
-    }
-    fn positive(&mut self, path: &str, x: f64) {
-        if !(x > 0.0 && x.is_finite()) {
-            self.fail(path, x, "must be a finite number > 0".into());
-        }
-    }
-    fn unit(&mut self, path: &str, x: f64) {
-        if !(0.0..=1.0).contains(&x) {
-            self.fail(path, x, "must be in [0, 1]".into());
-        }
-    }
-    fn result(self) -> Result<(), ConfigError> {
-        match self.first {
-            Some(e) => Err(e),
-            None => Ok(()),
         }
     }
 }

@@ -21,3 +21,4 @@ pub mod reference;
 pub mod report;
 pub mod summary;
 pub mod sweep;
+pub mod validate;

@@ -1,9 +1,15 @@
-//! Gait metrics summarised per protocol phase (MODEL.md §8): energy rate,
-//! step length and step time asymmetry early and late in each phase.
+//! Gait metrics summarised per protocol phase (docs/model.md §8): energy
+//! rate, step length and step time asymmetry early and late in each phase,
+//! the gradient checks' cosine, the pulse's phase locking, and the split
+//! phases' adaptation time course, accumulated stride by stride
+//! ([`PhaseMetrics`], an observer of the job) so that no job keeps its
+//! whole record for them.
+
+use std::collections::VecDeque;
 
 use serde::Serialize;
 
-use crate::job::StrideRecord;
+use crate::job::{Observer, Probe, StrideRecord};
 use crate::protocol::PhaseSpan;
 
 /// Strides averaged for "early in a phase" (the first strides after its ramp).
@@ -20,11 +26,31 @@ pub struct WindowMeans {
 }
 
 impl WindowMeans {
-    fn of(records: &[StrideRecord]) -> Self {
+    fn of<'a>(window: impl Iterator<Item = &'a Gait> + Clone) -> Self {
         WindowMeans {
-            energy_rate: nan_mean(records.iter().map(|r| r.energy_rate)),
-            step_length_asymmetry: nan_mean(records.iter().map(|r| r.step_length_asymmetry)),
-            step_time_asymmetry: nan_mean(records.iter().map(|r| r.step_time_asymmetry)),
+            energy_rate: nan_mean(window.clone().map(|g| g.energy_rate)),
+            step_length_asymmetry: nan_mean(window.clone().map(|g| g.step_length_asymmetry)),
+            step_time_asymmetry: nan_mean(window.map(|g| g.step_time_asymmetry)),
+        }
+    }
+}
+
+/// What the phase windows keep of a stride.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Gait {
+    energy_rate: f64,
+    step_length_asymmetry: f64,
+    step_time_asymmetry: f64,
+    pulse_phase: f64,
+}
+
+impl Gait {
+    fn of(r: &StrideRecord) -> Self {
+        Gait {
+            energy_rate: r.energy_rate,
+            step_length_asymmetry: r.step_length_asymmetry,
+            step_time_asymmetry: r.step_time_asymmetry,
+            pulse_phase: r.pulse_phase,
         }
     }
 }
@@ -50,31 +76,100 @@ pub fn nan_mean(xs: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { f64::NAN } else { s / n as f64 }
 }
 
-/// The records of strides that started in `[from, to)`.
-fn within(records: &[StrideRecord], from: f64, to: f64) -> &[StrideRecord] {
-    let a = records.partition_point(|r| r.t_start < from);
-    let b = records.partition_point(|r| r.t_start < to);
-    &records[a..b.max(a)]
+/// Everything summarised of one phase.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseStats {
+    pub summary: PhaseSummary,
+    /// Mean cosine of the gradient checks in the phase (NaN without checks).
+    pub gradient_cosine: f64,
+    /// Phase locking of the pulse over the phase's last [`LATE_STRIDES`]
+    /// strides (NaN without the pulse).
+    pub pulse_locking: f64,
+    /// Step length asymmetry of every stride after the phase's ramp.
+    pub settled_sla: Vec<f64>,
 }
 
-/// Summaries of every phase, from a job's records.
-pub fn phase_summaries(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<PhaseSummary> {
-    phases
-        .iter()
-        .map(|p| {
-            let all = within(records, p.start, p.end);
-            let settled = within(all, p.ramp_end, p.end);
-            let early = &settled[..settled.len().min(EARLY_STRIDES)];
-            let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
-            PhaseSummary {
-                label: p.label.clone(),
-                first_stride: all.first().map_or(0, |r| r.stride),
-                last_stride: all.last().map_or(0, |r| r.stride),
-                early: WindowMeans::of(early),
-                late: WindowMeans::of(late),
+/// One phase's running windows.
+#[derive(Debug, Clone, Default)]
+struct Accumulator {
+    first_stride: u32,
+    last_stride: u32,
+    /// The first [`EARLY_STRIDES`] strides after the ramp.
+    early: Vec<Gait>,
+    /// The last [`LATE_STRIDES`] strides.
+    late: VecDeque<Gait>,
+    cosine_sum: f64,
+    cosines: usize,
+    settled_sla: Vec<f64>,
+}
+
+/// Accumulates the phase metrics of a job as it walks: a stride belongs to
+/// the phases whose `[start, end)` holds its start time; "early" are the
+/// first strides that start after the phase's ramp, "late" its last strides.
+#[derive(Debug, Clone)]
+pub struct PhaseMetrics {
+    phases: Vec<PhaseSpan>,
+    acc: Vec<Accumulator>,
+}
+
+impl PhaseMetrics {
+    pub fn new(phases: &[PhaseSpan]) -> Self {
+        PhaseMetrics { phases: phases.to_vec(), acc: vec![Accumulator::default(); phases.len()] }
+    }
+
+    /// The statistics of every phase, in protocol order.
+    pub fn stats(&self) -> Vec<PhaseStats> {
+        self.phases
+            .iter()
+            .zip(&self.acc)
+            .map(|(p, a)| PhaseStats {
+                summary: PhaseSummary {
+                    label: p.label.clone(),
+                    first_stride: a.first_stride,
+                    last_stride: a.last_stride,
+                    early: WindowMeans::of(a.early.iter()),
+                    late: WindowMeans::of(a.late.iter()),
+                },
+                gradient_cosine: if a.cosines == 0 { f64::NAN } else { a.cosine_sum / a.cosines as f64 },
+                pulse_locking: phase_locking(a.late.iter().map(|g| g.pulse_phase)),
+                settled_sla: a.settled_sla.clone(),
+            })
+            .collect()
+    }
+
+    /// The summaries of every phase.
+    pub fn summaries(&self) -> Vec<PhaseSummary> {
+        self.stats().into_iter().map(|s| s.summary).collect()
+    }
+}
+
+impl Observer for PhaseMetrics {
+    fn observe(&mut self, r: &mut StrideRecord, _: &Probe) {
+        let g = Gait::of(r);
+        for (p, a) in self.phases.iter().zip(self.acc.iter_mut()) {
+            if !(r.t_start >= p.start && r.t_start < p.end) {
+                continue;
             }
-        })
-        .collect()
+            if a.first_stride == 0 {
+                a.first_stride = r.stride;
+            }
+            a.last_stride = r.stride;
+            if r.t_start >= p.ramp_end {
+                if a.early.len() < EARLY_STRIDES {
+                    a.early.push(g);
+                }
+                a.settled_sla.push(r.step_length_asymmetry);
+            }
+            if a.late.len() == LATE_STRIDES {
+                a.late.pop_front();
+            }
+            a.late.push_back(g);
+            if r.gradient_cosine.is_finite() {
+                a.cosine_sum += r.gradient_cosine;
+                a.cosines += 1;
+            }
+        }
+    }
 }
 
 /// A single-exponential fit `y = a + b exp(-x / tau)` (x in strides).
@@ -177,19 +272,6 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
         n += 1;
     }
     if n == 0 { f64::NAN } else { (c * c + s * s).sqrt() / n as f64 }
-}
-
-/// Per phase: the mean gradient cosine over the checks in it, and the
-/// phase-locking of the pulse over its last [`LATE_STRIDES`] strides.
-pub fn phase_extras(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<(f64, f64)> {
-    phases
-        .iter()
-        .map(|p| {
-            let all = within(records, p.start, p.end);
-            let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
-            (nan_mean(all.iter().map(|r| r.gradient_cosine)), phase_locking(late.iter().map(|r| r.pulse_phase)))
-        })
-        .collect()
 }
 
 #[cfg(test)]

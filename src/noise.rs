@@ -1,4 +1,4 @@
-//! Noise channels (MODEL.md §6) and where their standard-normal draws come
+//! Noise channels (docs/model.md §6) and where their standard-normal draws come
 //! from: independent deterministic streams, or a replay of recorded draws.
 //!
 //! Every channel draws from its own ChaCha20 stream: the key is expanded
@@ -10,8 +10,99 @@
 use rand_chacha::ChaCha20Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
 
-/// The noise channels, with their ChaCha stream ids (MODEL.md §6).
+use crate::model::{MidstanceState, SetPoints};
+use crate::validate::{Checks, Invalid};
+
+/// The noise levels of docs/model.md §6 (the exploration's is
+/// `learner.exploration_std`): how each channel's standard-normal draws
+/// enter a stride.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseLevels {
+    /// Velocity feedback noise, per step.
+    pub velocity: f64,
+    /// Multiplicative noise on the measured cost.
+    pub energy_multiplicative: f64,
+    /// Additive noise on the measured cost.
+    pub energy_additive: f64,
+    /// Noise on the sensed belt speeds; unset = `energy_multiplicative`,
+    /// as in the reference.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub context: Option<f64>,
+    /// Sensory noise on the states the learner regresses on.
+    pub state: f64,
+    /// Unresolved motor noise: the body executes `p + eta`, the learner records `p`.
+    pub motor_unresolved: f64,
+}
+
+impl Default for NoiseLevels {
+    fn default() -> Self {
+        NoiseLevels {
+            velocity: 0.0,
+            energy_multiplicative: 0.0001,
+            energy_additive: 0.0,
+            context: None,
+            state: 0.0,
+            motor_unresolved: 0.0,
+        }
+    }
+}
+
+impl NoiseLevels {
+    /// The level of the context channel (docs/model.md §6).
+    pub fn context_level(&self) -> f64 {
+        self.context.unwrap_or(self.energy_multiplicative)
+    }
+
+    /// Checks every level; the error names `prefix.key`.
+    pub fn validate(&self, prefix: &str) -> Result<(), Invalid> {
+        let mut c = Checks::new(prefix);
+        c.non_negative("velocity", self.velocity);
+        c.non_negative("energy_multiplicative", self.energy_multiplicative);
+        c.non_negative("energy_additive", self.energy_additive);
+        if let Some(x) = self.context {
+            c.non_negative("context", x);
+        }
+        c.non_negative("state", self.state);
+        c.non_negative("motor_unresolved", self.motor_unresolved);
+        c.result()
+    }
+
+    /// Unresolved motor noise: the set-points the body executes, `p + eta`
+    /// (docs/model.md §6).
+    pub fn executed(&self, p: &SetPoints, z: &StrideDraws) -> SetPoints {
+        SetPoints::from_fn(|k| p[k] + self.motor_unresolved * z.motor[k])
+    }
+
+    /// The velocity feedback noise of each step, `sigma_velocity z`.
+    pub fn velocity(&self, z: &StrideDraws) -> [f64; 2] {
+        [self.velocity * z.velocity[0], self.velocity * z.velocity[1]]
+    }
+
+    /// The measured cost `J_hat = J (1 + sigma_em z) + sigma_ea z`
+    /// (docs/model.md §5 item 7).
+    pub fn measured_cost(&self, j: f64, z: &StrideDraws) -> f64 {
+        j * (1.0 + self.energy_multiplicative * z.energy_multiplicative) + self.energy_additive * z.energy_additive
+    }
+
+    /// The sensed context: the belt speeds at the stride's end, each times
+    /// `(1 + sigma_context z)` (docs/model.md §5 item 12).
+    pub fn sensed_context(&self, speeds: [f64; 2], z: &StrideDraws) -> [f64; 2] {
+        let c = self.context_level();
+        [speeds[0] * (1.0 + c * z.context[0]), speeds[1] * (1.0 + c * z.context[1])]
+    }
+
+    /// The states the learner regresses on, `s[2..5]`, with sensory noise
+    /// (docs/model.md §6); `z` are the state channel's four draws.
+    pub fn sensed_state(&self, s: &MidstanceState, z: &[f64; 4]) -> [f64; 4] {
+        let l = self.state;
+        [s.theta_dot + l * z[0], s.y_foot + l * z[1], s.sum_y + l * z[2], s.v_swing + l * z[3]]
+    }
+}
+
+/// The noise channels, with their ChaCha stream ids (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u64)]
 pub enum Channel {

@@ -1,13 +1,17 @@
-//! The steady-state optimum of MODEL.md §10: the set-points that minimise
-//! the deterministic walker's steady-state cost `J_inf(p)` at constant belt
-//! speeds, found with argmin's Nelder–Mead (derivative-free: `J_inf` is a
-//! simulation, and falls make it discontinuous).
+//! The steady-state optimum of docs/model.md §10: the set-points that
+//! minimise the deterministic walker's steady-state cost `J_inf(p)` at
+//! constant belt speeds, found with argmin's Nelder–Mead (derivative-free:
+//! `J_inf` is a simulation, and falls make it discontinuous), and compared
+//! with where a learning run at those speeds ends.
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 
+use crate::config::{Config, ConfigError};
+use crate::job::Job;
 use crate::model::steady::{Settling, SteadyGait, steady_gait};
-use crate::model::{Belt, MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
+use crate::model::{Belt, MidstanceState, Schedule, SetPoints, StrideFall, StrideSetPoints, TAU, Walker, WalkerParams};
+use crate::protocol::ProtocolPhase;
 
 /// Strides walked at fixed set-points along a ramp from tied belts (at the
 /// mean speed) to the target speeds, before settling: an abrupt split from
@@ -30,6 +34,25 @@ const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05]
 /// the optimum nearest the start without moving the cost measurably.
 const ANCHOR: f64 = 1e-6;
 
+/// Why no optimum was found; `Display` is what the user reads.
+#[derive(Debug, thiserror::Error)]
+pub enum OptimumError {
+    #[error("belt {belt} speed {speed}: belt speeds are negative numbers (the belt moves backwards)")]
+    BeltSpeed { belt: u8, speed: f64 },
+    #[error("the starting set-points fall on the way to these speeds: {0}")]
+    FallsOnApproach(StrideFall),
+    #[error("the starting set-points fall at these speeds: {0}")]
+    FallsAtStart(StrideFall),
+    #[error("the optimum falls: {0}")]
+    OptimumFalls(StrideFall),
+    #[error("Nelder-Mead failed: {0}")]
+    Solver(String),
+    #[error("Nelder-Mead found no point")]
+    NoPoint,
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
 /// The problem: `J_inf` at fixed speeds, each evaluation settling from the
 /// same state so that the cost is a deterministic function of `p`.
 struct SteadyCost<'a> {
@@ -38,7 +61,7 @@ struct SteadyCost<'a> {
     fast: Belt,
     from: MidstanceState,
     how: Settling,
-    start: [f64; 8],
+    start: SetPoints,
 }
 
 impl CostFunction for SteadyCost<'_> {
@@ -46,8 +69,8 @@ impl CostFunction for SteadyCost<'_> {
     type Output = f64;
 
     fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
-        let p: [f64; 8] = std::array::from_fn(|k| p[k]);
-        let anchor: f64 = p.iter().zip(&self.start).map(|(a, b)| (a - b) * (a - b)).sum();
+        let p = SetPoints::from_fn(|k| p[k]);
+        let anchor: f64 = p.iter().zip(self.start.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
         Ok(match steady_gait(self.params, self.speeds, self.fast, &p, &self.from, 0.0, self.how) {
             Ok(g) if g.objective.is_finite() => g.objective + ANCHOR * anchor,
             _ => FALL_COST,
@@ -58,7 +81,7 @@ impl CostFunction for SteadyCost<'_> {
 /// The optimum found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Optimum {
-    pub p: [f64; 8],
+    pub p: SetPoints,
     pub gait: SteadyGait,
     /// The cost at the starting set-points, for comparison.
     pub start_cost: f64,
@@ -70,15 +93,15 @@ pub fn optimum(
     params: &WalkerParams,
     speeds: [f64; 2],
     fast: Belt,
-    start: &[f64; 8],
+    start: &SetPoints,
     how: Settling,
     max_iters: u64,
-) -> Result<Optimum, String> {
+) -> Result<Optimum, OptimumError> {
     // Approach the speeds gradually, then settle the starting gait once;
     // every evaluation starts from there.
     let approach = approach_state(params, speeds, start)?;
-    let settled = steady_gait(params, speeds, fast, start, &approach, 0.0, how)
-        .map_err(|f| format!("the starting set-points fall at these speeds: {f}"))?;
+    let settled =
+        steady_gait(params, speeds, fast, start, &approach, 0.0, how).map_err(OptimumError::FallsAtStart)?;
     let problem = SteadyCost { params, speeds, fast, from: settled.state, how, start: *start };
     let start_cost = settled.objective;
     let mut simplex = vec![start.to_vec()];
@@ -87,48 +110,137 @@ pub fn optimum(
         v[k] += step;
         simplex.push(v);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-13).map_err(|e| e.to_string())?;
+    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-13).map_err(|e| OptimumError::Solver(e.to_string()))?;
     let res = Executor::new(problem, solver)
         .configure(|s| s.max_iters(max_iters))
         .run()
-        .map_err(|e| format!("Nelder-Mead failed: {e}"))?;
+        .map_err(|e| OptimumError::Solver(e.to_string()))?;
     let state = res.state();
-    let best = state.get_best_param().ok_or("Nelder-Mead found no point")?.clone();
+    let best = state.get_best_param().ok_or(OptimumError::NoPoint)?.clone();
     let iterations = state.get_iter();
-    let p: [f64; 8] = std::array::from_fn(|k| best[k]);
-    let gait = steady_gait(params, speeds, fast, &p, &settled.state, 0.0, how)
-        .map_err(|f| format!("the optimum falls: {f}"))?;
+    let p = SetPoints::from_fn(|k| best[k]);
+    let gait = steady_gait(params, speeds, fast, &p, &settled.state, 0.0, how).map_err(OptimumError::OptimumFalls)?;
     Ok(Optimum { p, gait, start_cost, iterations })
 }
 
 /// The state after walking `p` from the initial state along a ramp from
 /// tied belts at the mean speed to `speeds`.
-pub fn approach_state(params: &WalkerParams, speeds: [f64; 2], p: &[f64; 8]) -> Result<MidstanceState, String> {
+pub fn approach_state(params: &WalkerParams, speeds: [f64; 2], p: &SetPoints) -> Result<MidstanceState, OptimumError> {
+    check_speeds(speeds)?;
     let mean = 0.5 * (speeds[0] + speeds[1]);
-    // The last segment is flat: outside the knots speeds extrapolate linearly (MODEL.md §1).
+    // The last segment is flat: outside the knots speeds extrapolate linearly (docs/model.md §1).
     let schedule = Schedule::new(
         vec![0.0, APPROACH_RAMP, 2.0 * APPROACH_RAMP],
         vec![mean, speeds[0], speeds[0]],
         vec![mean, speeds[1], speeds[1]],
     )
-    .map_err(|e| e.to_string())?;
+    .expect("increasing finite knots");
     let walker = Walker { schedule: &schedule, params };
-    let sp = StrideSetPoints::from_learned(p);
+    let sp = StrideSetPoints::from(p);
     let (mut s, mut t) = (MidstanceState::INITIAL, 0.0);
     for _ in 0..APPROACH_STRIDES {
-        let out = walker
-            .stride(&s, t, &sp, [0.0, 0.0])
-            .map_err(|f| format!("the starting set-points fall on the way to these speeds: {f}"))?;
+        let out = walker.stride(&s, t, &sp, [0.0, 0.0]).map_err(OptimumError::FallsOnApproach)?;
         s = out.state();
         t = out.t_end();
     }
     Ok(s)
 }
 
+/// Belt speeds are finite and negative (the belts move backwards).
+fn check_speeds(speeds: [f64; 2]) -> Result<(), OptimumError> {
+    for (belt, speed) in [(1, speeds[0]), (2, speeds[1])] {
+        if !(speed.is_finite() && speed < 0.0) {
+            return Err(OptimumError::BeltSpeed { belt, speed });
+        }
+    }
+    Ok(())
+}
+
+/// A comparison: the start, where a learning run at the same speeds ended,
+/// and the optimum, each as a steady gait with its set-points.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    pub speeds: [f64; 2],
+    pub start: (SetPoints, Option<SteadyGait>),
+    pub optimum: Optimum,
+    /// The learning run, when one was asked for.
+    pub learned: Option<Learned>,
+}
+
+/// Where a learning run at constant speeds ended.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    pub strides: usize,
+    pub seed: u64,
+    pub fall: Option<crate::job::JobFall>,
+    pub p: Option<SetPoints>,
+    pub gait: Option<SteadyGait>,
+}
+
+/// What `gaitsweep optimum` computes.
+#[derive(Debug, Clone, Copy)]
+pub struct OptimumRequest {
+    pub speeds: [f64; 2],
+    /// Strides of the comparison learning run (0: none) and its seed.
+    pub learn_strides: usize,
+    pub seed: u64,
+    pub max_iters: u64,
+}
+
+/// The protocol of the comparison learning run: a minute tied at the mean
+/// speed, then these speeds (10 s ramp) for the rest.
+fn constant_speed_protocol(config: &mut Config, speeds: [f64; 2], fast: Belt, strides: usize) {
+    let mean = 0.5 * (speeds[0] + speeds[1]);
+    let long = strides as f64 * 5.0 * TAU;
+    let phase = |label: &str, duration: f64, belt1: f64, belt2: f64| ProtocolPhase {
+        label: Some(label.into()),
+        duration,
+        belt1,
+        belt2,
+        ramp: None,
+        exo: false,
+        leg1_inertia: 1.0,
+        leg2_inertia: 1.0,
+    };
+    let p = &mut config.protocol;
+    p.knots = None;
+    p.transition = 10.0;
+    p.phases = vec![phase("approach", 60.0, mean, mean), phase("constant", long, speeds[0], speeds[1])];
+    p.strides = Some(strides);
+    p.fast_belt = Some(if fast == Belt::Two { 2 } else { 1 });
+    p.name = "constant".into();
+}
+
+/// The optimum at `req.speeds` for `config`'s walker, the start's steady
+/// gait, and where a learning run at those speeds ends.
+pub fn compare(config: &Config, req: &OptimumRequest) -> Result<Comparison, OptimumError> {
+    check_speeds(req.speeds)?;
+    let speeds = req.speeds;
+    let fast = if speeds[1].abs() > speeds[0].abs() { Belt::Two } else { Belt::One };
+    let how = config.analysis.settling();
+    let start = config.learner.initial_set_points;
+    let params = config.walker_params();
+    let opt = optimum(&params, speeds, fast, &start, how, req.max_iters)?;
+    let steady = |p: &SetPoints| {
+        let from = approach_state(&params, speeds, p).unwrap_or(MidstanceState::INITIAL);
+        steady_gait(&params, speeds, fast, p, &from, 0.0, how).ok()
+    };
+    let learned = if req.learn_strides > 0 {
+        let mut c = config.clone();
+        constant_speed_protocol(&mut c, speeds, fast, req.learn_strides);
+        let r = Job::new(c)?.run(req.seed, &mut []);
+        let gait = r.final_p_good.as_ref().and_then(steady);
+        Some(Learned { strides: r.strides_walked, seed: req.seed, fall: r.fall, p: r.final_p_good, gait })
+    } else {
+        None
+    };
+    Ok(Comparison { speeds, start: (start, steady(&start)), optimum: opt, learned })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::INITIAL_SET_POINTS;
+    use crate::model::INITIAL_SET_POINTS;
 
     #[test]
     fn the_tied_optimum_is_symmetric_and_cheaper_than_the_start() {
@@ -147,5 +259,19 @@ mod tests {
         let o = optimum(&params, [-0.5, -0.25], Belt::One, &INITIAL_SET_POINTS, Settling::default(), 3000).unwrap();
         assert!(o.gait.objective < o.start_cost - 1e-3, "{} vs {}", o.gait.objective, o.start_cost);
         assert!(o.gait.spread < 1e-6, "{}", o.gait.spread);
+    }
+
+    #[test]
+    fn optimum_errors_say_what_is_wrong() {
+        let req = OptimumRequest { speeds: [0.3, -0.35], learn_strides: 0, seed: 1, max_iters: 10 };
+        let e = compare(&Config::default(), &req).unwrap_err();
+        assert_eq!(e.to_string(), "belt 1 speed 0.3: belt speeds are negative numbers (the belt moves backwards)");
+        let e = approach_state(&WalkerParams::default(), [-0.35, f64::NAN], &INITIAL_SET_POINTS).unwrap_err();
+        assert_eq!(e.to_string(), "belt 2 speed NaN: belt speeds are negative numbers (the belt moves backwards)");
+        // A start that stops the pendulum on the way falls.
+        let mut slow = INITIAL_SET_POINTS;
+        slow[2] = -1.0;
+        let e = approach_state(&WalkerParams::default(), [-0.35, -0.35], &slow).unwrap_err();
+        assert!(e.to_string().starts_with("the starting set-points fall on the way to these speeds: "), "{e}");
     }
 }

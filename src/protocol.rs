@@ -4,8 +4,27 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::diagnostics::toml_message;
 use crate::model::schedule::{Phase, knots_from_phases, run_length_strides};
-use crate::model::{Belt, Schedule, TAU};
+use crate::model::{Belt, Schedule, ScheduleError, TAU};
+use crate::validate::{Checks, Invalid, Rule};
+
+/// An error in naming, reading or checking a protocol; `Display` is what
+/// the user reads.
+#[derive(Debug, thiserror::Error)]
+pub enum ProtocolError {
+    #[error("unknown protocol `{0}`: not a built-in ({valid}) nor a readable file", valid = Protocol::preset_names().join(", "))]
+    Unknown(String),
+    #[error("{path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// The phases or knots give no valid belt schedule.
+    #[error("`protocol.{part}`: {source}")]
+    Schedule { part: &'static str, source: ScheduleError },
+}
 
 /// Built-in protocols: name and TOML text (the files in `protocols/`).
 pub const PRESETS: &[(&str, &str)] = &[
@@ -231,24 +250,96 @@ impl Protocol {
 
 impl Protocol {
     /// A built-in protocol by name, or a protocol TOML file.
-    pub fn load(name_or_file: &str) -> Result<Protocol, crate::config::ConfigError> {
-        use crate::config::ConfigError;
+    pub fn load(name_or_file: &str) -> Result<Protocol, ProtocolError> {
         if let Some(p) = Protocol::preset(name_or_file) {
             return Ok(p);
         }
         let path = std::path::Path::new(name_or_file);
         if !path.is_file() {
-            return Err(ConfigError::UnknownProtocol(name_or_file.to_string()));
+            return Err(ProtocolError::Unknown(name_or_file.to_string()));
         }
         let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Parse { origin: name_or_file.to_string(), message: e.to_string() })?;
-        let mut p: Protocol = toml::from_str(&text).map_err(|e| ConfigError::Parse {
-            origin: name_or_file.to_string(),
-            message: e.to_string().trim_end().replace('\n', " "),
-        })?;
+            .map_err(|source| ProtocolError::Read { path: name_or_file.to_string(), source })?;
+        let mut p: Protocol = toml::from_str(&text)
+            .map_err(|e| ProtocolError::Parse { path: name_or_file.to_string(), message: toml_message(&e) })?;
         if p.name.is_empty() {
             p.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         }
         Ok(p)
+    }
+
+    /// Checks the protocol: phases (or knots), their durations, speeds and
+    /// leg loads, and that they make a valid belt schedule (docs/model.md §1).
+    pub fn validate(&self) -> Result<(), ProtocolError> {
+        let mut c = Checks::new("protocol");
+        if let Some(fb) = self.fast_belt {
+            c.require(fb == 1 || fb == 2, "fast_belt", fb, Rule::BeltNumber);
+        }
+        if self.strides == Some(0) {
+            c.fail("strides", 0, Rule::AtLeast { min: 1 });
+        }
+        if self.knots.is_none() {
+            if self.phases.is_empty() {
+                c.fail("phases", "[]", Rule::NoPhases);
+            }
+            c.non_negative("transition", self.transition);
+            for (i, ph) in self.phases.iter().enumerate() {
+                self.check_phase(&mut c, i, ph);
+            }
+        }
+        c.result()?;
+        let part = if self.knots.is_some() { "knots" } else { "phases" };
+        self.schedule().map(|_| ()).map_err(|source| ProtocolError::Schedule { part, source })
+    }
+
+    fn check_phase(&self, c: &mut Checks, i: usize, ph: &ProtocolPhase) {
+        let key = |k: &str| format!("phases.{i}.{k}");
+        c.positive(&key("duration"), ph.duration);
+        if i > 0 && ph.duration <= self.transition {
+            let rule = Rule::ShorterThanTransition { transition: self.transition };
+            c.fail(&key("duration"), ph.duration, rule);
+        }
+        c.finite(&key("belt1"), ph.belt1);
+        c.finite(&key("belt2"), ph.belt2);
+        for (k, r) in [ph.leg1_inertia, ph.leg2_inertia].into_iter().enumerate() {
+            c.require(r >= 1.0 && r.is_finite(), &key(&format!("leg{}_inertia", k + 1)), r, Rule::InertiaRatio);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn protocol_errors_say_what_is_wrong() {
+        let e = Protocol::load("no-such-protocol").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "unknown protocol `no-such-protocol`: not a built-in ({}) nor a readable file",
+                Protocol::preset_names().join(", ")
+            )
+        );
+        let mut p = Protocol::default();
+        p.phases[1].duration = 5.0;
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases.1.duration` = 5: must be longer than the transition (10 s) that starts it"
+        );
+        let mut p = Protocol::default();
+        p.phases[2].leg1_inertia = 0.5;
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases.2.leg1_inertia` = 0.5: must be a finite inertia ratio >= 1"
+        );
+        let mut p = Protocol::default();
+        p.phases.clear();
+        assert_eq!(p.validate().unwrap_err().to_string(), "`protocol.phases` = []: a protocol needs at least one phase (or knots)");
+        let mut p = Protocol::default();
+        p.knots = Some(Knots { t: vec![0.0, 10.0, 5.0], belt1: vec![-0.35; 3], belt2: vec![-0.35; 3] });
+        let m = p.validate().unwrap_err().to_string();
+        assert!(m.starts_with("`protocol.knots`: ") && m.contains("strictly increasing"), "{m}");
+        assert!(Protocol::default().validate().is_ok());
     }
 }

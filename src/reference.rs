@@ -1,5 +1,5 @@
 //! Replaying the reference implementation's golden cases (the format of
-//! `../shared/reference/`): a sidecar TOML says what was run and how to
+//! `tests/reference/`): a sidecar TOML says what was run and how to
 //! compare; the CSV holds the inputs, the recorded draws and the outputs.
 
 use std::collections::BTreeMap;
@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::config::{Config, ConfigError};
-use crate::job::Job;
-use crate::model::{Exoskeleton, MidstanceState, Schedule, StrideSetPoints, Walker};
+use crate::job::{Job, Recorder, record_columns};
+use crate::model::{Exoskeleton, MidstanceState, Schedule, StrideOutcome, StrideSetPoints, Walker};
 use crate::noise::{Replay, StrideDraws};
 use crate::protocol::Knots;
 
@@ -179,7 +179,7 @@ pub fn verify(csv: &Path) -> Result<Report, ReferenceError> {
     let text = std::fs::read_to_string(&side_path)
         .map_err(|e| ReferenceError::Read { path: side_path.display().to_string(), message: e.to_string() })?;
     let sidecar: Sidecar =
-        toml::from_str(&text).map_err(|e| format_err(&side_path, e.to_string().trim_end().replace('\n', " ")))?;
+        toml::from_str(&text).map_err(|e| format_err(&side_path, crate::diagnostics::toml_message(&e)))?;
     let mut config = Config::default();
     apply_settings(&mut config, &sidecar.settings, "")
         .map_err(|source| ReferenceError::Config { path: side_path.display().to_string(), source })?;
@@ -220,6 +220,70 @@ fn column<'a>(table: &'a Table, name: &str, csv: &Path) -> Result<impl Fn(&[f64]
     Ok(move |row: &[f64]| row[i])
 }
 
+/// The outputs of one stride in the golden stride map, each with how it is
+/// read from the stride (docs/model.md §3, §4).
+const STRIDE_MAP_OUTPUTS: [(&str, fn(&StrideOutcome) -> f64); 18] = [
+    ("objective", |o| o.objective),
+    ("energy_rate", |o| o.energy_rate),
+    ("t_end", |o| o.t_end()),
+    ("theta_dot1", |o| o.state().theta_dot),
+    ("y_foot1", |o| o.state().y_foot),
+    ("sum_y1", |o| o.state().sum_y),
+    ("v_swing1", |o| o.state().v_swing),
+    ("theta_mid1", |o| o.state().theta),
+    ("emet_step1", |o| o.odd.energy),
+    ("emet_step2", |o| o.even.energy),
+    ("t_step1", |o| o.odd.duration()),
+    ("t_step2", |o| o.even.duration()),
+    ("theta_end1", |o| o.odd.theta_end),
+    ("theta_end2", |o| o.even.theta_end),
+    ("t_stance1", |o| o.odd.t_first),
+    ("t_stance2", |o| o.even.t_pushoff - o.odd.t_pushoff),
+    ("t_heelstrike1", |o| o.odd.t_pushoff),
+    ("t_heelstrike2", |o| o.even.t_pushoff),
+];
+
+/// The inputs of one stride-map row: schedule id, exoskeleton, start time,
+/// state and the ten set-points.
+struct StrideMapRow {
+    schedule: u32,
+    exo: Option<Exoskeleton>,
+    t_start: f64,
+    state: MidstanceState,
+    set_points: StrideSetPoints,
+}
+
+fn stride_map_rows(table: &Table, csv: &Path) -> Result<Vec<StrideMapRow>, ReferenceError> {
+    let get = |n: &str| column(table, n, csv);
+    let (sched_id, exo_on, exo_mag, exo_half, exo_start) =
+        (get("schedule")?, get("exo")?, get("exo_mag")?, get("exo_half")?, get("exo_start")?);
+    let (t_start, td0, yf0, sy0, vs0) =
+        (get("t_start")?, get("theta_dot0")?, get("y_foot0")?, get("sum_y0")?, get("v_swing0")?);
+    let p: Vec<_> = (1..=10).map(|k| get(&format!("p{k}"))).collect::<Result<_, _>>()?;
+    Ok(table
+        .rows
+        .iter()
+        .map(|row| StrideMapRow {
+            schedule: sched_id(row) as u32,
+            exo: (exo_on(row) != 0.0).then(|| Exoskeleton {
+                magnitude: exo_mag(row),
+                half_width: exo_half(row),
+                start_angle: exo_start(row),
+                start_time: 0.0,
+            }),
+            t_start: t_start(row),
+            state: MidstanceState {
+                theta: 0.0,
+                theta_dot: td0(row),
+                y_foot: yf0(row),
+                sum_y: sy0(row),
+                v_swing: vs0(row),
+            },
+            set_points: StrideSetPoints::from_ten(&std::array::from_fn(|k| p[k](row))),
+        })
+        .collect())
+}
+
 fn replay_stride_map(
     sidecar: &Sidecar,
     config: &Config,
@@ -237,87 +301,21 @@ fn replay_stride_map(
     if let Some(s) = &sidecar.schedule {
         schedules.insert(s.id.unwrap_or(1), schedule_of(s, side_path)?);
     }
-    let get = |n: &str| column(table, n, csv);
-    let (sched_id, exo_on, exo_mag, exo_half, exo_start) =
-        (get("schedule")?, get("exo")?, get("exo_mag")?, get("exo_half")?, get("exo_start")?);
-    let (t_start, td0, yf0, sy0, vs0) =
-        (get("t_start")?, get("theta_dot0")?, get("y_foot0")?, get("sum_y0")?, get("v_swing0")?);
-    let p: Vec<_> = (1..=10).map(|k| get(&format!("p{k}"))).collect::<Result<_, _>>()?;
-    let names = [
-        "objective",
-        "energy_rate",
-        "t_end",
-        "theta_dot1",
-        "y_foot1",
-        "sum_y1",
-        "v_swing1",
-        "theta_mid1",
-        "emet_step1",
-        "emet_step2",
-        "t_step1",
-        "t_step2",
-        "theta_end1",
-        "theta_end2",
-        "t_stance1",
-        "t_stance2",
-        "t_heelstrike1",
-        "t_heelstrike2",
-    ];
-    let mut out: BTreeMap<String, Vec<f64>> = names.iter().map(|n| (n.to_string(), Vec::new())).collect();
+    let mut out: BTreeMap<String, Vec<f64>> =
+        STRIDE_MAP_OUTPUTS.iter().map(|(n, _)| (n.to_string(), Vec::new())).collect();
     let mut fell = Vec::new();
-    for (r, row) in table.rows.iter().enumerate() {
-        let id = sched_id(row);
+    for (r, row) in stride_map_rows(table, csv)?.into_iter().enumerate() {
+        let id = row.schedule;
         let schedule = schedules
-            .get(&(id as u32))
+            .get(&id)
             .ok_or_else(|| format_err(csv, format!("row {}: schedule {id} is not in the sidecar", r + 1)))?;
         let mut params = config.walker_params();
-        params.exo = if exo_on(row) != 0.0 {
-            Exoskeleton {
-                magnitude: exo_mag(row),
-                half_width: exo_half(row),
-                start_angle: exo_start(row),
-                start_time: 0.0,
-            }
-        } else {
-            Exoskeleton { magnitude: 0.0, ..params.exo }
-        };
+        params.exo = row.exo.unwrap_or(Exoskeleton { magnitude: 0.0, ..params.exo });
         let walker = Walker { schedule, params: &params };
-        let s =
-            MidstanceState { theta: 0.0, theta_dot: td0(row), y_foot: yf0(row), sum_y: sy0(row), v_swing: vs0(row) };
-        let ten: [f64; 10] = std::array::from_fn(|k| p[k](row));
-        let t0 = t_start(row);
-        let values: [f64; 18] = match walker.stride(&s, t0, &StrideSetPoints::from_ten(&ten), [0.0, 0.0]) {
-            Ok(o) => {
-                fell.push(false);
-                let st = o.state();
-                [
-                    o.objective,
-                    o.energy_rate,
-                    o.t_end(),
-                    st.theta_dot,
-                    st.y_foot,
-                    st.sum_y,
-                    st.v_swing,
-                    st.theta,
-                    o.odd.energy,
-                    o.even.energy,
-                    o.odd.duration(),
-                    o.even.duration(),
-                    o.odd.theta_end,
-                    o.even.theta_end,
-                    o.odd.t_first,
-                    o.even.t_pushoff - o.odd.t_pushoff,
-                    o.odd.t_pushoff,
-                    o.even.t_pushoff,
-                ]
-            }
-            Err(_) => {
-                fell.push(true);
-                [f64::NAN; 18]
-            }
-        };
-        for (n, v) in names.iter().zip(values) {
-            out.get_mut(*n).expect("named above").push(v);
+        let outcome = walker.stride(&row.state, row.t_start, &row.set_points, [0.0, 0.0]).ok();
+        fell.push(outcome.is_none());
+        for (name, read) in &STRIDE_MAP_OUTPUTS {
+            out.get_mut(*name).expect("named above").push(outcome.as_ref().map_or(f64::NAN, read));
         }
     }
     Ok((out, fell, Vec::new()))
@@ -368,40 +366,19 @@ fn replay_learning(
             ..Default::default()
         })
         .collect();
-    let result = job.run_with(&mut Replay::new(draws));
+    let mut recorder = Recorder::every(1);
+    let result = job.run_with(&mut Replay::new(draws), &mut [&mut recorder]);
+    let records = recorder.into_records();
     let mut notes = Vec::new();
     if let Some(f) = &result.fall {
         notes.push(format!("our replay {f}; the reference walked all {strides} strides"));
     }
     let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut put = |name: String, v: f64| out.entry(name).or_default().push(v);
-    for i in 0..strides {
-        let rec = result.records.get(i);
-        let v = |f: &dyn Fn(&crate::job::StrideRecord) -> f64| rec.map_or(f64::NAN, f);
-        put("stride".into(), v(&|r| r.stride as f64));
-        put("t_start".into(), v(&|r| r.t_start));
-        put("t_end".into(), v(&|r| r.t_end));
-        for k in 0..8 {
-            put(format!("p_tried{}", k + 1), v(&|r| r.p_tried[k]));
-            put(format!("p_good{}", k + 1), v(&|r| r.p_good[k]));
-            put(format!("gradient{}", k + 1), v(&|r| r.gradient[k]));
-            put(format!("memory_control{}", k + 1), v(&|r| r.memory_control[k]));
+    for c in record_columns() {
+        if let Some(g) = &c.golden {
+            let v = (0..strides).map(|i| records.get(i).map_or(f64::NAN, |r| c.get(r).as_f64())).collect();
+            out.insert(g.clone(), v);
         }
-        put("objective_true".into(), v(&|r| r.objective));
-        put("objective_measured".into(), v(&|r| r.objective_measured));
-        put("energy_rate".into(), v(&|r| r.energy_rate));
-        for k in 0..5 {
-            put(format!("state_before{}", k + 1), v(&|r| r.state_before[k]));
-            put(format!("state_after{}", k + 1), v(&|r| r.state_after[k]));
-        }
-        for k in 0..2 {
-            put(format!("theta_end{}", k + 1), v(&|r| r.theta_end[k]));
-            put(format!("t_step{}", k + 1), v(&|r| r.step_time[k]));
-            put(format!("emet{}", k + 1), v(&|r| r.step_energy[k]));
-            put(format!("context{}", k + 1), v(&|r| r.context[k]));
-        }
-        put("memory_energy".into(), v(&|r| r.memory_energy));
-        put("memory_cosine".into(), v(&|r| r.memory_cosine));
     }
     Ok((out, vec![false; strides], notes))
 }

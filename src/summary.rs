@@ -1,12 +1,13 @@
 //! The locomotor model as the sweep engine sees it: one job's configuration
-//! from its swept values, and the columns of its summary row (MODEL.md §8
-//! metrics per phase, after-effects, energy reduction, adaptation time
-//! constant, final set-points).
+//! from its swept values, and its summary row: the docs/model.md §8 metrics
+//! per phase, after-effects, energy reduction, adaptation time constant,
+//! gradient checks, pulse locking and final set-points, each column listed
+//! once with how it is read.
 
-use crate::config::Config;
+use crate::config::{Config, ConfigError};
 use crate::export::trace::{CONFIG_KEY, trace_table};
-use crate::job::{Job, JobResult};
-use crate::metrics::{fit_exponential, phase_summaries};
+use crate::job::{Job, JobResult, Observer, Recorder};
+use crate::metrics::{ExponentialFit, PhaseMetrics, PhaseStats, fit_exponential};
 use crate::protocol::PhaseSpan;
 use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, Status};
 
@@ -34,106 +35,166 @@ pub fn phase_column(phase: &str, metric: &str) -> String {
     format!("{phase}.{metric}")
 }
 
+/// What the summary columns read: a job's result and its phases' statistics.
+pub struct JobSummary<'a> {
+    pub result: &'a JobResult,
+    pub phases: &'a [PhaseStats],
+    /// The exponential fit of step length asymmetry, for split phases.
+    pub fits: &'a [Option<ExponentialFit>],
+}
+
+type Read = Box<dyn Fn(&JobSummary) -> Cell + Send + Sync>;
+
+/// One column of the summary row: its name, type, and how it is read.
+struct SummaryColumn {
+    name: String,
+    kind: ColumnKind,
+    read: Read,
+}
+
+fn column(name: String, kind: ColumnKind, read: impl Fn(&JobSummary) -> Cell + Send + Sync + 'static) -> SummaryColumn {
+    SummaryColumn { name, kind, read: Box::new(read) }
+}
+
+fn float(name: String, read: impl Fn(&JobSummary) -> f64 + Send + Sync + 'static) -> SummaryColumn {
+    column(name, ColumnKind::F64, move |s| Cell::F64(read(s)))
+}
+
+fn count(name: &str, read: fn(&JobResult) -> usize) -> SummaryColumn {
+    column(name.into(), ColumnKind::I64, move |s| Cell::I64(read(s.result) as i64))
+}
+
+/// The tied phase before the first split (the baseline of after-effects).
+fn baseline_index(phases: &[PhaseSpan]) -> Option<usize> {
+    let first_split = phases.iter().position(|p| p.is_split())?;
+    (0..first_split).rev().find(|&i| !phases[i].is_split())
+}
+
+/// Tied phases right after a split (they have after-effects).
+fn aftereffect_phases(phases: &[PhaseSpan]) -> Vec<usize> {
+    (1..phases.len()).filter(|&i| !phases[i].is_split() && phases[i - 1].is_split()).collect()
+}
+
+/// The per-phase window means, for every phase.
+fn window_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
+    use crate::metrics::WindowMeans;
+    type Pick = fn(&PhaseStats) -> &WindowMeans;
+    let early: Pick = |p| &p.summary.early;
+    let late: Pick = |p| &p.summary.late;
+    for (i, p) in phases.iter().enumerate() {
+        for (m, window, value) in [
+            (metric::ENERGY_EARLY, early, (|w: &WindowMeans| w.energy_rate) as fn(&WindowMeans) -> f64),
+            (metric::ENERGY_LATE, late, |w| w.energy_rate),
+            (metric::SLA_EARLY, early, |w| w.step_length_asymmetry),
+            (metric::SLA_LATE, late, |w| w.step_length_asymmetry),
+            (metric::STA_EARLY, early, |w| w.step_time_asymmetry),
+            (metric::STA_LATE, late, |w| w.step_time_asymmetry),
+        ] {
+            out.push(float(phase_column(&p.label, m), move |s| value(window(&s.phases[i]))));
+        }
+    }
+}
+
+/// After-effects: early value of a tied phase after a split minus the late
+/// value of the baseline (or the early value alone without a baseline).
+fn aftereffect_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
+    let base = baseline_index(phases);
+    for i in aftereffect_phases(phases) {
+        let label = &phases[i].label;
+        out.push(float(phase_column(label, metric::SLA_AFTEREFFECT), move |s| {
+            let b = base.map_or(0.0, |b| s.phases[b].summary.late.step_length_asymmetry);
+            let e = s.phases[i].summary.early.step_length_asymmetry;
+            if base.is_some() { e - b } else { e }
+        }));
+        out.push(float(phase_column(label, metric::STA_AFTEREFFECT), move |s| {
+            let b = base.map_or(0.0, |b| s.phases[b].summary.late.step_time_asymmetry);
+            let e = s.phases[i].summary.early.step_time_asymmetry;
+            if base.is_some() { e - b } else { e }
+        }));
+    }
+}
+
+/// Split phases: energy reduction (absolute and relative to early) and the
+/// time constant of step length asymmetry with its R².
+fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
+    let reduction = |s: &JobSummary, i: usize| {
+        let p = &s.phases[i].summary;
+        p.early.energy_rate - p.late.energy_rate
+    };
+    for (i, p) in phases.iter().enumerate().filter(|(_, p)| p.is_split()) {
+        out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION), move |s| reduction(s, i)));
+        out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION_REL), move |s| {
+            reduction(s, i) / s.phases[i].summary.early.energy_rate
+        }));
+        out.push(float(phase_column(&p.label, metric::SLA_TAU), move |s| s.fits[i].map_or(f64::NAN, |f| f.tau)));
+        out.push(float(phase_column(&p.label, metric::SLA_TAU_R2), move |s| s.fits[i].map_or(f64::NAN, |f| f.r2)));
+    }
+}
+
+/// Every column of the summary row, in order.
+fn summary_columns(phases: &[PhaseSpan]) -> Vec<SummaryColumn> {
+    let mut c = vec![
+        column("fell".into(), ColumnKind::Bool, |s| Cell::Bool(s.result.fell())),
+        count("strides", |r| r.strides_walked),
+        count("strides_requested", |r| r.strides_requested),
+        count("fit_failures", |r| r.fit_failures),
+        column("first_fit_failure_stride".into(), ColumnKind::I64, |s| {
+            s.result.first_fit_failure.map_or(Cell::Null, |(stride, _)| Cell::I64(i64::from(stride)))
+        }),
+    ];
+    window_columns(phases, &mut c);
+    aftereffect_columns(phases, &mut c);
+    split_columns(phases, &mut c);
+    // Null unless gradient checks are on / the periodic exoskeleton acts.
+    for (i, p) in phases.iter().enumerate() {
+        c.push(float(phase_column(&p.label, metric::GRADIENT_COSINE), move |s| s.phases[i].gradient_cosine));
+    }
+    for (i, p) in phases.iter().enumerate() {
+        c.push(float(phase_column(&p.label, metric::PULSE_LOCKING), move |s| s.phases[i].pulse_locking));
+    }
+    for k in 0..8 {
+        c.push(float(format!("p_final_{}", k + 1), move |s| s.result.final_p_good.map_or(f64::NAN, |p| p[k])));
+    }
+    c
+}
+
 /// The biped, its learner and a protocol, from a resolved base configuration.
-#[derive(Debug, Clone)]
 pub struct BipedModel {
     pub base: Config,
     phases: Vec<PhaseSpan>,
-    /// Number of result columns (error rows fill that many nulls).
-    width: usize,
+    columns: Vec<SummaryColumn>,
 }
 
-/// Role of a phase in the summary.
-fn split_phases(phases: &[PhaseSpan]) -> Vec<bool> {
-    phases.iter().map(|p| p.is_split()).collect()
+impl std::fmt::Debug for BipedModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BipedModel").field("base", &self.base).field("phases", &self.phases).finish()
+    }
 }
 
 impl BipedModel {
-    pub fn new(base: Config) -> Result<Self, crate::config::ConfigError> {
-        base.validate()?;
+    pub fn new(base: Config) -> Result<Self, ConfigError> {
         let job = Job::new(base.clone())?;
-        let mut m = BipedModel { phases: job.phases, base, width: 0 };
-        m.width = m.columns().len();
-        Ok(m)
+        let columns = summary_columns(&job.phases);
+        Ok(BipedModel { phases: job.phases, base, columns })
     }
 
     /// The configuration of one job: the base with the job's assignments.
-    pub fn config_for(&self, job: &JobSpec) -> Result<Config, String> {
+    pub fn config_for(&self, job: &JobSpec) -> Result<Config, ConfigError> {
         let mut c = self.base.clone();
-        c.set_many(&job.assignments).map_err(|e| e.to_string())?;
+        c.set_many(&job.assignments)?;
         Ok(c)
     }
 
-    /// For a tied phase after a split: the last tied phase before the first split (the baseline).
-    fn baseline_index(&self) -> Option<usize> {
-        let first_split = self.phases.iter().position(|p| p.is_split())?;
-        (0..first_split).rev().find(|&i| !self.phases[i].is_split())
-    }
-
-    fn aftereffect_phases(&self) -> Vec<usize> {
-        (1..self.phases.len()).filter(|&i| !self.phases[i].is_split() && self.phases[i - 1].is_split()).collect()
-    }
-
-    fn values(&self, job: &Job, result: &JobResult) -> Vec<Cell> {
-        let f = |x: f64| Cell::F64(x);
-        let mut v = vec![
-            Cell::Bool(result.fell()),
-            Cell::I64(result.strides_walked() as i64),
-            Cell::I64(result.strides_requested as i64),
-            Cell::I64(result.fit_failures as i64),
-            result.first_fit_failure.map_or(Cell::Null, |(s, _)| Cell::I64(s as i64)),
-        ];
-        let sums = phase_summaries(&result.records, &job.phases);
-        for s in &sums {
-            v.extend([
-                f(s.early.energy_rate),
-                f(s.late.energy_rate),
-                f(s.early.step_length_asymmetry),
-                f(s.late.step_length_asymmetry),
-                f(s.early.step_time_asymmetry),
-                f(s.late.step_time_asymmetry),
-            ]);
-        }
-        let base = self.baseline_index().map(|i| &sums[i]);
-        for i in self.aftereffect_phases() {
-            let (sla, sta) = match base {
-                Some(b) => (
-                    sums[i].early.step_length_asymmetry - b.late.step_length_asymmetry,
-                    sums[i].early.step_time_asymmetry - b.late.step_time_asymmetry,
-                ),
-                None => (sums[i].early.step_length_asymmetry, sums[i].early.step_time_asymmetry),
-            };
-            v.extend([f(sla), f(sta)]);
-        }
-        for (i, split) in split_phases(&job.phases).into_iter().enumerate() {
-            if !split {
-                continue;
-            }
-            let s = &sums[i];
-            let reduction = s.early.energy_rate - s.late.energy_rate;
-            let p = &job.phases[i];
-            let sla: Vec<f64> = result
-                .records
-                .iter()
-                .filter(|r| r.t_start >= p.ramp_end && r.t_start < p.end)
-                .map(|r| r.step_length_asymmetry)
-                .collect();
-            let fit = fit_exponential(&sla);
-            v.extend([
-                f(reduction),
-                f(reduction / s.early.energy_rate),
-                f(fit.map_or(f64::NAN, |x| x.tau)),
-                f(fit.map_or(f64::NAN, |x| x.r2)),
-            ]);
-        }
-        let extras = crate::metrics::phase_extras(&result.records, &job.phases);
-        v.extend(extras.iter().map(|e| f(e.0)));
-        v.extend(extras.iter().map(|e| f(e.1)));
-        let last = result.records.last();
-        for k in 0..8 {
-            v.push(f(last.map_or(f64::NAN, |r| r.p_good[k])));
-        }
-        v
+    /// The summary row of a job.
+    fn values(&self, result: &JobResult, phases: &[PhaseStats]) -> Vec<Cell> {
+        let fits: Vec<Option<ExponentialFit>> = self
+            .phases
+            .iter()
+            .zip(phases)
+            .map(|(p, s)| if p.is_split() { fit_exponential(&s.settled_sla) } else { None })
+            .collect();
+        let s = JobSummary { result, phases, fits: &fits };
+        self.columns.iter().map(|c| (c.read)(&s)).collect()
     }
 }
 
@@ -149,73 +210,25 @@ impl Model for BipedModel {
     }
 
     fn columns(&self) -> Vec<ColumnSpec> {
-        let mut c = vec![
-            ColumnSpec::new("fell", ColumnKind::Bool),
-            ColumnSpec::new("strides", ColumnKind::I64),
-            ColumnSpec::new("strides_requested", ColumnKind::I64),
-            ColumnSpec::new("fit_failures", ColumnKind::I64),
-            ColumnSpec::new("first_fit_failure_stride", ColumnKind::I64),
-        ];
-        for p in &self.phases {
-            for m in [
-                metric::ENERGY_EARLY,
-                metric::ENERGY_LATE,
-                metric::SLA_EARLY,
-                metric::SLA_LATE,
-                metric::STA_EARLY,
-                metric::STA_LATE,
-            ] {
-                c.push(ColumnSpec::new(phase_column(&p.label, m), ColumnKind::F64));
-            }
-        }
-        for i in self.aftereffect_phases() {
-            for m in [metric::SLA_AFTEREFFECT, metric::STA_AFTEREFFECT] {
-                c.push(ColumnSpec::new(phase_column(&self.phases[i].label, m), ColumnKind::F64));
-            }
-        }
-        for p in self.phases.iter().filter(|p| p.is_split()) {
-            for m in [metric::ENERGY_REDUCTION, metric::ENERGY_REDUCTION_REL, metric::SLA_TAU, metric::SLA_TAU_R2] {
-                c.push(ColumnSpec::new(phase_column(&p.label, m), ColumnKind::F64));
-            }
-        }
-        // Null unless gradient checks are on / the periodic exoskeleton acts.
-        for p in &self.phases {
-            c.push(ColumnSpec::new(phase_column(&p.label, metric::GRADIENT_COSINE), ColumnKind::F64));
-        }
-        for p in &self.phases {
-            c.push(ColumnSpec::new(phase_column(&p.label, metric::PULSE_LOCKING), ColumnKind::F64));
-        }
-        for k in 1..=8 {
-            c.push(ColumnSpec::new(format!("p_final_{k}"), ColumnKind::F64));
-        }
-        c
+        self.columns.iter().map(|c| ColumnSpec::new(c.name.clone(), c.kind)).collect()
     }
 
     fn run(&self, spec: &JobSpec, trace_every: Option<usize>) -> JobOutput {
-        let columns = self.width;
-        let config = match self.config_for(spec) {
-            Ok(c) => c,
-            Err(e) => return JobOutput::error(e, columns),
-        };
-        let job = match Job::new(config) {
+        let width = self.columns.len();
+        let job = match self.config_for(spec).and_then(Job::new) {
             Ok(j) => j,
-            Err(e) => return JobOutput::error(e.to_string(), columns),
+            Err(e) => return JobOutput::error(e.to_string(), width),
         };
-        let result = job.run(spec.seed);
+        let mut metrics = PhaseMetrics::new(&job.phases);
+        let mut recorder = trace_every.map(Recorder::every);
+        let result = match recorder.as_mut() {
+            Some(r) => job.run(spec.seed, &mut [&mut metrics, r as &mut dyn Observer]),
+            None => job.run(spec.seed, &mut [&mut metrics]),
+        };
         let (status, status_stride, reason) = match &result.fall {
-            Some(f) => (Status::Fell, Some(f.stride as i64), f.fall.to_string()),
+            Some(f) => (Status::Fell, Some(i64::from(f.stride)), f.fall.to_string()),
             None => (Status::Ok, None, String::new()),
         };
-        let trace = trace_every.map(|k| {
-            let kept: Vec<_> = result
-                .records
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| i % k == 0 || *i + 1 == result.records.len())
-                .map(|(_, r)| r.clone())
-                .collect();
-            trace_table(&kept)
-        });
         let trace_metadata = vec![
             (CONFIG_KEY.to_string(), job.config.to_toml()),
             ("gaitsweep.job_id".to_string(), spec.id.clone()),
@@ -225,15 +238,11 @@ impl Model for BipedModel {
             status,
             status_stride,
             reason,
-            values: {
-                let v = self.values(&job, &result);
-                debug_assert_eq!(v.len(), self.width, "one value per result column");
-                v
-            },
-            trace,
+            values: self.values(&result, &metrics.stats()),
+            trace: recorder.map(|r| trace_table(&r.into_records())),
             trace_metadata,
             wall_seconds: result.wall_seconds,
-            work: result.records.len() as u64,
+            work: result.strides_walked as u64,
         }
     }
 
@@ -251,8 +260,8 @@ impl Model for BipedModel {
         config.protocol.strides = Some(short.max(1));
         let seconds = match Job::new(config) {
             Ok(job) => {
-                let r = job.run(spec.seed);
-                r.wall_seconds * full as f64 / r.strides_walked().max(1) as f64
+                let r = job.run(spec.seed, &mut []);
+                r.wall_seconds * full as f64 / r.strides_walked.max(1) as f64
             }
             Err(_) => 0.0,
         };

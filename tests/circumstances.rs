@@ -5,7 +5,7 @@
 
 use gaitsweep::config::Config;
 use gaitsweep::job::Job;
-use gaitsweep::metrics::{PhaseSummary, phase_extras, phase_summaries};
+use gaitsweep::metrics::{PhaseMetrics, PhaseSummary};
 use gaitsweep::protocol::Protocol;
 
 const SEEDS: [u64; 4] = [1, 2, 3, 4];
@@ -21,9 +21,13 @@ fn run(
         c.set_str(p, v).unwrap();
     }
     let job = Job::new(c).unwrap();
-    let r = job.run(seed);
+    let mut metrics = PhaseMetrics::new(&job.phases);
+    let mut recorder = gaitsweep::job::Recorder::every(1);
+    let r = job.run(seed, &mut [&mut metrics, &mut recorder]);
     assert!(!r.fell(), "{protocol} {sets:?} seed {seed}: {:?}", r.fall);
-    (phase_summaries(&r.records, &job.phases), phase_extras(&r.records, &job.phases), r.records)
+    let stats = metrics.stats();
+    let extras = stats.iter().map(|s| (s.gradient_cosine, s.pulse_locking)).collect();
+    (metrics.summaries(), extras, recorder.into_records())
 }
 
 fn phase<'a>(s: &'a [PhaseSummary], label: &str) -> &'a PhaseSummary {
@@ -37,7 +41,7 @@ fn every_built_in_protocol_parses_validates_and_walks() {
         c.protocol = Protocol::preset(name).unwrap();
         c.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
         c.protocol.strides = Some(60);
-        let r = Job::new(c).unwrap().run(1);
+        let r = Job::new(c).unwrap().run(1, &mut []);
         assert!(!r.fell(), "{name}");
     }
     // Per-phase switches and ramps come through.
@@ -100,11 +104,10 @@ fn savings_second_split_adapts_faster_with_memory() {
                 c.set_str(p, v).unwrap();
             }
             let job = Job::new(c).unwrap();
-            let r = job.run(*seed);
+            let (_, records) = job.run_recorded(*seed);
             let fit = |label: &str| {
                 let p = job.phases.iter().find(|p| p.label == label).unwrap();
-                let y: Vec<f64> = r
-                    .records
+                let y: Vec<f64> = records
                     .iter()
                     .filter(|x| x.t_start >= p.ramp_end && x.t_start < p.end)
                     .map(|x| x.step_length_asymmetry)
@@ -190,7 +193,7 @@ fn a_periodic_pulse_entrains_the_gait_at_the_right_detuning() {
 
 #[test]
 fn the_split_belt_optimum_has_positive_asymmetries_and_learning_ends_near_it() {
-    use gaitsweep::learner::INITIAL_SET_POINTS;
+    use gaitsweep::model::INITIAL_SET_POINTS;
     use gaitsweep::model::steady::Settling;
     use gaitsweep::model::{Belt, WalkerParams};
     let params = WalkerParams::default();

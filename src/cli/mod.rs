@@ -5,12 +5,12 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::config::{Config, ConfigError};
+use crate::config::{Config, ConfigError, Recipe};
 use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::export::write_parquet;
-use crate::job::{Job, JobResult};
-use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseSummary, phase_summaries};
-use crate::protocol::Protocol;
+use crate::job::{Job, JobResult, Observer, Recorder};
+use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
+use crate::optimum::{Comparison, OptimumError, OptimumRequest};
 
 mod progress;
 mod sweeps;
@@ -260,22 +260,35 @@ pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
         .ok_or_else(|| CliError::input(format!("--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4")))
 }
 
+impl From<OptimumError> for CliError {
+    fn from(e: OptimumError) -> Self {
+        match e {
+            OptimumError::BeltSpeed { .. } | OptimumError::Config(_) => CliError::input(e.to_string()),
+            _ => CliError::failure(e.to_string()),
+        }
+    }
+}
+
 impl ConfigArgs {
     /// The configuration these arguments describe.
     pub fn resolve(&self) -> Result<Config, CliError> {
-        let mut c = Config::preset(self.preset.as_deref().unwrap_or("reference"))?;
-        if let Some(path) = &self.config {
-            c = Config::overlay_file(&c, path)?;
-        }
-        if let Some(p) = &self.protocol {
-            c.protocol = Protocol::load(p)?;
-            c.validate()?;
-        }
+        let mut set = Vec::new();
         for s in &self.set {
-            let (path, value) = split_assignment(s)?;
-            c.set_str(path, value)?;
+            let (path, text) = split_assignment(s)?;
+            let value = crate::paths::parse_value(text).map_err(|reason| ConfigError::Type {
+                path: path.to_string(),
+                value: text.to_string(),
+                reason,
+            })?;
+            set.push((path.to_string(), value));
         }
-        Ok(c)
+        let recipe = Recipe {
+            preset: self.preset.as_deref(),
+            file: self.config.as_deref(),
+            protocol: self.protocol.as_deref(),
+            set: &set,
+        };
+        Config::compose(&recipe).map_err(|e| CliError::input(e.to_string()))
     }
 }
 
@@ -291,15 +304,20 @@ fn simulate(a: SimulateArgs) -> Result<(), CliError> {
         check_output_path(t, "parquet")?;
     }
     let job = Job::new(config)?;
-    let result = job.run(a.seed);
-    let phases = phase_summaries(&result.records, &job.phases);
-    if let Some(path) = &a.trace {
+    let mut metrics = PhaseMetrics::new(&job.phases);
+    let mut recorder = a.trace.as_ref().map(|_| Recorder::every(1));
+    let result = match recorder.as_mut() {
+        Some(r) => job.run(a.seed, &mut [&mut metrics, r as &mut dyn Observer]),
+        None => job.run(a.seed, &mut [&mut metrics]),
+    };
+    let phases = metrics.summaries();
+    if let (Some(path), Some(r)) = (&a.trace, recorder) {
         let meta = vec![
             (CONFIG_KEY.to_string(), job.config.to_toml()),
             ("gaitsweep.seed".to_string(), a.seed.to_string()),
             ("gaitsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ];
-        write_parquet(path, &trace_table(&result.records), &meta)
+        write_parquet(path, &trace_table(&r.into_records()), &meta)
             .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
     }
     if a.json {
@@ -356,7 +374,7 @@ fn simulate_json(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u
     serde_json::json!({
         "protocol": job.config.protocol.name,
         "seed": seed,
-        "strides": result.strides_walked(),
+        "strides": result.strides_walked,
         "strides_requested": result.strides_requested,
         "fell": result.fell(),
         "fall": fall_json(result),
@@ -372,7 +390,7 @@ fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: 
     println!(
         "{} (seed {seed}): walked {} of {} strides{}",
         job.config.protocol.name,
-        result.strides_walked(),
+        result.strides_walked,
         result.strides_requested,
         match &result.fall {
             None => ", did not fall".to_string(),
@@ -407,89 +425,60 @@ fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: 
 }
 
 fn optimum(a: OptimumArgs) -> Result<(), CliError> {
-    use crate::model::steady::{Settling, steady_gait};
-    use crate::model::{Belt, MidstanceState};
-    let mut config = a.config.resolve()?;
-    for (name, v) in [("--belt1", a.belt1), ("--belt2", a.belt2)] {
-        if !(v.is_finite() && v < 0.0) {
-            return Err(CliError::input(format!(
-                "{name} {v}: belt speeds are negative numbers (the belt moves backwards)"
-            )));
-        }
-    }
-    let speeds = [a.belt1, a.belt2];
-    let fast = if a.belt2.abs() > a.belt1.abs() { Belt::Two } else { Belt::One };
-    let how = Settling { settle: config.analysis.settle_strides, average: config.analysis.average_strides };
-    let start = config.learner.initial_set_points;
-    let params = config.walker_params();
-    let opt = crate::optimum::optimum(&params, speeds, fast, &start, how, a.max_iters).map_err(CliError::failure)?;
-    let from = |p: &[f64; 8]| crate::optimum::approach_state(&params, speeds, p).unwrap_or(MidstanceState::INITIAL);
-    // Where a learning run at these constant speeds ends.
-    let learned = if a.learn_strides > 0 {
-        // Tied at the mean speed for a minute, then these speeds (10 s ramp) for the rest.
-        let mean = 0.5 * (a.belt1 + a.belt2);
-        let long = a.learn_strides as f64 * 5.0 * crate::model::TAU;
-        let phase = |label: &str, duration: f64, belt1: f64, belt2: f64| crate::protocol::ProtocolPhase {
-            label: Some(label.into()),
-            duration,
-            belt1,
-            belt2,
-            ramp: None,
-            exo: false,
-            leg1_inertia: 1.0,
-            leg2_inertia: 1.0,
-        };
-        config.protocol.knots = None;
-        config.protocol.transition = 10.0;
-        config.protocol.phases = vec![phase("approach", 60.0, mean, mean), phase("constant", long, a.belt1, a.belt2)];
-        config.protocol.strides = Some(a.learn_strides);
-        config.protocol.fast_belt = Some(if fast == Belt::Two { 2 } else { 1 });
-        config.protocol.name = "constant".into();
-        let job = Job::new(config.clone())?;
-        let r = job.run(a.seed);
-        let p_end = r.records.last().map(|x| x.p_good);
-        let gait = p_end.and_then(|p| steady_gait(&params, speeds, fast, &p, &from(&p), 0.0, how).ok());
-        Some((r, p_end, gait))
-    } else {
-        None
+    let config = a.config.resolve()?;
+    let req = OptimumRequest {
+        speeds: [a.belt1, a.belt2],
+        learn_strides: a.learn_strides,
+        seed: a.seed,
+        max_iters: a.max_iters,
     };
-    let start_gait = steady_gait(&params, speeds, fast, &start, &from(&start), 0.0, how).ok();
-    let gait_json = |g: &crate::model::steady::SteadyGait, p: &[f64; 8]| {
-        serde_json::json!({
-            "objective": g.objective, "energy_rate": g.energy_rate,
-            "step_length_asymmetry": g.step_length_asymmetry, "step_time_asymmetry": g.step_time_asymmetry,
-            "theta_end": g.theta_end, "set_points": p,
-        })
-    };
+    let c = crate::optimum::compare(&config, &req)?;
     if a.json {
-        let learned_json = learned.as_ref().map(|(r, p, g)| {
-            serde_json::json!({
-                "strides": r.strides_walked(), "fell": r.fell(),
-                "steady": match (g, p) { (Some(g), Some(p)) => gait_json(g, p), _ => serde_json::Value::Null },
-            })
-        });
-        let v = serde_json::json!({
-            "speeds": speeds,
-            "start": start_gait.as_ref().map(|g| gait_json(g, &start)),
-            "optimum": gait_json(&opt.gait, &opt.p),
-            "iterations": opt.iterations,
-            "learned": learned_json,
-        });
-        println!("{v}");
-        return Ok(());
+        println!("{}", optimum_json(&c));
+    } else {
+        print_optimum(&c);
     }
+    Ok(())
+}
+
+fn gait_json(g: &crate::model::steady::SteadyGait, p: &crate::model::SetPoints) -> serde_json::Value {
+    serde_json::json!({
+        "objective": g.objective, "energy_rate": g.energy_rate,
+        "step_length_asymmetry": g.step_length_asymmetry, "step_time_asymmetry": g.step_time_asymmetry,
+        "theta_end": g.theta_end, "set_points": p,
+    })
+}
+
+fn optimum_json(c: &Comparison) -> serde_json::Value {
+    let learned = c.learned.as_ref().map(|l| {
+        serde_json::json!({
+            "strides": l.strides, "fell": l.fall.is_some(),
+            "steady": match (&l.gait, &l.p) { (Some(g), Some(p)) => gait_json(g, p), _ => serde_json::Value::Null },
+        })
+    });
+    serde_json::json!({
+        "speeds": c.speeds,
+        "start": c.start.1.as_ref().map(|g| gait_json(g, &c.start.0)),
+        "optimum": gait_json(&c.optimum.gait, &c.optimum.p),
+        "iterations": c.optimum.iterations,
+        "learned": learned,
+    })
+}
+
+fn print_optimum(c: &Comparison) {
+    use crate::model::steady::SteadyGait;
     println!(
         "steady-state optimum at belt speeds {} / {} ({} Nelder-Mead iterations)",
-        a.belt1, a.belt2, opt.iterations
+        c.speeds[0], c.speeds[1], c.optimum.iterations
     );
-    let row = |name: &str, f: &dyn Fn(&crate::model::steady::SteadyGait) -> f64| {
-        let cell =
-            |g: Option<&crate::model::steady::SteadyGait>| g.map_or("-".to_string(), |g| format!("{:>12.6}", f(g)));
+    let learned_gait = c.learned.as_ref().and_then(|l| l.gait.as_ref());
+    let row = |name: &str, f: &dyn Fn(&SteadyGait) -> f64| {
+        let cell = |g: Option<&SteadyGait>| g.map_or("-".to_string(), |g| format!("{:>12.6}", f(g)));
         println!(
             "{name:<24} {:>12} {:>12} {:>12}",
-            cell(start_gait.as_ref()),
-            cell(learned.as_ref().and_then(|l| l.2.as_ref())),
-            cell(Some(&opt.gait))
+            cell(c.start.1.as_ref()),
+            cell(learned_gait),
+            cell(Some(&c.optimum.gait))
         );
     };
     println!("{:<24} {:>12} {:>12} {:>12}", "", "start", "learned", "optimum");
@@ -499,28 +488,23 @@ fn optimum(a: OptimumArgs) -> Result<(), CliError> {
     row("step time asymmetry", &|g| g.step_time_asymmetry);
     row("theta_end odd", &|g| g.theta_end[0]);
     row("theta_end even", &|g| g.theta_end[1]);
-    let p_learned = learned.as_ref().and_then(|l| l.1);
+    let p_learned = c.learned.as_ref().and_then(|l| l.p);
     for k in 0..8 {
         println!(
             "{:<24} {:>12.6} {:>12} {:>12.6}",
             format!("p{}", k + 1),
-            start[k],
+            c.start.0[k],
             p_learned.map_or("-".to_string(), |p| format!("{:>12.6}", p[k])),
-            opt.p[k]
+            c.optimum.p[k]
         );
     }
-    if let Some((r, _, _)) = &learned {
-        println!(
-            "learned: the learner's set-points after {} strides at these speeds (seed {})",
-            r.strides_walked(),
-            a.seed
-        );
-        if let Some(f) = &r.fall {
+    if let Some(l) = &c.learned {
+        println!("learned: the learner's set-points after {} strides at these speeds (seed {})", l.strides, l.seed);
+        if let Some(f) = &l.fall {
             println!("  the learning run {f}");
         }
     }
     println!("(the set-points are redundant through the feedback: compare the gaits, not p)");
-    Ok(())
 }
 
 fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
 use super::progress::Terminal;
-use crate::config::Config;
+use crate::config::{Config, Recipe, RecipePart};
 use crate::protocol::Protocol;
 use crate::summary::BipedModel;
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
@@ -27,24 +27,25 @@ impl From<RunError> for CliError {
     }
 }
 
-/// The base configuration of a spec: preset, config file, protocol, `[set]`.
+/// The base configuration of a spec: preset, config file, protocol, `[set]`
+/// (files relative to the spec).
 pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
-    let origin = loaded.path.display().to_string();
     let b = &loaded.spec.base;
-    let mut c = Config::preset(b.preset.as_deref().unwrap_or("reference"))
-        .map_err(|e| CliError::input(format!("{origin}: base.preset: {e}")))?;
-    if let Some(cf) = &b.config {
-        c = Config::overlay_file(&c, &loaded.relative(cf))?;
-    }
-    if let Some(p) = &b.protocol {
-        let arg = if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() };
-        c.protocol = Protocol::load(&arg).map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
-        c.validate().map_err(|e| CliError::input(format!("{origin}: base.protocol: {e}")))?;
-    }
-    for (path, v) in &loaded.spec.set {
-        c.set(path, v.clone()).map_err(|e| CliError::input(format!("{origin}: [set] {e}")))?;
-    }
-    Ok(c)
+    let file = b.config.as_ref().map(|cf| loaded.relative(cf));
+    let protocol = b.protocol.as_ref().map(|p| {
+        if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() }
+    });
+    let set: Vec<(String, toml::Value)> = loaded.spec.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let recipe = Recipe { preset: b.preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
+    Config::compose(&recipe).map_err(|e| {
+        let origin = loaded.path.display();
+        CliError::input(match e.part {
+            RecipePart::Preset => format!("{origin}: base.preset: {e}"),
+            RecipePart::File => e.to_string(),
+            RecipePart::Protocol => format!("{origin}: base.protocol: {e}"),
+            RecipePart::Set => format!("{origin}: [set] {e}"),
+        })
+    })
 }
 
 fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {

@@ -1,11 +1,13 @@
-//! The learner's context memory (MODEL.md §5 items 3, 4, 11): a linear map
+//! The learner's context memory (docs/model.md §5 items 3, 4, 11): a linear map
 //! from the sensed belt speeds (the context) to the set-points and energy
 //! that were good in that context.
+
+use crate::model::SetPoints;
 
 /// `p_mem = c0 + S (ctx - ctx0)`, `E_mem = E0 + e (ctx - ctx0)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Memory {
-    pub c0: [f64; 8],
+    pub c0: SetPoints,
     pub ctx0: [f64; 2],
     /// `S`, 8 x 2.
     pub s: [[f64; 2]; 8],
@@ -15,7 +17,7 @@ pub struct Memory {
 }
 
 impl Memory {
-    pub fn new(c0: [f64; 8], ctx0: [f64; 2], e0: f64) -> Self {
+    pub fn new(c0: SetPoints, ctx0: [f64; 2], e0: f64) -> Self {
         Memory { c0, ctx0, s: [[0.0; 2]; 8], e0, e: [0.0; 2] }
     }
 
@@ -24,7 +26,7 @@ impl Memory {
     }
 
     /// `p_mem` for a context (item 3).
-    pub fn control(&self, ctx: &[f64; 2]) -> [f64; 8] {
+    pub fn control(&self, ctx: &[f64; 2]) -> SetPoints {
         control_with(&self.c0, &self.s, self.delta(ctx))
     }
 
@@ -33,14 +35,14 @@ impl Memory {
         energy_with(self.e0, &self.e, self.delta(ctx))
     }
 
-    /// Item 11: one step of `S -= mu grad_S |p_bar - p_mem(S)|` and
+    /// Item 11: one step of `S -= mu grad_S |p_good - p_mem(S)|` and
     /// `e -= mu grad_e |J_hat - E_mem(e)|`, both gradients by forward
     /// differences of step `h`, one entry at a time, at the current `S` and `e`.
-    pub fn form(&mut self, p_bar: &[f64; 8], j_hat: f64, ctx: &[f64; 2], mu: f64, h: f64) {
+    pub fn form(&mut self, p_good: &SetPoints, j_hat: f64, ctx: &[f64; 2], mu: f64, h: f64) {
         let d = self.delta(ctx);
         let control_error = |s: &[[f64; 2]; 8]| {
             let pm = control_with(&self.c0, s, d);
-            p_bar.iter().zip(pm).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()
+            p_good.iter().zip(pm.iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()
         };
         let base = control_error(&self.s);
         let mut grad_s = [[0.0; 2]; 8];
@@ -70,8 +72,8 @@ impl Memory {
     }
 }
 
-fn control_with(c0: &[f64; 8], s: &[[f64; 2]; 8], d: [f64; 2]) -> [f64; 8] {
-    std::array::from_fn(|k| c0[k] + s[k][0] * d[0] + s[k][1] * d[1])
+fn control_with(c0: &SetPoints, s: &[[f64; 2]; 8], d: [f64; 2]) -> SetPoints {
+    SetPoints::from_fn(|k| c0[k] + s[k][0] * d[0] + s[k][1] * d[1])
 }
 
 fn energy_with(e0: f64, e: &[f64; 2], d: [f64; 2]) -> f64 {
@@ -125,18 +127,18 @@ mod tests {
 
     #[test]
     fn formation_moves_memory_towards_the_good_parameters() {
-        let mut m = Memory::new([0.3; 8], [-0.35, -0.35], 0.051);
+        let mut m = Memory::new(SetPoints([0.3; 8]), [-0.35, -0.35], 0.051);
         let ctx = [-0.5, -0.25];
-        let target = [0.31; 8];
+        let target = SetPoints([0.31; 8]);
         let before = m.control(&ctx);
         for _ in 0..200 {
             m.form(&target, 0.04, &ctx, 0.03, 1e-4);
         }
         let after = m.control(&ctx);
-        let err = |p: [f64; 8]| p.iter().zip(target).map(|(a, b)| (a - b).abs()).sum::<f64>();
+        let err = |p: SetPoints| p.iter().zip(target.iter()).map(|(a, b)| (a - b).abs()).sum::<f64>();
         assert!(err(after) < err(before) * 0.5, "{} -> {}", err(before), err(after));
         assert!((m.energy(&ctx) - 0.04).abs() < (0.051f64 - 0.04).abs());
         // No change in the reference context: ctx - ctx0 = 0 there.
-        assert_eq!(m.control(&[-0.35, -0.35]), [0.3; 8]);
+        assert_eq!(m.control(&[-0.35, -0.35]), SetPoints([0.3; 8]));
     }
 }

@@ -1,12 +1,12 @@
-//! The exploration-based learner of MODEL.md §5: each stride it explores
-//! around the set-points it considers good, fits a linear model of the
-//! stride-to-stride dynamics and cost over the last `N` strides, and steps
-//! down the steady-state gradient of that model; a context memory pulls it
-//! towards what was good before at the same belt speeds.
+//! The exploration-based learner of docs/model.md §5: each stride it
+//! explores around the set-points it considers good, fits a linear model of
+//! the stride-to-stride dynamics and cost over the last `N` strides, and
+//! steps down the steady-state gradient of that model; a context memory
+//! pulls it towards what was good before at the same belt speeds.
 //!
-//! The learner is a solver over the walker "problem": it proposes set-points
-//! and learns from what the body reports, and knows nothing of physics,
-//! files or sweeps.
+//! The learner is a solver over the walker "problem": [`Learner::propose`]
+//! says what to try, [`Learner::learn`] takes what the body reported back
+//! for that proposal. It knows nothing of physics, files or sweeps.
 
 pub mod lsq;
 pub mod memory;
@@ -16,7 +16,10 @@ use serde::{Deserialize, Serialize};
 pub use lsq::{FitFailure, LinearModel, Window};
 pub use memory::{Memory, cosine_to_descent, memory_weight};
 
-/// The learner's settings (MODEL.md §5), defaults the reference's.
+use crate::model::{INITIAL_SET_POINTS, SetPoints};
+use crate::validate::{Checks, Invalid, Rule};
+
+/// The learner's settings (docs/model.md §5), defaults the reference's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnerParams {
@@ -26,7 +29,8 @@ pub struct LearnerParams {
     pub learning_rate: f64,
     /// `sigma`: exploration per parameter.
     pub exploration_std: f64,
-    /// `N`: strides in the regression window (>= 13).
+    /// `N`: strides in the regression window (at least the regression's
+    /// column count, [`LearnerParams::min_memory_length`]).
     pub memory_length: usize,
     /// Use the fitted dynamics in the gradient (`F (I - A)^-1 B`).
     pub internal_model: bool,
@@ -46,25 +50,13 @@ pub struct LearnerParams {
     pub memory_energy: f64,
     /// `ctx0`: the context the memory is centred on.
     pub memory_context: [f64; 2],
-    /// Initial `p` (and memory `c0`): tied walking at speed 0.35 (MODEL.md §2).
-    pub initial_set_points: [f64; 8],
+    /// Initial `p` (and memory `c0`): tied walking at speed 0.35 (docs/model.md §2).
+    pub initial_set_points: SetPoints,
     /// The internal model also takes the time-periodic exoskeleton's pulse
     /// phase at the stride's first midstance as an input (its cosine and
-    /// sine, two more regression columns; MODEL.md §7).
+    /// sine, two more regression columns; docs/model.md §7).
     pub phase_input: bool,
 }
-
-/// Initial `p` of MODEL.md §2.
-pub const INITIAL_SET_POINTS: [f64; 8] = [
-    0.328_221_262_798_818,
-    0.310_751_796_902_254,
-    0.153_556_843_539_029,
-    0.328_221_491_356_562,
-    0.310_751_694_570_805,
-    0.153_557_221_281_688,
-    -0.000_000_038_953_735,
-    -0.000_000_038_953_735,
-];
 
 impl Default for LearnerParams {
     fn default() -> Self {
@@ -88,15 +80,58 @@ impl Default for LearnerParams {
     }
 }
 
+/// Longest regression window accepted.
+pub const MAX_MEMORY_LENGTH: usize = 100_000;
+
+impl LearnerParams {
+    /// Exogenous inputs of the internal model besides `(s, p)`.
+    pub fn extra_inputs(&self) -> usize {
+        if self.phase_input { lsq::MAX_EXTRA } else { 0 }
+    }
+
+    /// The shortest window `N`: the regression's column count (13, the
+    /// intercept included, and the extra inputs).
+    pub fn min_memory_length(&self) -> usize {
+        lsq::REGRESSORS + 1 + self.extra_inputs()
+    }
+
+    /// Checks every setting's range; the error names `prefix.key`.
+    pub fn validate(&self, prefix: &str) -> Result<(), Invalid> {
+        let mut c = Checks::new(prefix);
+        c.non_negative("learning_rate", self.learning_rate);
+        c.non_negative("exploration_std", self.exploration_std);
+        let columns = self.min_memory_length();
+        let n = self.memory_length;
+        c.require(n >= columns, "memory_length", n, Rule::MemoryShorterThanRegression { columns });
+        c.require(n <= MAX_MEMORY_LENGTH, "memory_length", n, Rule::AtMost { max: MAX_MEMORY_LENGTH as u64 });
+        c.unit_interval("toward_memory_rate", self.toward_memory_rate);
+        c.non_negative("memory_formation_rate", self.memory_formation_rate);
+        c.non_negative("cosine_power", self.cosine_power);
+        c.non_negative("trust_region", self.trust_region);
+        let beta = self.momentum;
+        c.require((0.0..1.0).contains(&beta), "momentum", beta, Rule::HalfOpenUnitInterval);
+        c.positive("memory_step", self.memory_step);
+        c.finite("memory_energy", self.memory_energy);
+        for (i, x) in self.memory_context.iter().enumerate() {
+            c.finite(&format!("memory_context.{i}"), *x);
+        }
+        for (i, x) in self.initial_set_points.iter().enumerate() {
+            c.finite(&format!("initial_set_points.{i}"), *x);
+        }
+        c.result()
+    }
+}
+
 /// What the learner decided at the start of a stride (items 1–5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Proposal {
-    /// `p = p_bar + xi`: the set-points to try.
-    pub p: [f64; 8],
-    /// `p_bar` after its update.
-    pub p_bar: [f64; 8],
+    /// `p = p_good + xi`: the set-points to try.
+    pub p: SetPoints,
+    /// `p_good` (the "considered good" set-points, `p_bar` in the paper)
+    /// after its update.
+    pub p_good: SetPoints,
     /// Memory prediction `p_mem` and `E_mem` for the current context.
-    pub p_mem: [f64; 8],
+    pub p_mem: SetPoints,
     pub e_mem: f64,
     /// `c` of item 4 (None where undefined).
     pub cosine: Option<f64>,
@@ -106,6 +141,18 @@ pub struct Proposal {
     pub step_norm: f64,
     /// Whether the trust region cut the step.
     pub clipped: bool,
+}
+
+/// What the body reported for a proposal (item 8): the sensed states
+/// `s[2..5]` before and after the stride, the extra inputs of the internal
+/// model (the pulse phase features with `phase_input`), and the measured
+/// cost `J_hat` (item 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation<'a> {
+    pub before: &'a [f64; 4],
+    pub after: &'a [f64; 4],
+    pub extra: &'a [f64],
+    pub j_hat: f64,
 }
 
 /// What the learner concluded at the end of a stride (items 8–11).
@@ -126,14 +173,14 @@ pub struct Learned {
 #[derive(Debug, Clone)]
 pub struct Learner {
     params: LearnerParams,
-    p_bar: [f64; 8],
+    p_good: SetPoints,
     g: [f64; 8],
+    /// Momentum's running gradient `q` (the seed variant).
     q: [f64; 8],
     memory: Memory,
     window: Window,
     ctx: [f64; 2],
     stride: usize,
-    last: Option<Proposal>,
 }
 
 impl Learner {
@@ -143,13 +190,12 @@ impl Learner {
         let p0 = params.initial_set_points;
         Learner {
             memory: Memory::new(p0, params.memory_context, params.memory_energy),
-            window: Window::with_extra(params.memory_length, if params.phase_input { lsq::MAX_EXTRA } else { 0 }),
-            p_bar: p0,
+            window: Window::with_extra(params.memory_length, params.extra_inputs()),
+            p_good: p0,
             g: [0.0; 8],
             q: [0.0; 8],
             ctx,
             stride: 0,
-            last: None,
             params,
         }
     }
@@ -171,69 +217,51 @@ impl Learner {
         let p_mem = self.memory.control(&self.ctx);
         let e_mem = self.memory.energy(&self.ctx);
         if !lp.enabled {
-            let prop = Proposal {
-                p: self.p_bar,
-                p_bar: self.p_bar,
-                p_mem,
-                e_mem,
-                cosine: None,
-                memory_weight: 0.0,
-                step_norm: 0.0,
-                clipped: false,
-            };
-            self.last = Some(prop);
-            return prop;
+            let p = self.p_good;
+            let (cosine, memory_weight, step_norm, clipped) = (None, 0.0, 0.0, false);
+            return Proposal { p, p_good: p, p_mem, e_mem, cosine, memory_weight, step_norm, clipped };
         }
         // 1. Exploration.
         let xi: [f64; 8] = std::array::from_fn(|k| lp.exploration_std * z[k]);
+        let (kappa, power) = (lp.toward_memory_rate, lp.cosine_power);
         // 2. Gradient step, with momentum (seed variant) and trust region.
+        let (step, step_norm, clipped) = self.gradient_step();
+        // 3–4. Memory prediction and the weight of the pull towards it.
+        let d: [f64; 8] = std::array::from_fn(|k| p_mem[k] - self.p_good[k]);
+        let cosine = cosine_to_descent(&d, &self.g);
+        let weight = memory_weight(kappa, cosine, power);
+        // 5. Update the good parameters and explore around them.
+        for k in 0..8 {
+            self.p_good[k] += weight * d[k] + step[k];
+        }
+        let p = SetPoints::from_fn(|k| self.p_good[k] + xi[k]);
+        Proposal { p, p_good: self.p_good, p_mem, e_mem, cosine, memory_weight: weight, step_norm, clipped }
+    }
+
+    /// Item 2: `step = -alpha q` with `q = beta q + (1 - beta) g`, cut to
+    /// the trust region's radius `r sigma sqrt(8)` when it is on; returns
+    /// the step, its length and whether it was cut.
+    fn gradient_step(&mut self) -> ([f64; 8], f64, bool) {
+        let lp = &self.params;
         for k in 0..8 {
             self.q[k] = lp.momentum * self.q[k] + (1.0 - lp.momentum) * self.g[k];
         }
         let mut step: [f64; 8] = std::array::from_fn(|k| -lp.learning_rate * self.q[k]);
-        let mut step_norm = norm(&step);
-        let mut clipped = false;
+        let step_norm = norm(&step);
         if lp.trust_region > 0.0 {
             let max = lp.trust_region * lp.exploration_std * 8f64.sqrt();
             if step_norm > max {
                 let f = max / step_norm;
                 step.iter_mut().for_each(|s| *s *= f);
-                step_norm = max;
-                clipped = true;
+                return (step, max, true);
             }
         }
-        // 3–4. Memory prediction and the weight of the pull towards it.
-        let d: [f64; 8] = std::array::from_fn(|k| p_mem[k] - self.p_bar[k]);
-        let cosine = cosine_to_descent(&d, &self.g);
-        let weight = memory_weight(lp.toward_memory_rate, cosine, lp.cosine_power);
-        // 5. Update the good parameters and explore around them.
-        for k in 0..8 {
-            self.p_bar[k] += weight * d[k] + step[k];
-        }
-        let p = std::array::from_fn(|k| self.p_bar[k] + xi[k]);
-        let prop = Proposal { p, p_bar: self.p_bar, p_mem, e_mem, cosine, memory_weight: weight, step_norm, clipped };
-        self.last = Some(prop);
-        prop
+        (step, step_norm, false)
     }
 
-    /// Items 8–11: learn from the stride just walked. `before` and `after`
-    /// are the sensed states `s[2..5]` around it, `p` the set-points the
-    /// learner believes it tried, `j_hat` the measured cost.
-    pub fn learn(&mut self, before: &[f64; 4], after: &[f64; 4], p: &[f64; 8], j_hat: f64) -> Learned {
-        self.learn_with(before, after, p, &[], j_hat)
-    }
-
-    /// [`Learner::learn`] with the extra inputs of the internal model
-    /// (the pulse phase features when `phase_input` is on).
-    pub fn learn_with(
-        &mut self,
-        before: &[f64; 4],
-        after: &[f64; 4],
-        p: &[f64; 8],
-        extra: &[f64],
-        j_hat: f64,
-    ) -> Learned {
-        let prop = self.last.expect("learn() follows propose()");
+    /// Items 8–11: learn from the stride walked with `prop`'s set-points
+    /// (the learner records `prop.p`, whatever the body executed).
+    pub fn learn(&mut self, prop: &Proposal, seen: &Observation) -> Learned {
         let mut out = Learned {
             gradient: [0.0; 8],
             cost_residual: None,
@@ -245,15 +273,12 @@ impl Learner {
             return out;
         }
         // 8. Keep the stride.
-        self.window.push_with(before, p, extra, after, j_hat);
+        self.window.push_with(seen.before, &prop.p, seen.extra, seen.after, seen.j_hat);
         // 9–10. Fit over the last N strides and derive the gradient.
         self.g = [0.0; 8];
         if self.stride > self.params.memory_length {
-            match self.window.fit().and_then(|m| {
-                let g = m.gradient(self.params.internal_model)?;
-                Ok((m, g))
-            }) {
-                Ok((m, g)) => {
+            match self.window.fit().and_then(|m| Ok((m.gradient(self.params.internal_model)?, m))) {
+                Ok((g, m)) => {
                     self.g = g;
                     out.cost_residual = Some(m.cost_residual);
                     out.dynamics_residual = Some(m.dynamics_residual);
@@ -264,8 +289,9 @@ impl Learner {
         out.gradient = self.g;
         // 11. Memory formation.
         let worse_direction = prop.cosine.is_some_and(|c| c < 0.0);
-        if self.stride >= 2 && (j_hat < prop.e_mem || worse_direction) {
-            self.memory.form(&self.p_bar, j_hat, &self.ctx, self.params.memory_formation_rate, self.params.memory_step);
+        if self.stride >= 2 && (seen.j_hat < prop.e_mem || worse_direction) {
+            let (mu, h) = (self.params.memory_formation_rate, self.params.memory_step);
+            self.memory.form(&self.p_good, seen.j_hat, &self.ctx, mu, h);
             out.memory_formed = true;
         }
         out
@@ -290,12 +316,12 @@ mod tests {
         let params = LearnerParams { toward_memory_rate: 0.0, ..Default::default() };
         let mut l = Learner::new(params.clone(), [-0.35, -0.35]);
         l.g = [1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let p0 = l.p_bar;
+        let p0 = l.p_good;
         let prop = l.propose(&[0.0; 8]);
         let max = 0.25 * 0.0002 * 8f64.sqrt();
         assert!(prop.clipped);
         assert!((prop.step_norm - max).abs() < 1e-18);
-        assert!((p0[0] - prop.p_bar[0] - max).abs() < 1e-15);
+        assert!((p0[0] - prop.p_good[0] - max).abs() < 1e-15);
         // A short step is left alone.
         let mut l = Learner::new(params.clone(), [-0.35, -0.35]);
         l.g = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
@@ -312,7 +338,7 @@ mod tests {
     fn exploration_adds_sigma_z() {
         let mut l = Learner::new(LearnerParams::default(), [-0.35, -0.35]);
         let prop = l.propose(&[1.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]);
-        assert_eq!(prop.p_bar, INITIAL_SET_POINTS);
+        assert_eq!(prop.p_good, INITIAL_SET_POINTS);
         assert!((prop.p[0] - INITIAL_SET_POINTS[0] - 0.0002).abs() < 1e-16);
         assert!((prop.p[1] - INITIAL_SET_POINTS[1] + 0.0004).abs() < 1e-16);
         assert!((prop.p[7] - INITIAL_SET_POINTS[7] - 0.0001).abs() < 1e-16);
@@ -324,7 +350,8 @@ mod tests {
         for _ in 0..50 {
             let prop = l.propose(&[1.0; 8]);
             assert_eq!(prop.p, INITIAL_SET_POINTS);
-            let out = l.learn(&[0.3, 0.0, 0.0, 0.35], &[0.3, 0.0, 0.0, 0.35], &prop.p, 0.05);
+            let s = [0.3, 0.0, 0.0, 0.35];
+            let out = l.learn(&prop, &Observation { before: &s, after: &s, extra: &[], j_hat: 0.05 });
             assert_eq!(out.gradient, [0.0; 8]);
         }
     }

@@ -1,10 +1,12 @@
-//! The state-dependent exoskeleton torque of MODEL.md §7.
+//! The state-dependent exoskeleton torque of docs/model.md §7.
 
 use serde::{Deserialize, Serialize};
 
+use crate::validate::{Checks, Invalid, Rule};
+
 /// A triangular torque in the stance angle: with `phi = theta - start_angle`,
 /// `tau = a phi / h` for `0 < phi < h`, `a (2 - phi / h)` for `h < phi < 2h`,
-/// `a` at `phi = h`, else 0 (MODEL.md §7). It acts for `t > start_time`.
+/// `a` at `phi = h`, else 0 (docs/model.md §7). It acts for `t > start_time`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Exoskeleton {
@@ -26,17 +28,22 @@ impl Default for Exoskeleton {
 }
 
 impl Exoskeleton {
+    /// Checks the ranges; the error names `prefix.key`.
+    pub fn validate(&self, prefix: &str) -> Result<(), Invalid> {
+        let mut c = Checks::new(prefix);
+        c.finite("magnitude", self.magnitude);
+        c.positive("half_width", self.half_width);
+        c.finite("start_angle", self.start_angle);
+        c.finite("start_time", self.start_time);
+        c.result()
+    }
+
     /// Whether the torque is ever non-zero.
     pub fn is_on(&self) -> bool {
         self.magnitude != 0.0
     }
 
-    /// Whether the torque acts at time `t` (for `t > start_time`).
-    pub fn acts_at(&self, t: f64) -> bool {
-        self.is_on() && t > self.start_time
-    }
-
-    /// `tau_exo(theta)` while acting (MODEL.md §7).
+    /// `tau_exo(theta)` while acting (docs/model.md §7).
     pub fn torque(&self, theta: f64) -> f64 {
         let (a, h) = (self.magnitude, self.half_width);
         let phi = theta - self.start_angle;
@@ -53,7 +60,7 @@ impl Exoskeleton {
 
     /// `∫_{-inf}^{theta} tau_exo`: the work the torque has done, so that
     /// `theta_dot^2 / 2 + cos theta + a_belt sin theta - work(theta)` is
-    /// conserved while it acts (MODEL.md §11).
+    /// conserved while it acts (docs/model.md §11).
     pub fn work(&self, theta: f64) -> f64 {
         let (a, h) = (self.magnitude, self.half_width);
         let phi = theta - self.start_angle;
@@ -108,7 +115,7 @@ mod tests {
     }
 }
 
-/// The time-periodic exoskeleton of the seed paper (MODEL.md §7, which
+/// The time-periodic exoskeleton of the seed paper (docs/model.md §7, which
 /// gives no reference code; this shape is gaitsweep's): a smooth torque
 /// pulse repeating with a fixed period. With the pulse clock
 /// `phi(t) = frac((t - start_time) / period)` and `d` the circular distance
@@ -143,6 +150,18 @@ impl Default for PeriodicExo {
 }
 
 impl PeriodicExo {
+    /// Checks the ranges; the error names `prefix.key`.
+    pub fn validate(&self, prefix: &str) -> Result<(), Invalid> {
+        let mut c = Checks::new(prefix);
+        c.finite("magnitude", self.magnitude);
+        c.positive("period", self.period);
+        let (w, m) = (self.width, self.center);
+        c.require(w > 0.0 && w <= 1.0, "width", w, Rule::FractionOfPeriod);
+        c.require((0.0..1.0).contains(&m), "center", m, Rule::PhaseOfPeriod);
+        c.finite("start_time", self.start_time);
+        c.result()
+    }
+
     pub fn is_on(&self) -> bool {
         self.magnitude != 0.0
     }

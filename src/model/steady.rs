@@ -1,10 +1,13 @@
 //! The steady gait of the deterministic walker at fixed set-points and
-//! constant belt speeds (MODEL.md §10): its cost `J_inf(p)`, and the
+//! constant belt speeds (docs/model.md §10): its cost `J_inf(p)`, and the
 //! gradient of that cost by central differences. The learner estimates this
 //! gradient from noisy strides; these give the true value to compare with.
 
+use super::gait::StrideGait;
+use super::params::WalkerParams;
 use super::schedule::{Belt, Schedule};
-use super::step::{MidstanceState, StrideFall, StrideSetPoints, Walker, WalkerParams};
+use super::setpoints::{SetPoints, StrideSetPoints};
+use super::step::{MidstanceState, StrideFall, Walker};
 
 /// How a steady gait is reached: strides to settle, then strides averaged.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,7 +28,7 @@ pub struct SteadyGait {
     /// `J` and energy rate, averaged over the last strides.
     pub objective: f64,
     pub energy_rate: f64,
-    /// Step length and step time asymmetry of the last stride (MODEL.md §8).
+    /// Step length and step time asymmetry of the last stride (docs/model.md §8).
     pub step_length_asymmetry: f64,
     pub step_time_asymmetry: f64,
     /// Push-off angles of the last stride, odd and even step.
@@ -43,14 +46,14 @@ pub fn steady_gait(
     params: &WalkerParams,
     speeds: [f64; 2],
     fast: Belt,
-    p: &[f64; 8],
+    p: &SetPoints,
     state: &MidstanceState,
     t: f64,
     how: Settling,
 ) -> Result<SteadyGait, StrideFall> {
     let schedule = Schedule::constant(speeds[0], speeds[1]);
     let walker = Walker { schedule: &schedule, params };
-    let sp = StrideSetPoints::from_learned(p);
+    let sp = StrideSetPoints::from(p);
     let (mut s, mut time) = (*state, t);
     let (mut sum_j, mut sum_e) = (0.0, 0.0);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -63,20 +66,19 @@ pub fn steady_gait(
             sum_e += out.energy_rate;
             lo = lo.min(out.objective);
             hi = hi.max(out.objective);
-            let stance = [out.odd.t_pushoff - last_pushoff, out.even.t_pushoff - out.odd.t_pushoff];
-            last = Some((out, crate::job::asymmetries(fast, [out.odd.step_length, out.even.step_length], stance)));
+            last = Some((out, StrideGait::of(&out, last_pushoff, fast)));
         }
         last_pushoff = out.even.t_pushoff;
         s = out.state();
         time = out.t_end();
     }
     let n = how.average.max(1) as f64;
-    let (out, (sla, sta)) = last.expect("average >= 1 stride");
+    let (out, gait) = last.expect("average >= 1 stride");
     Ok(SteadyGait {
         objective: sum_j / n,
         energy_rate: sum_e / n,
-        step_length_asymmetry: sla,
-        step_time_asymmetry: sta,
+        step_length_asymmetry: gait.step_length_asymmetry,
+        step_time_asymmetry: gait.step_time_asymmetry,
         theta_end: [out.odd.theta_end, out.even.theta_end],
         spread: hi - lo,
         state: s,
@@ -89,7 +91,7 @@ pub fn steady_gait(
 pub fn steady_gradient(
     params: &WalkerParams,
     speeds: [f64; 2],
-    p: &[f64; 8],
+    p: &SetPoints,
     state: &MidstanceState,
     t: f64,
     h: f64,
@@ -110,7 +112,7 @@ pub fn steady_gradient(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::INITIAL_SET_POINTS;
+    use crate::model::setpoints::INITIAL_SET_POINTS;
 
     #[test]
     fn the_initial_set_points_walk_a_settled_symmetric_gait_on_tied_belts() {
@@ -141,7 +143,7 @@ mod tests {
         let d = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.6, -0.1];
         let e = 2e-5;
         let at = |sign: f64| {
-            let q: [f64; 8] = std::array::from_fn(|k| INITIAL_SET_POINTS[k] + sign * e * d[k]);
+            let q = SetPoints::from_fn(|k| INITIAL_SET_POINTS[k] + sign * e * d[k]);
             steady_gait(&params, v, Belt::One, &q, &s, 0.0, how).unwrap().objective
         };
         let numeric = (at(1.0) - at(-1.0)) / (2.0 * e);

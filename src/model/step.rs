@@ -1,13 +1,13 @@
-//! One step, midstance to midstance, and one stride (MODEL.md §3, §4).
+//! One step, midstance to midstance, and one stride (docs/model.md §3, §4).
 
 use serde::{Deserialize, Serialize};
 
-use super::exo::{Exoskeleton, PeriodicExo};
+use super::params::WalkerParams;
 use super::schedule::{Belt, Schedule};
+use super::setpoints::{StepSetPoints, StrideSetPoints};
 use super::stance::{FallKind, Stance, StanceFall, Torques};
-use super::switches::PhaseSwitches;
 
-/// The midstance state `s` carried from step to step (MODEL.md §2).
+/// The midstance state `s` carried from step to step (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MidstanceState {
     /// Stance leg angle (0 at midstance by construction).
@@ -23,7 +23,7 @@ pub struct MidstanceState {
 }
 
 impl MidstanceState {
-    /// The reference's initial state `s_0` (MODEL.md §2).
+    /// The reference's initial state `s_0` (docs/model.md §2).
     pub const INITIAL: MidstanceState =
         MidstanceState { theta: 0.0, theta_dot: 0.310_751_796_902_254, y_foot: 0.0, sum_y: 0.0, v_swing: 0.35 };
 
@@ -31,137 +31,9 @@ impl MidstanceState {
     pub fn to_array(self) -> [f64; 5] {
         [self.theta, self.theta_dot, self.y_foot, self.sum_y, self.v_swing]
     }
-
-    /// From the 5-vector `(theta, theta_dot, y_foot, sum_y, v_swing)`.
-    pub fn from_array(a: [f64; 5]) -> Self {
-        MidstanceState { theta: a[0], theta_dot: a[1], y_foot: a[2], sum_y: a[3], v_swing: a[4] }
-    }
 }
 
-/// The five set-points of one step (MODEL.md §2).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct StepSetPoints {
-    pub theta_end_nom: f64,
-    pub ydot_nom: f64,
-    pub pushoff_nom: f64,
-    pub y_nom: f64,
-    pub sumy_nom: f64,
-}
-
-/// The ten set-points of a stride: odd step, then even step (MODEL.md §2).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StrideSetPoints {
-    pub odd: StepSetPoints,
-    pub even: StepSetPoints,
-}
-
-impl StrideSetPoints {
-    /// From the learner's 8 parameters `p` (the odd step's `y_nom` and
-    /// `sumy_nom` are fixed at 0, MODEL.md §2).
-    pub fn from_learned(p: &[f64; 8]) -> Self {
-        StrideSetPoints {
-            odd: StepSetPoints { theta_end_nom: p[0], ydot_nom: p[1], pushoff_nom: p[2], y_nom: 0.0, sumy_nom: 0.0 },
-            even: StepSetPoints { theta_end_nom: p[3], ydot_nom: p[4], pushoff_nom: p[5], y_nom: p[6], sumy_nom: p[7] },
-        }
-    }
-
-    /// From all ten numbers, odd step first.
-    pub fn from_ten(p: &[f64; 10]) -> Self {
-        StrideSetPoints {
-            odd: StepSetPoints { theta_end_nom: p[0], ydot_nom: p[1], pushoff_nom: p[2], y_nom: p[3], sumy_nom: p[4] },
-            even: StepSetPoints { theta_end_nom: p[5], ydot_nom: p[6], pushoff_nom: p[7], y_nom: p[8], sumy_nom: p[9] },
-        }
-    }
-}
-
-/// The fixed step-to-step feedback gains (MODEL.md §3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Gains {
-    pub pushoff_ydot: f64,
-    pub theta_ydot: f64,
-    pub pushoff_y: f64,
-    pub theta_y: f64,
-    pub pushoff_sumy: f64,
-    pub theta_sumy: f64,
-    pub theta_v: f64,
-    pub pushoff_v: f64,
-}
-
-impl Default for Gains {
-    fn default() -> Self {
-        Gains {
-            pushoff_ydot: -0.521_088_310_893_437,
-            theta_ydot: 0.279_308_152_405_233,
-            pushoff_y: -0.085_939_152_240_409,
-            theta_y: -0.028_999_999_999_996,
-            pushoff_sumy: -0.007_302_228_127_922,
-            theta_sumy: 0.002_019_507_100_848,
-            theta_v: -0.075_044_622_818_653,
-            pushoff_v: -1.055_930_819_923_483,
-        }
-    }
-}
-
-/// Everything the walker needs besides its state: the fixed physics,
-/// controller and energy constants (MODEL.md §3, §4, §7, §9.1).
-#[derive(Debug, Clone, PartialEq)]
-pub struct WalkerParams {
-    pub gains: Gains,
-    /// Nominal lab speed `V_NOM` of the belt-speed feedback.
-    pub v_nominal: f64,
-    /// Upper clamp of the push-off angle (0.95 pi / 4).
-    pub theta_end_max: f64,
-    /// Longest stance phase before it counts as a fall.
-    pub horizon: f64,
-    /// Muscle efficiency for positive work (0.25).
-    pub positive_efficiency: f64,
-    /// Muscle efficiency for negative work (1.2).
-    pub negative_efficiency: f64,
-    /// Swing cost `C = scale * sqrt(F'^2 + eps^2)`: foot mass in `F'`.
-    pub foot_mass: f64,
-    pub swing_scale: f64,
-    pub swing_epsilon: f64,
-    /// `lambda` of MODEL.md §4 (1 = pure energy).
-    pub energy_weight: f64,
-    /// Multiplier of the push-off-angle symmetry term (10).
-    pub symmetry_multiplier: f64,
-    pub exo: Exoskeleton,
-    /// The time-periodic exoskeleton (MODEL.md §7, seed).
-    pub periodic_exo: PeriodicExo,
-    /// MODEL.md §9.1: integrate the second half of a step on the landing
-    /// foot's belt (physically consistent) instead of the push-off foot's
-    /// (the reference).
-    pub consistent_belt_switch: bool,
-    /// Per-phase switches: when the exoskeletons act, and added leg mass
-    /// (MODEL.md §7: a loaded leg's realised `sin(theta_end)` is the
-    /// commanded one divided by its inertia ratio).
-    pub switches: PhaseSwitches,
-}
-
-impl Default for WalkerParams {
-    fn default() -> Self {
-        WalkerParams {
-            gains: Gains::default(),
-            v_nominal: -0.35,
-            theta_end_max: 0.95 * std::f64::consts::FRAC_PI_4,
-            horizon: 30.0,
-            positive_efficiency: 0.25,
-            negative_efficiency: 1.2,
-            foot_mass: 0.05,
-            swing_scale: 0.9,
-            swing_epsilon: 0.01,
-            energy_weight: 0.75,
-            symmetry_multiplier: 10.0,
-            exo: Exoskeleton::default(),
-            periodic_exo: PeriodicExo::default(),
-            consistent_belt_switch: false,
-            switches: PhaseSwitches::default(),
-        }
-    }
-}
-
-/// What one step did (MODEL.md §3).
+/// What one step did (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome {
     /// State at the final midstance, and its time.
@@ -195,7 +67,7 @@ impl StepOutcome {
     }
 }
 
-/// What one stride did (MODEL.md §4).
+/// What one stride did (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StrideOutcome {
     pub odd: StepOutcome,
@@ -215,7 +87,7 @@ impl StrideOutcome {
     }
 }
 
-/// A step that fell: which half and why (MODEL.md §9.2).
+/// A step that fell: which half and why (docs/model.md §9.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepFall {
     pub kind: FallKind,
@@ -254,23 +126,91 @@ pub struct Walker<'a> {
     pub params: &'a WalkerParams,
 }
 
+/// The controller's commands for one step, computed once at midstance
+/// (docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Command {
+    /// Push-off angle, clamped and shortened by a loaded landing leg.
+    theta_end: f64,
+    /// Push-off impulse `P`.
+    pushoff: f64,
+}
+
+/// The push-off and heel strike at the end of a step's first half
+/// (docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Transfer {
+    /// Work of the push-off and of the heel strike (<= 0).
+    de_push: f64,
+    de_heel: f64,
+    /// Speed along the new stance leg's circle after the heel strike.
+    theta_dot: f64,
+}
+
 impl Walker<'_> {
     fn stance(&self, belt: Belt) -> Stance<'_> {
         let p = self.params;
         let torques = Torques { exo: &p.exo, periodic: &p.periodic_exo, switches: &p.switches };
-        Stance { schedule: self.schedule, belt, torques, horizon: p.horizon }
+        Stance { schedule: self.schedule, belt, torques, horizon: p.physics.horizon }
     }
 
     /// Swing cost `C(T, v_from, v_to) = scale sqrt(F'^2 + eps^2)` with
-    /// `F' = m_foot (v_to - v_from) / T^2` (MODEL.md §3).
+    /// `F' = m_foot (v_to - v_from) / T^2` (docs/model.md §3).
     pub fn swing_cost(&self, duration: f64, v_from: f64, v_to: f64) -> f64 {
         let p = &self.params;
-        let force_rate = p.foot_mass * (v_to - v_from) / (duration * duration);
-        p.swing_scale * force_rate.hypot(p.swing_epsilon)
+        let force_rate = p.body.foot_mass * (v_to - v_from) / (duration * duration);
+        p.objective.swing_cost_scale * force_rate.hypot(p.objective.swing_cost_epsilon)
     }
 
-    /// One step from midstance to midstance on `stance_belt` (MODEL.md §3).
-    /// `velocity_noise` is `sigma_velocity * z`, added to the sensed speed.
+    /// The controller at midstance (docs/model.md §3): push-off angle and
+    /// impulse from the deviations of the sensed state from the set-points,
+    /// with velocity noise `sigma_velocity z` added after the lab-frame
+    /// deviation is taken (the reference's order), and a loaded landing
+    /// leg's shortfall (docs/model.md §7).
+    fn command(&self, s: &MidstanceState, t0: f64, sp: &StepSetPoints, stance_belt: Belt, noise: f64) -> Command {
+        let c = &self.params.controller;
+        let g = &c.gains;
+        let u = self.schedule.speed(stance_belt, t0);
+        let y_mid = s.theta.sin() + s.y_foot;
+        let ydot_belt = s.theta_dot;
+        let mut d_ydot = ydot_belt - sp.ydot_nom;
+        let d_y = y_mid - sp.y_nom;
+        let d_sum = s.sum_y - sp.sumy_nom;
+        let d_ydot_lab = (ydot_belt + u) - (sp.ydot_nom + c.v_nominal);
+        d_ydot += noise; // after d_ydot_lab: the reference's order
+        let d_v = d_ydot_lab - d_ydot;
+        let mut theta_end =
+            sp.theta_end_nom + g.theta_ydot * d_ydot + g.theta_y * d_y + g.theta_sumy * d_sum + g.theta_v * d_v;
+        theta_end = theta_end.min(c.theta_end_max);
+        let pushoff =
+            sp.pushoff_nom + g.pushoff_ydot * d_ydot + g.pushoff_y * d_y + g.pushoff_sumy * d_sum + g.pushoff_v * d_v;
+        // The stance leg on `stance_belt` pushes off; the other leg swings and lands.
+        let ratio = self.params.switches.inertia(stance_belt.other().index(), t0);
+        if ratio != 1.0 {
+            theta_end = (theta_end.sin() / ratio).clamp(-1.0, 1.0).asin();
+        }
+        Command { theta_end, pushoff }
+    }
+
+    /// Push-off along the trailing leg, then the heel strike on the landing
+    /// belt, which loses the velocity along the leading leg (docs/model.md §3).
+    fn transfer(&self, cmd: Command, w1: f64, t1: f64, stance_belt: Belt) -> Transfer {
+        let (sin_e, cos_e) = cmd.theta_end.sin_cos();
+        let v_minus = [w1 * cos_e, -w1 * sin_e];
+        let v_plus = [v_minus[0] + cmd.pushoff * sin_e, v_minus[1] + cmd.pushoff * cos_e];
+        let de_push = 0.5 * (v_plus[0] * v_plus[0] + v_plus[1] * v_plus[1]) - 0.5 * w1 * w1;
+        let lab = [v_plus[0] + self.schedule.speed(stance_belt, t1), v_plus[1]];
+        let q = [lab[0] - self.schedule.speed(stance_belt.other(), t1), lab[1]];
+        let e_l = [-sin_e, cos_e];
+        let q_along = q[0] * e_l[0] + q[1] * e_l[1];
+        let q_plus = [q[0] - q_along * e_l[0], q[1] - q_along * e_l[1]];
+        let q_plus_sq = q_plus[0] * q_plus[0] + q_plus[1] * q_plus[1];
+        let de_heel = 0.5 * q_plus_sq - 0.5 * (q[0] * q[0] + q[1] * q[1]);
+        Transfer { de_push, de_heel, theta_dot: q_plus_sq.sqrt() }
+    }
+
+    /// One step from midstance to midstance on `stance_belt` (docs/model.md
+    /// §3). `velocity_noise` is `sigma_velocity * z`, added to the sensed speed.
     pub fn step(
         &self,
         s: &MidstanceState,
@@ -280,31 +220,9 @@ impl Walker<'_> {
         velocity_noise: f64,
     ) -> Result<StepOutcome, StepFall> {
         let p = &self.params;
-        let g = &p.gains;
-        let landing_belt = stance_belt.other();
         let sched = self.schedule;
-
-        // Controller, computed once at midstance.
-        let u = sched.speed(stance_belt, t0);
-        let y_mid = s.theta.sin() + s.y_foot;
-        let ydot_belt = s.theta_dot;
-        let mut d_ydot = ydot_belt - sp.ydot_nom;
-        let d_y = y_mid - sp.y_nom;
-        let d_sum = s.sum_y - sp.sumy_nom;
-        let d_ydot_lab = (ydot_belt + u) - (sp.ydot_nom + p.v_nominal);
-        d_ydot += velocity_noise; // after d_ydot_lab: the reference's order
-        let d_v = d_ydot_lab - d_ydot;
-        let mut theta_end =
-            sp.theta_end_nom + g.theta_ydot * d_ydot + g.theta_y * d_y + g.theta_sumy * d_sum + g.theta_v * d_v;
-        theta_end = theta_end.min(p.theta_end_max);
-        let pushoff =
-            sp.pushoff_nom + g.pushoff_ydot * d_ydot + g.pushoff_y * d_y + g.pushoff_sumy * d_sum + g.pushoff_v * d_v;
-        // MODEL.md §7: a loaded leg falls short of its commanded step. The
-        // stance leg on `stance_belt` pushes off; the other leg swings and lands.
-        let ratio = p.switches.inertia(landing_belt.index(), t0);
-        if ratio != 1.0 {
-            theta_end = (theta_end.sin() / ratio).clamp(-1.0, 1.0).asin();
-        }
+        let cmd = self.command(s, t0, sp, stance_belt, velocity_noise);
+        let theta_end = cmd.theta_end;
 
         // First half: stance on `stance_belt` until theta = theta_end.
         let first = self
@@ -312,44 +230,29 @@ impl Walker<'_> {
             .solve(t0, s.theta, s.theta_dot, theta_end)
             .map_err(|f| StepFall::from_stance(f, 1))?;
         let t1 = first.t;
-        let w1 = first.theta_dot;
         let y_foot_t1 = s.y_foot + sched.displacement(stance_belt, t0, t1);
-
-        // Push-off along the trailing leg.
-        let (sin_e, cos_e) = theta_end.sin_cos();
-        let v_minus = [w1 * cos_e, -w1 * sin_e];
-        let v_plus = [v_minus[0] + pushoff * sin_e, v_minus[1] + pushoff * cos_e];
-        let de_push = 0.5 * (v_plus[0] * v_plus[0] + v_plus[1] * v_plus[1]) - 0.5 * w1 * w1;
-        let lab = [v_plus[0] + sched.speed(stance_belt, t1), v_plus[1]];
-
-        // Heel strike on the landing belt: the velocity along the leading leg is lost.
-        let q = [lab[0] - sched.speed(landing_belt, t1), lab[1]];
-        let e_l = [-sin_e, cos_e];
-        let q_along = q[0] * e_l[0] + q[1] * e_l[1];
-        let q_plus = [q[0] - q_along * e_l[0], q[1] - q_along * e_l[1]];
-        let q_plus_sq = q_plus[0] * q_plus[0] + q_plus[1] * q_plus[1];
-        let de_heel = 0.5 * q_plus_sq - 0.5 * (q[0] * q[0] + q[1] * q[1]);
-        let step_length = 2.0 * sin_e;
+        let tr = self.transfer(cmd, first.theta_dot, t1, stance_belt);
+        let step_length = 2.0 * theta_end.sin();
         let y1 = y_foot_t1 + step_length;
 
-        // Second half: MODEL.md §9.1 — the reference keeps the push-off foot's belt.
-        let second_belt = if p.consistent_belt_switch { landing_belt } else { stance_belt };
-        let second = self
-            .stance(second_belt)
-            .solve(t1, -theta_end, q_plus_sq.sqrt(), 0.0)
-            .map_err(|f| StepFall::from_stance(f, 2))?;
+        // Second half: docs/model.md §9.1 — the reference keeps the push-off foot's belt.
+        let second_belt = if p.physics.consistent_belt_switch { stance_belt.other() } else { stance_belt };
+        let second =
+            self.stance(second_belt).solve(t1, -theta_end, tr.theta_dot, 0.0).map_err(|f| StepFall::from_stance(f, 2))?;
         let t2 = second.t;
         let y2 = y1 + sched.displacement(second_belt, t1, t2);
 
         // Energy of the step.
-        let t_first = t1 - t0;
-        let t_second = t2 - t1;
+        let (t_first, t_second) = (t1 - t0, t2 - t1);
         let v_a = (y1 - s.y_foot) / t_first;
         let v_b = (y2 - y_foot_t1) / t_second;
         let swing_cost1 = self.swing_cost(t_first, s.v_swing, v_a);
         let swing_cost3 = self.swing_cost(t_second, sched.speed(stance_belt, t1), v_b);
-        let energy =
-            de_push.abs() / p.positive_efficiency + de_heel.abs() / p.negative_efficiency + swing_cost1 + swing_cost3;
+        let o = &p.objective;
+        let energy = tr.de_push.abs() / o.positive_work_efficiency
+            + tr.de_heel.abs() / o.negative_work_efficiency
+            + swing_cost1
+            + swing_cost3;
         let state = MidstanceState {
             theta: second.theta,
             theta_dot: second.theta_dot,
@@ -357,29 +260,28 @@ impl Walker<'_> {
             sum_y: s.sum_y + (y2 - sp.y_nom),
             v_swing: v_b,
         };
-        let out = StepOutcome {
+        if !(energy.is_finite() && state.to_array().iter().all(|x| x.is_finite())) {
+            return Err(StepFall { kind: FallKind::NonFinite, half: 2, t: t2, theta: second.theta });
+        }
+        Ok(StepOutcome {
             state,
             t_end: t2,
             theta_end,
-            pushoff,
+            pushoff: cmd.pushoff,
             t_pushoff: t1,
             t_first,
             t_second,
-            de_push,
-            de_heel,
+            de_push: tr.de_push,
+            de_heel: tr.de_heel,
             swing_cost1,
             swing_cost3,
             energy,
             step_length,
-        };
-        if !(energy.is_finite() && state.to_array().iter().all(|x| x.is_finite())) {
-            return Err(StepFall { kind: FallKind::NonFinite, half: 2, t: t2, theta: second.theta });
-        }
-        Ok(out)
+        })
     }
 
     /// One stride: the odd step on belt 1, then the even step on belt 2, and
-    /// the stride's cost `J` (MODEL.md §4). `velocity_noise` holds
+    /// the stride's cost `J` (docs/model.md §4). `velocity_noise` holds
     /// `sigma_velocity * z` for each step.
     pub fn stride(
         &self,
@@ -394,9 +296,7 @@ impl Walker<'_> {
             .step(&odd.state, odd.t_end, &sp.even, Belt::Two, velocity_noise[1])
             .map_err(|fall| StrideFall { step: 2, fall })?;
         let energy_rate = (odd.energy + even.energy) / (odd.duration() + even.duration());
-        let p = &self.params;
-        let asym = odd.theta_end - even.theta_end;
-        let objective = p.energy_weight * energy_rate + (1.0 - p.energy_weight) * p.symmetry_multiplier * asym * asym;
+        let objective = self.params.objective.cost(energy_rate, [odd.theta_end, even.theta_end]);
         Ok(StrideOutcome { odd, even, energy_rate, objective })
     }
 }
@@ -404,6 +304,7 @@ impl Walker<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::setpoints::INITIAL_SET_POINTS;
 
     #[test]
     fn heel_strike_loses_the_velocity_along_the_leading_leg() {
@@ -460,7 +361,7 @@ mod tests {
             .step(
                 &MidstanceState::INITIAL,
                 0.0,
-                &StrideSetPoints::from_learned(&crate::learner::INITIAL_SET_POINTS).odd,
+                &StrideSetPoints::from(&INITIAL_SET_POINTS).odd,
                 Belt::One,
                 0.0,
             )
@@ -470,9 +371,10 @@ mod tests {
 
     #[test]
     fn the_consistent_belt_switch_matters_only_on_split_belts() {
-        let p = StrideSetPoints::from_learned(&crate::learner::INITIAL_SET_POINTS);
+        let p = StrideSetPoints::from(&INITIAL_SET_POINTS);
         let reference = WalkerParams::default();
-        let consistent = WalkerParams { consistent_belt_switch: true, ..WalkerParams::default() };
+        let mut consistent = WalkerParams::default();
+        consistent.physics.consistent_belt_switch = true;
         let tied = Schedule::constant(-0.35, -0.35);
         let split = Schedule::constant(-0.4, -0.3);
         let run = |s: &Schedule, w: &WalkerParams| {
