@@ -1,0 +1,210 @@
+//! The shape of the code, checked: the physics and the learner import
+//! nothing above them, the top-level modules import each other without
+//! cycles, no function in `src/` is over 100 lines and no file over 800
+//! lines of non-test code.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Longest function, in lines (signature to closing brace).
+const MAX_FUNCTION_LINES: usize = 100;
+/// Longest file, in lines of non-test code.
+const MAX_FILE_LINES: usize = 800;
+
+/// Modules the model and the learner must not import.
+const ABOVE_MODEL_AND_LEARNER: [&str; 8] = ["job", "config", "sweep", "report", "export", "cli", "summary", "optimum"];
+
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// The files of `src/` with their top-level module and their non-test
+/// lines (test modules, comments and doc comments dropped).
+fn files() -> Vec<(String, PathBuf, Vec<String>)> {
+    let mut paths = Vec::new();
+    sources(&src(), &mut paths);
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let rel = p.strip_prefix(src()).unwrap();
+            let top = rel.components().next().unwrap().as_os_str().to_string_lossy().trim_end_matches(".rs").to_string();
+            let text = std::fs::read_to_string(&p).unwrap();
+            (top, p, code_lines(&text))
+        })
+        .collect()
+}
+
+/// The lines outside `#[cfg(test)]` items, without comment lines.
+fn code_lines(text: &str) -> Vec<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        let l = lines[i];
+        if l.trim() == "#[cfg(test)]" {
+            // Skip the item that follows, up to its closing brace at the same indentation.
+            let indent = l.len() - l.trim_start().len();
+            i += 1;
+            while i < lines.len() {
+                let t = lines[i];
+                let closes = t.len() - t.trim_start().len() == indent && t.trim_start().starts_with('}');
+                let one_line = t.trim_end().ends_with(';') && t.len() - t.trim_start().len() == indent;
+                i += 1;
+                if closes || one_line {
+                    break;
+                }
+            }
+            continue;
+        }
+        if !l.trim_start().starts_with("//") {
+            out.push(l.to_string());
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The top-level modules a file's code names through `crate::`.
+fn imports(lines: &[String]) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for l in lines {
+        let mut rest = l.as_str();
+        while let Some(k) = rest.find("crate::") {
+            rest = &rest[k + "crate::".len()..];
+            let name: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+            if !name.is_empty() {
+                out.insert(name);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_model_and_the_learner_import_nothing_above_them() {
+    let mut bad = Vec::new();
+    for (top, path, lines) in files() {
+        if top != "model" && top != "learner" {
+            continue;
+        }
+        for m in imports(&lines) {
+            if ABOVE_MODEL_AND_LEARNER.contains(&m.as_str()) {
+                bad.push(format!("{} imports crate::{m}", path.display()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn top_level_modules_import_each_other_without_cycles() {
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (top, _, lines) in files() {
+        let deps = graph.entry(top.clone()).or_default();
+        deps.extend(imports(&lines).into_iter().filter(|m| *m != top));
+    }
+    // Depth-first search for a back edge.
+    fn visit(
+        n: &str,
+        g: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        path: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        match state.get(n) {
+            Some(2) => return None,
+            Some(1) => {
+                let start = path.iter().position(|p| p == n).unwrap();
+                let mut cycle = path[start..].to_vec();
+                cycle.push(n.to_string());
+                return Some(cycle);
+            }
+            _ => {}
+        }
+        state.insert(n.to_string(), 1);
+        path.push(n.to_string());
+        for d in g.get(n).into_iter().flatten() {
+            if let Some(c) = visit(d, g, state, path) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        state.insert(n.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in graph.keys() {
+        if let Some(cycle) = visit(n, &graph, &mut state, &mut Vec::new()) {
+            panic!("import cycle: {}", cycle.join(" -> "));
+        }
+    }
+}
+
+/// Functions of non-test code and their length in lines.
+fn functions(lines: &[String]) -> Vec<(String, usize)> {
+    let mut out = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let sig = ["fn ", "pub fn ", "pub(crate) fn ", "const fn ", "pub const fn ", "pub(super) fn "]
+            .iter()
+            .find_map(|p| t.strip_prefix(p));
+        let Some(rest) = sig else { continue };
+        let name: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        let indent = l.len() - t.len();
+        // The signature ends at its body's `{`, or at `;` for a declaration (trait method).
+        let Some(open) = lines[i..].iter().position(|x| x.contains('{') || x.trim_end().ends_with(';')) else {
+            continue;
+        };
+        if !lines[i + open].contains('{') {
+            continue;
+        }
+        if lines[i + open].trim_end().ends_with('}') {
+            out.push((name, open + 1));
+            continue;
+        }
+        let Some(end) = lines[i..].iter().position(|x| {
+            let xt = x.trim_start();
+            x.len() - xt.len() == indent && xt.starts_with('}')
+        }) else {
+            continue;
+        };
+        out.push((name, end + 1));
+    }
+    out
+}
+
+#[test]
+fn functions_and_files_are_of_a_size_a_person_can_hold() {
+    let mut bad = Vec::new();
+    for (_, path, lines) in files() {
+        if lines.len() > MAX_FILE_LINES {
+            bad.push(format!("{}: {} lines of non-test code (at most {MAX_FILE_LINES})", path.display(), lines.len()));
+        }
+        for (name, n) in functions(&lines) {
+            if n > MAX_FUNCTION_LINES {
+                bad.push(format!("{}: fn {name} is {n} lines (at most {MAX_FUNCTION_LINES})", path.display()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn the_checks_themselves_see_what_they_check() {
+    let text = "use crate::model::Walker;\nfn a() {\n    x();\n}\n#[cfg(test)]\nmod tests {\n    use crate::job::Job;\n}\n";
+    let lines = code_lines(text);
+    assert_eq!(imports(&lines), BTreeSet::from(["model".to_string()]));
+    assert_eq!(functions(&lines), vec![("a".to_string(), 3)]);
+    assert!(files().iter().any(|(top, _, _)| top == "model"));
+}
