@@ -68,12 +68,20 @@ fn main() {
         }
         "scale" => {
             let job = Job::new(Config::default()).unwrap();
-            let one = seconds(|| (0..8).for_each(|s| drop(std::hint::black_box(job.run(s, &mut [])))));
+            let one = seconds(|| {
+                (0..8).for_each(|s| {
+                    std::hint::black_box(job.run(s, &mut []));
+                })
+            });
             let two = seconds(|| {
                 std::thread::scope(|sc| {
                     for k in 0..2u64 {
                         let job = &job;
-                        sc.spawn(move || (0..8).for_each(|s| drop(std::hint::black_box(job.run(s + 8 * k, &mut [])))));
+                        sc.spawn(move || {
+                            (0..8).for_each(|s| {
+                                std::hint::black_box(job.run(s + 8 * k, &mut []));
+                            })
+                        });
                     }
                 })
             });

@@ -168,7 +168,8 @@ impl Config {
     /// replace the base's; unknown keys are errors with line and column.
     pub fn overlay_file(base: &Config, path: &Path) -> Result<Config, ConfigError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { origin: origin.clone(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ConfigError::Read { origin: origin.clone(), source })?;
         Config::overlay_str(base, &text, &origin)
     }
 

@@ -100,8 +100,7 @@ pub fn optimum(
     // Approach the speeds gradually, then settle the starting gait once;
     // every evaluation starts from there.
     let approach = approach_state(params, speeds, start)?;
-    let settled =
-        steady_gait(params, speeds, fast, start, &approach, 0.0, how).map_err(OptimumError::FallsAtStart)?;
+    let settled = steady_gait(params, speeds, fast, start, &approach, 0.0, how).map_err(OptimumError::FallsAtStart)?;
     let problem = SteadyCost { params, speeds, fast, from: settled.state, how, start: *start };
     let start_cost = settled.objective;
     let mut simplex = vec![start.to_vec()];

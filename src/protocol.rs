@@ -335,9 +335,12 @@ mod tests {
         );
         let mut p = Protocol::default();
         p.phases.clear();
-        assert_eq!(p.validate().unwrap_err().to_string(), "`protocol.phases` = []: a protocol needs at least one phase (or knots)");
-        let mut p = Protocol::default();
-        p.knots = Some(Knots { t: vec![0.0, 10.0, 5.0], belt1: vec![-0.35; 3], belt2: vec![-0.35; 3] });
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases` = []: a protocol needs at least one phase (or knots)"
+        );
+        let knots = Knots { t: vec![0.0, 10.0, 5.0], belt1: vec![-0.35; 3], belt2: vec![-0.35; 3] };
+        let p = Protocol { knots: Some(knots), ..Protocol::default() };
         let m = p.validate().unwrap_err().to_string();
         assert!(m.starts_with("`protocol.knots`: ") && m.contains("strictly increasing"), "{m}");
         assert!(Protocol::default().validate().is_ok());

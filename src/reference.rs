@@ -222,7 +222,9 @@ fn column<'a>(table: &'a Table, name: &str, csv: &Path) -> Result<impl Fn(&[f64]
 
 /// The outputs of one stride in the golden stride map, each with how it is
 /// read from the stride (docs/model.md §3, §4).
-const STRIDE_MAP_OUTPUTS: [(&str, fn(&StrideOutcome) -> f64); 18] = [
+type Output = (&'static str, fn(&StrideOutcome) -> f64);
+
+const STRIDE_MAP_OUTPUTS: [Output; 18] = [
     ("objective", |o| o.objective),
     ("energy_rate", |o| o.energy_rate),
     ("t_end", |o| o.t_end()),

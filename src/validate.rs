@@ -142,7 +142,10 @@ mod tests {
             (Rule::MemoryShorterThanRegression { columns: 13 }, "must be at least 13: the regression has 13 columns"),
             (Rule::BeltNumber, "must be 1 or 2"),
             (Rule::InertiaRatio, "must be a finite inertia ratio >= 1"),
-            (Rule::ShorterThanTransition { transition: 10.0 }, "must be longer than the transition (10 s) that starts it"),
+            (
+                Rule::ShorterThanTransition { transition: 10.0 },
+                "must be longer than the transition (10 s) that starts it",
+            ),
             (Rule::NoPhases, "a protocol needs at least one phase (or knots)"),
         ];
         for (rule, text) in cases {

@@ -39,7 +39,8 @@ fn files() -> Vec<(String, PathBuf, Vec<String>)> {
         .into_iter()
         .map(|p| {
             let rel = p.strip_prefix(src()).unwrap();
-            let top = rel.components().next().unwrap().as_os_str().to_string_lossy().trim_end_matches(".rs").to_string();
+            let top =
+                rel.components().next().unwrap().as_os_str().to_string_lossy().trim_end_matches(".rs").to_string();
             let text = std::fs::read_to_string(&p).unwrap();
             (top, p, code_lines(&text))
         })
@@ -202,7 +203,8 @@ fn functions_and_files_are_of_a_size_a_person_can_hold() {
 
 #[test]
 fn the_checks_themselves_see_what_they_check() {
-    let text = "use crate::model::Walker;\nfn a() {\n    x();\n}\n#[cfg(test)]\nmod tests {\n    use crate::job::Job;\n}\n";
+    let text =
+        "use crate::model::Walker;\nfn a() {\n    x();\n}\n#[cfg(test)]\nmod tests {\n    use crate::job::Job;\n}\n";
     let lines = code_lines(text);
     assert_eq!(imports(&lines), BTreeSet::from(["model".to_string()]));
     assert_eq!(functions(&lines), vec![("a".to_string(), 3)]);

@@ -32,11 +32,13 @@ impl From<RunError> for CliError {
 pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
     let b = &loaded.spec.base;
     let file = b.config.as_ref().map(|cf| loaded.relative(cf));
-    let protocol = b.protocol.as_ref().map(|p| {
-        if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() }
-    });
+    let protocol = b
+        .protocol
+        .as_ref()
+        .map(|p| if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() });
     let set: Vec<(String, toml::Value)> = loaded.spec.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-    let recipe = Recipe { preset: b.preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
+    let recipe =
+        Recipe { preset: b.preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
     Config::compose(&recipe).map_err(|e| {
         let origin = loaded.path.display();
         CliError::input(match e.part {

@@ -13,9 +13,9 @@ pub fn trace_table(records: &[StrideRecord]) -> Table {
     let mut t = Table::default();
     for c in record_columns() {
         let column = match c.kind {
-            RecordKind::Index => Column::U32(
-                records.iter().map(|r| if let RecordValue::Index(i) = c.get(r) { i } else { 0 }).collect(),
-            ),
+            RecordKind::Index => {
+                Column::U32(records.iter().map(|r| if let RecordValue::Index(i) = c.get(r) { i } else { 0 }).collect())
+            }
             RecordKind::Bool => Column::Bool(records.iter().map(|r| c.get(r).as_f64() != 0.0).collect()),
             RecordKind::F64 => Column::F64(records.iter().map(|r| c.get(r).as_f64()).collect()),
         };

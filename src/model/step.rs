@@ -237,8 +237,10 @@ impl Walker<'_> {
 
         // Second half: docs/model.md §9.1 — the reference keeps the push-off foot's belt.
         let second_belt = if p.physics.consistent_belt_switch { stance_belt.other() } else { stance_belt };
-        let second =
-            self.stance(second_belt).solve(t1, -theta_end, tr.theta_dot, 0.0).map_err(|f| StepFall::from_stance(f, 2))?;
+        let second = self
+            .stance(second_belt)
+            .solve(t1, -theta_end, tr.theta_dot, 0.0)
+            .map_err(|f| StepFall::from_stance(f, 2))?;
         let t2 = second.t;
         let y2 = y1 + sched.displacement(second_belt, t1, t2);
 
@@ -358,13 +360,7 @@ mod tests {
         let params = WalkerParams::default();
         let walker = Walker { schedule: &sched, params: &params };
         let out = walker
-            .step(
-                &MidstanceState::INITIAL,
-                0.0,
-                &StrideSetPoints::from(&INITIAL_SET_POINTS).odd,
-                Belt::One,
-                0.0,
-            )
+            .step(&MidstanceState::INITIAL, 0.0, &StrideSetPoints::from(&INITIAL_SET_POINTS).odd, Belt::One, 0.0)
             .unwrap();
         assert!((out.de_push - out.pushoff * out.pushoff / 2.0).abs() < 1e-15);
     }
