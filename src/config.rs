@@ -291,9 +291,7 @@ impl Config {
             crate::paths::PathError::Unknown => {
                 ConfigError::UnknownPath { path: path.to_string(), nearest: nearest(path, &self.paths()) }
             }
-            crate::paths::PathError::Type(message) => {
-                ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message }
-            }
+            e => ConfigError::Invalid { path: path.to_string(), value: value.to_string(), message: e.to_string() },
         })?;
         updated.validate()?;
         *self = updated;
@@ -307,10 +305,10 @@ impl Config {
             crate::paths::PathError::Unknown => {
                 ConfigError::UnknownPath { path: path.clone(), nearest: nearest(&path, &self.paths()) }
             }
-            crate::paths::PathError::Type(message) => ConfigError::Invalid {
+            e => ConfigError::Invalid {
                 path: path.clone(),
                 value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
-                message,
+                message: e.to_string(),
             },
         })?;
         updated.validate()?;
@@ -320,10 +318,10 @@ impl Config {
 
     /// `set` with the value given as text (`0.001`, `30`, `true`).
     pub fn set_str(&mut self, path: &str, text: &str) -> Result<(), ConfigError> {
-        let value = crate::paths::parse_value(text).map_err(|message| ConfigError::Invalid {
+        let value = crate::paths::parse_value(text).map_err(|e| ConfigError::Invalid {
             path: path.to_string(),
             value: text.to_string(),
-            message,
+            message: e.to_string(),
         })?;
         self.set(path, value)
     }

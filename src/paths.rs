@@ -1,25 +1,49 @@
 //! Dotted paths into any serde-serializable settings (`learner.learning_rate`,
 //! `protocol.phases.2.belt1`): list, read and set numeric or boolean leaves
 //! through their TOML form.
+//!
+//! The errors say what is wrong with the value, not which path it was for:
+//! the caller (the configuration) names the path and the value, and suggests
+//! the nearest path for an unknown one.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Why a path could not be set.
-#[derive(Debug, Clone, PartialEq)]
+/// Why a path could not be set (or a value not read); `Display` is what
+/// follows "`path` = value: " in the message the user reads.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PathError {
+    /// No setting has this path.
+    #[error("unknown setting")]
     Unknown,
-    Type(String),
+    /// An integer setting given a fraction (or a number too large to be exact).
+    #[error("must be an integer")]
+    NotInteger,
+    /// A boolean setting given something else.
+    #[error("must be true or false")]
+    NotBoolean,
+    /// A numeric setting given something else.
+    #[error("must be a number")]
+    NotNumber,
+    /// The path names a table, a list or a text setting.
+    #[error("not a number or boolean setting")]
+    NotNumberOrBooleanSetting,
+    /// The settings refuse the converted value (e.g. a negative count).
+    #[error("does not fit the setting ({})", .0.message())]
+    DoesNotFit(toml::de::Error),
+    /// Command-line text that is not a TOML value.
+    #[error("`{0}` is not a number or boolean")]
+    NotAValue(String),
 }
 
 /// Parses a command-line value as a TOML value (`1e-3`, `30`, `true`).
-pub fn parse_value(text: &str) -> Result<toml::Value, String> {
+pub fn parse_value(text: &str) -> Result<toml::Value, PathError> {
     #[derive(serde::Deserialize)]
     struct V {
         v: toml::Value,
     }
     let t = text.trim();
-    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| format!("`{t}` is not a number or boolean"))
+    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| PathError::NotAValue(t.to_string()))
 }
 
 /// All numeric and boolean leaves under `v`, as dotted paths.
@@ -87,7 +111,7 @@ pub fn set_many<T: Serialize + DeserializeOwned>(
         assign(&mut root, path, value.clone(), optional).map_err(|e| (path.clone(), e))?;
     }
     let last = assignments.last().map_or(String::new(), |(p, _)| p.clone());
-    root.try_into().map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
+    root.try_into().map_err(|e: toml::de::Error| (last, PathError::DoesNotFit(e)))
 }
 
 fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {
@@ -101,13 +125,13 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&s
             if f.fract() == 0.0 && f.abs() < 9.0e15 {
                 toml::Value::Integer(*f as i64)
             } else {
-                return Err(PathError::Type("must be an integer".into()));
+                return Err(PathError::NotInteger);
             }
         }
         (toml::Value::Boolean(_), toml::Value::Boolean(_)) => value,
-        (toml::Value::Boolean(_), _) => return Err(PathError::Type("must be true or false".into())),
-        (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::Type("must be a number".into())),
-        _ => return Err(PathError::Type("not a number or boolean setting".into())),
+        (toml::Value::Boolean(_), _) => return Err(PathError::NotBoolean),
+        (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::NotNumber),
+        _ => return Err(PathError::NotNumberOrBooleanSetting),
     };
     // An unset option keeps the type of what is given.
     let converted = match (is_optional, &converted) {
@@ -115,11 +139,81 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&s
             if f.fract() == 0.0 {
                 toml::Value::Integer(*f as i64)
             } else {
-                return Err(PathError::Type("must be an integer".into()));
+                return Err(PathError::NotInteger);
             }
         }
         _ => converted,
     };
     *leaf = converted;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+    struct Settings {
+        rate: f64,
+        count: u32,
+        on: bool,
+        name: String,
+        strides: Option<usize>,
+    }
+
+    fn settings() -> Settings {
+        Settings { rate: 0.5, count: 3, on: true, name: "x".into(), strides: None }
+    }
+
+    fn error(path: &str, value: toml::Value) -> PathError {
+        set(&settings(), path, value, &["strides"]).unwrap_err()
+    }
+
+    #[test]
+    fn every_error_reads_as_the_tail_of_a_message() {
+        let e = || toml::from_str::<Settings>("rate = 1").unwrap_err();
+        let cases = [
+            (PathError::Unknown, "unknown setting".to_string()),
+            (PathError::NotInteger, "must be an integer".into()),
+            (PathError::NotBoolean, "must be true or false".into()),
+            (PathError::NotNumber, "must be a number".into()),
+            (PathError::NotNumberOrBooleanSetting, "not a number or boolean setting".into()),
+            (PathError::DoesNotFit(e()), format!("does not fit the setting ({})", e().message())),
+            (PathError::NotAValue("fast".into()), "`fast` is not a number or boolean".into()),
+        ];
+        for (error, message) in cases {
+            assert_eq!(error.to_string(), message);
+        }
+    }
+
+    #[test]
+    fn each_cause_has_its_error() {
+        assert_eq!(error("speed", toml::Value::Float(1.0)), PathError::Unknown);
+        assert_eq!(error("rate.x", toml::Value::Float(1.0)), PathError::Unknown);
+        assert_eq!(error("count", toml::Value::Float(1.5)), PathError::NotInteger);
+        assert_eq!(error("strides", toml::Value::Float(1.5)), PathError::NotInteger);
+        assert_eq!(error("on", toml::Value::Integer(1)), PathError::NotBoolean);
+        assert_eq!(error("rate", toml::Value::Boolean(true)), PathError::NotNumber);
+        assert_eq!(error("name", toml::Value::Float(1.0)), PathError::NotNumberOrBooleanSetting);
+        let e = error("count", toml::Value::Integer(-1));
+        assert!(matches!(e, PathError::DoesNotFit(_)), "{e:?}");
+        assert_eq!(e.to_string(), "does not fit the setting (invalid value: integer `-1`, expected u32)");
+        assert_eq!(parse_value(" fast "), Err(PathError::NotAValue("fast".into())));
+    }
+
+    #[test]
+    fn values_convert_to_the_type_of_the_setting() {
+        let s = set(&settings(), "count", toml::Value::Float(4.0), &[]).unwrap();
+        assert_eq!(s.count, 4);
+        let s = set(&s, "rate", toml::Value::Integer(2), &[]).unwrap();
+        assert_eq!(s.rate, 2.0);
+        let s = set(&s, "strides", toml::Value::Float(30.0), &["strides"]).unwrap();
+        assert_eq!(s.strides, Some(30));
+        assert_eq!(get(&s, "rate"), Some(toml::Value::Float(2.0)));
+        assert_eq!(get(&s, "name"), None);
+        assert_eq!(parse_value("1e-3"), Ok(toml::Value::Float(1e-3)));
+        let mut all = Vec::new();
+        leaves(&toml::Value::try_from(&s).unwrap(), "", &mut all);
+        assert_eq!(all, ["rate", "count", "on", "strides"]);
+    }
 }
