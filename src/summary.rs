@@ -8,7 +8,7 @@ use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::job::{Job, JobResult};
 use crate::metrics::{fit_exponential, phase_summaries};
 use crate::protocol::PhaseSpan;
-use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, Status};
+use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, ModelError, Status};
 
 /// Names of the per-phase metrics of the summary: the column of metric `m`
 /// of phase `label` is `label.m` ([`phase_column`]).
@@ -138,10 +138,10 @@ impl BipedModel {
 }
 
 impl Model for BipedModel {
-    fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, String> {
+    fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, ModelError> {
         let mut c = self.base.clone();
-        c.set(path, value.clone()).map_err(|e| e.to_string())?;
-        c.get(path).ok_or_else(|| format!("`{path}` is not a number or boolean setting"))
+        c.set(path, value.clone())?;
+        Ok(c.get(path).ok_or(crate::paths::PathError::NotNumberOrBooleanSetting)?)
     }
 
     fn base_value(&self, path: &str) -> Option<toml::Value> {

@@ -10,19 +10,14 @@ use crate::config::Config;
 use crate::protocol::Protocol;
 use crate::summary::BipedModel;
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
-use crate::sweep::plan::check_job_count;
-use crate::sweep::run::{RunError, RunOptions, manifest, summary_schema};
+use crate::sweep::run::{RunOptions, manifest, summary_schema};
 use crate::sweep::store::Store;
-use crate::sweep::{LoadedSpec, Model, Plan, Shard};
+use crate::sweep::{Blame, LoadedSpec, Model, ModelError, Plan, Shard};
 
-impl From<crate::sweep::store::StoreError> for CliError {
-    fn from(e: crate::sweep::store::StoreError) -> Self {
-        RunError::from(e).into()
-    }
-}
-
-impl From<RunError> for CliError {
-    fn from(e: RunError) -> Self {
+/// The one place where an error of the sweep engine becomes an exit code:
+/// 2 for the user's input, 1 for a failure.
+impl<E: Blame + std::fmt::Display> From<E> for CliError {
+    fn from(e: E) -> Self {
         if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) }
     }
 }
@@ -48,15 +43,9 @@ pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
 }
 
 fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
-    let loaded = LoadedSpec::load(spec, set).map_err(|e| CliError::input(e.to_string()))?;
+    let loaded = LoadedSpec::load(spec, set)?;
     let model = BipedModel::new(base_config(&loaded)?)?;
     Ok((loaded, model))
-}
-
-fn plan_of(loaded: &LoadedSpec, model: &dyn Model, yes: bool) -> Result<Plan, CliError> {
-    let input = |m: String| CliError::input(format!("{}: {m}", loaded.path.display()));
-    check_job_count(&loaded.spec, yes).map_err(input)?;
-    Plan::new(&loaded.spec, model).map_err(input)
 }
 
 fn default_threads() -> usize {
@@ -90,7 +79,7 @@ fn human_seconds(s: f64) -> String {
 
 pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
     let (loaded, model) = load(spec, set)?;
-    let plan = plan_of(&loaded, &model, yes)?;
+    let plan = Plan::of_loaded(&loaded, &model, yes)?;
     let threads = threads.unwrap_or_else(default_threads).max(1);
     // Calibrate on up to three jobs spread over the plan.
     let n = plan.jobs.len();
@@ -175,7 +164,7 @@ pub struct RunCommand {
 
 pub fn run(c: RunCommand) -> Result<(), CliError> {
     let shard: Shard = match &c.shard {
-        Some(s) => s.parse().map_err(CliError::input)?,
+        Some(s) => s.parse::<Shard>()?,
         None => Shard::ALL,
     };
     let max_jobs = c.max_jobs;
@@ -245,10 +234,9 @@ pub fn run(c: RunCommand) -> Result<(), CliError> {
 }
 
 pub fn merge(dir: &Path) -> Result<(), CliError> {
-    let model_for = |m: &crate::sweep::store::Manifest| -> Result<Box<dyn Model>, String> {
-        let base = Config::overlay_str(&Config::default(), &m.base_config, "manifest.json base_config")
-            .map_err(|e| e.to_string())?;
-        Ok(Box::new(BipedModel::new(base).map_err(|e| e.to_string())?))
+    let model_for = |m: &crate::sweep::store::Manifest| -> Result<Box<dyn Model>, ModelError> {
+        let base = Config::overlay_str(&Config::default(), &m.base_config, "base_config")?;
+        Ok(Box::new(BipedModel::new(base)?))
     };
     let (r, _) = crate::sweep::run::merge_dir(dir, &model_for)?;
     let store = Store::new(dir);
@@ -295,7 +283,7 @@ pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
         return Err(CliError::input("--cpus must be at least 1"));
     }
     let (loaded, model) = load(&o.spec, &o.set)?;
-    let plan = plan_of(&loaded, &model, o.yes)?;
+    let plan = Plan::of_loaded(&loaded, &model, o.yes)?;
     let out = absolute(&out_dir(&loaded, o.out))?;
     let spec = absolute(&o.spec)?;
     let exe =

@@ -3,6 +3,10 @@
 //!
 //! It knows nothing about bipeds: a [`Model`] turns a job's assignments and
 //! seed into a status, typed result values and an optional trace.
+//!
+//! Errors are one enum per concern ([`SpecError`], [`PlanError`],
+//! [`store::StoreError`], [`run::RunError`]), one variant per cause; each
+//! says through [`Blame`] whether it is the user's input to fix or a failure.
 
 pub mod plan;
 pub mod run;
@@ -12,8 +16,42 @@ pub mod store;
 use serde::{Deserialize, Serialize};
 
 use crate::export::{Column, Table};
-pub use plan::{JobSpec, Plan, Shard};
+pub use plan::{JobSpec, Plan, PlanError, Shard};
 pub use spec::{LoadedSpec, SpecError, SweepSpec};
+
+/// Whose an error is: the user's input (a spec, an option, an output folder
+/// to fix; the command line exits with code 2) or a failure of the run
+/// (exit code 1).
+pub trait Blame {
+    fn is_input(&self) -> bool;
+}
+
+/// An error and where it was found: the spec file, or the `--set` given.
+/// `Display` is `origin: error`. (The error is boxed: errors that name
+/// values are large, and a `Result` should stay small on its good path.)
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}: {error}")]
+pub struct Located<E> {
+    pub origin: String,
+    pub error: Box<E>,
+}
+
+impl<E> Located<E> {
+    pub fn new(origin: impl Into<String>, error: E) -> Self {
+        Located { origin: origin.into(), error: Box::new(error) }
+    }
+}
+
+impl<E: Blame> Blame for Located<E> {
+    fn is_input(&self) -> bool {
+        self.error.is_input()
+    }
+}
+
+/// Why a model refuses a value (or cannot be made): the model's own error
+/// type, boxed, so that the engine needs to know nothing about it and the
+/// message stays the model's (it names the setting and what is valid).
+pub type ModelError = Box<dyn std::error::Error + Send + Sync>;
 
 /// Type of a result column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,7 +168,7 @@ impl JobOutput {
 pub trait Model: Sync {
     /// Checks `value` for `path` against the base configuration and returns
     /// it in canonical form (typed as the setting), or says what is valid.
-    fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, String>;
+    fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, ModelError>;
     /// The base configuration's value at `path`.
     fn base_value(&self, path: &str) -> Option<toml::Value>;
     /// The result columns every row carries, in order.
@@ -195,4 +233,52 @@ pub fn rows_to_table(schema: &[ColumnSpec], rows: &[Vec<Cell>]) -> Table {
         t.push(c.name.clone(), col);
     }
     t
+}
+
+/// A model of three settings for the engine's unit tests: `a` (a number,
+/// at least 0), `n` (an integer) and `flag` (a boolean); a job's one
+/// result `x` is its index in the plan.
+#[cfg(test)]
+pub(crate) struct Toy;
+
+#[cfg(test)]
+impl Model for Toy {
+    fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, ModelError> {
+        let number = match value {
+            toml::Value::Float(f) => Some(*f),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        match (path, number) {
+            ("a", Some(x)) if x < 0.0 => Err("must be >= 0".into()),
+            ("a", Some(x)) => Ok(toml::Value::Float(x)),
+            ("n", Some(x)) => Ok(toml::Value::Integer(x as i64)),
+            ("flag", None) => Ok(value.clone()),
+            ("a" | "n" | "flag", _) => Err("wrong type".into()),
+            _ => Err(format!("unknown setting `{path}`").into()),
+        }
+    }
+    fn base_value(&self, path: &str) -> Option<toml::Value> {
+        match path {
+            "a" => Some(toml::Value::Float(1.0)),
+            "n" => Some(toml::Value::Integer(2)),
+            "flag" => Some(toml::Value::Boolean(false)),
+            _ => None,
+        }
+    }
+    fn columns(&self) -> Vec<ColumnSpec> {
+        vec![ColumnSpec::new("x", ColumnKind::F64)]
+    }
+    fn run(&self, job: &JobSpec, _: Option<usize>) -> JobOutput {
+        let mut out = JobOutput::error("", 1);
+        out.status = Status::Ok;
+        out.values = vec![Cell::F64(job.index as f64)];
+        out
+    }
+    fn base_description(&self) -> String {
+        "toy".into()
+    }
+    fn estimate(&self, _: &JobSpec) -> Estimate {
+        Estimate { seconds: 0.0, trace_rows: 0, trace_row_bytes: 0 }
+    }
 }

@@ -10,11 +10,47 @@
 
 use sha2::{Digest, Sha256};
 
-use super::Model;
-use super::spec::{Factor, SweepSpec, TraceMode, factors};
+use super::spec::{Factor, LoadedSpec, OutputSpec, SpecError, SweepSpec, TraceMode, factors};
+use super::{Blame, Located, Model, ModelError};
 
 /// Above this many jobs, `run` and `plan` want `--yes`.
 pub const MAX_JOBS_WITHOUT_YES: usize = 1_000_000;
+
+/// Why a spec cannot be planned (or a shard not read): one variant per cause.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error("the sweep has more jobs than this machine can count")]
+    Uncountable,
+    #[error("the sweep would produce {jobs} jobs, more than {limit}; pass --yes if you mean it")]
+    NeedsYes { jobs: usize, limit: usize },
+    /// The model refuses a value of an axis.
+    #[error("axis `{path}`: {source}")]
+    Refused { path: String, source: ModelError },
+    /// The model refuses the value of a `multiples_of` axis in one cell.
+    #[error("axis `{path}` ({multiplier} x `{of}`): {source}")]
+    RefusedMultiple { path: String, multiplier: f64, of: String, source: ModelError },
+    #[error("axis `{path}`: unknown setting")]
+    UnknownSetting { path: String },
+    #[error("axis `{path}`: multiples_of `{of}` is not a setting")]
+    MultiplesOfNotASetting { path: String, of: String },
+    #[error("axis `{path}`: multiples_of `{of}` is not a numeric setting")]
+    MultiplesOfNotNumeric { path: String, of: String },
+    #[error(
+        "two jobs have the same parameters ({job}): an axis lists the same value twice (perhaps written differently)"
+    )]
+    DuplicateJobs { job: String },
+    #[error("--shard {text}: expected I/N with 1 <= I <= N, e.g. 2/8")]
+    BadShard { text: String },
+}
+
+impl Blame for PlanError {
+    /// A plan fails only on what the user wrote.
+    fn is_input(&self) -> bool {
+        true
+    }
+}
 
 /// One job of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,133 +129,190 @@ fn as_f64(v: &toml::Value) -> Option<f64> {
 }
 
 /// The number of jobs a spec expands to, without expanding it.
-pub fn job_count(spec: &SweepSpec) -> Result<usize, String> {
+pub fn job_count(spec: &SweepSpec) -> Result<usize, PlanError> {
     factors(spec)?
         .iter()
         .map(|f| f.len())
         .try_fold(spec.replicates as usize, |acc, n| acc.checked_mul(n))
-        .ok_or_else(|| "the sweep has more jobs than this machine can count".to_string())
+        .ok_or(PlanError::Uncountable)
 }
 
 /// Refuses sweeps over a million jobs unless `yes`.
-pub fn check_job_count(spec: &SweepSpec, yes: bool) -> Result<usize, String> {
-    let n = job_count(spec)?;
-    if n > MAX_JOBS_WITHOUT_YES && !yes {
-        return Err(format!(
-            "the sweep would produce {n} jobs, more than {MAX_JOBS_WITHOUT_YES}; pass --yes if you mean it"
-        ));
+pub fn check_job_count(spec: &SweepSpec, yes: bool) -> Result<usize, PlanError> {
+    let jobs = job_count(spec)?;
+    if jobs > MAX_JOBS_WITHOUT_YES && !yes {
+        return Err(PlanError::NeedsYes { jobs, limit: MAX_JOBS_WITHOUT_YES });
     }
-    Ok(n)
+    Ok(jobs)
+}
+
+/// Every axis's values, checked and in the model's canonical form (the
+/// multipliers of a `multiples_of` axis as written), by factor and axis.
+type CanonicalValues = Vec<Vec<Vec<toml::Value>>>;
+
+fn canonical_values(factors: &[Factor], model: &dyn Model) -> Result<CanonicalValues, PlanError> {
+    let mut canon = Vec::new();
+    for f in factors {
+        let mut per_axis = Vec::new();
+        for a in &f.axes {
+            let path = || a.path.clone();
+            if let Some(of) = &a.multiples_of {
+                model
+                    .base_value(of)
+                    .ok_or_else(|| PlanError::MultiplesOfNotASetting { path: path(), of: of.clone() })?;
+                // Probe the axis path itself.
+                model.base_value(&a.path).ok_or_else(|| PlanError::UnknownSetting { path: path() })?;
+                per_axis.push(a.values.clone());
+                continue;
+            }
+            let vals = a
+                .values
+                .iter()
+                .map(|v| model.canonical(&a.path, v).map_err(|source| PlanError::Refused { path: path(), source }));
+            per_axis.push(vals.collect::<Result<Vec<_>, _>>()?);
+        }
+        canon.push(per_axis);
+    }
+    Ok(canon)
+}
+
+/// The mixed-radix digits of `cell` over factors of sizes `dims`, the last factor fastest.
+fn digits(cell: usize, dims: &[usize]) -> Vec<usize> {
+    let mut rem = cell;
+    let mut digit = vec![0; dims.len()];
+    for (k, d) in dims.iter().enumerate().rev() {
+        digit[k] = rem % d;
+        rem /= d;
+    }
+    digit
+}
+
+/// The swept values of one cell, in the column order of `swept`, and the
+/// multipliers of its `multiples_of` axes.
+type CellValues = (Vec<(String, toml::Value)>, Vec<(String, f64)>);
+
+fn expand_cell(
+    factors: &[Factor],
+    canon: &CanonicalValues,
+    digit: &[usize],
+    swept: &[String],
+    model: &dyn Model,
+) -> Result<CellValues, PlanError> {
+    let mut assignments = Vec::new();
+    let mut pending = Vec::new();
+    for (k, f) in factors.iter().enumerate() {
+        for (a_i, a) in f.axes.iter().enumerate() {
+            let v = canon[k][a_i][digit[k]].clone();
+            match &a.multiples_of {
+                None => assignments.push((a.path.clone(), v)),
+                Some(of) => pending.push((a.path.clone(), of.clone(), as_f64(&v).expect("checked numeric"))),
+            }
+        }
+    }
+    let mut multipliers = Vec::new();
+    for (path, of, m) in pending {
+        let value = multiple(&assignments, &path, &of, m, model)?;
+        assignments.push((path.clone(), value));
+        multipliers.push((path, m));
+    }
+    // Keep the column order of `swept`.
+    assignments.sort_by_key(|(p, _)| swept.iter().position(|s| s == p));
+    Ok((assignments, multipliers))
+}
+
+/// The value of `path` = `m` x the cell's (or the base's) value of `of`, canonical.
+fn multiple(
+    assignments: &[(String, toml::Value)],
+    path: &str,
+    of: &str,
+    m: f64,
+    model: &dyn Model,
+) -> Result<toml::Value, PlanError> {
+    let reference = assignments
+        .iter()
+        .find(|(p, _)| p == of)
+        .map(|(_, v)| v.clone())
+        .or_else(|| model.base_value(of))
+        .and_then(|v| as_f64(&v))
+        .ok_or_else(|| PlanError::MultiplesOfNotNumeric { path: path.to_string(), of: of.to_string() })?;
+    model.canonical(path, &toml::Value::Float(m * reference)).map_err(|source| PlanError::RefusedMultiple {
+        path: path.to_string(),
+        multiplier: m,
+        of: of.to_string(),
+        source,
+    })
+}
+
+/// Whether replicate `r` of a cell keeps its trace.
+fn traced(output: &OutputSpec, r: u32, assignments: &[(String, toml::Value)]) -> bool {
+    match output.traces {
+        TraceMode::None => false,
+        TraceMode::All => true,
+        TraceMode::Subset => {
+            output.trace_replicates.as_ref().is_none_or(|rs| rs.contains(&r))
+                && matches_where(&output.trace_where, assignments)
+        }
+    }
+}
+
+/// Refuses two jobs with one id, naming the first job (in plan order) that repeats an earlier one.
+fn check_unique(jobs: &[JobSpec]) -> Result<(), PlanError> {
+    let mut seen = std::collections::HashSet::with_capacity(jobs.len());
+    let Some(job) = jobs.iter().find(|j| !seen.insert(j.id.as_str())) else {
+        return Ok(());
+    };
+    let mut parts: Vec<String> = job.assignments.iter().map(|(p, v)| format!("{p} = {}", canonical_text(v))).collect();
+    parts.push(format!("replicate {}", job.replicate));
+    Err(PlanError::DuplicateJobs { job: parts.join(", ") })
 }
 
 impl Plan {
+    /// Plans a loaded spec, refusing more than [`MAX_JOBS_WITHOUT_YES`] jobs
+    /// unless `yes`; errors are located at the spec file.
+    pub fn of_loaded(loaded: &LoadedSpec, model: &dyn Model, yes: bool) -> Result<Plan, Located<PlanError>> {
+        let at = |e| Located::new(loaded.path.display().to_string(), e);
+        check_job_count(&loaded.spec, yes).map_err(at)?;
+        Plan::new(&loaded.spec, model).map_err(at)
+    }
+
     /// Expands `spec` into jobs, checking every axis value against the model.
-    pub fn new(spec: &SweepSpec, model: &dyn Model) -> Result<Plan, String> {
+    pub fn new(spec: &SweepSpec, model: &dyn Model) -> Result<Plan, PlanError> {
         let factors = factors(spec)?;
-        // Check and canonicalise every value once.
-        let mut canon: Vec<Vec<Vec<toml::Value>>> = Vec::new();
-        for f in &factors {
-            let mut per_axis = Vec::new();
-            for a in &f.axes {
-                let mut vals = Vec::new();
-                for v in &a.values {
-                    if a.multiples_of.is_some() {
-                        vals.push(v.clone());
-                    } else {
-                        vals.push(model.canonical(&a.path, v).map_err(|e| format!("axis `{}`: {e}", a.path))?);
-                    }
-                }
-                if let Some(of) = &a.multiples_of {
-                    model.base_value(of).ok_or_else(|| format!("{}: multiples_of `{of}` is not a setting", a.path))?;
-                    // Probe the axis path itself.
-                    model.base_value(&a.path).ok_or_else(|| format!("unknown setting `{}`", a.path))?;
-                }
-                per_axis.push(vals);
-            }
-            canon.push(per_axis);
-        }
-        let cells: usize =
-            factors.iter().map(|f| f.len()).try_fold(1usize, |acc, n| acc.checked_mul(n)).ok_or("too many jobs")?;
-        let total = cells.checked_mul(spec.replicates as usize).ok_or("too many jobs")?;
+        let canon = canonical_values(&factors, model)?;
+        let dims: Vec<usize> = factors.iter().map(|f| f.len()).collect();
+        let cells: usize = dims.iter().try_fold(1usize, |acc, n| acc.checked_mul(*n)).ok_or(PlanError::Uncountable)?;
+        let total = cells.checked_mul(spec.replicates as usize).ok_or(PlanError::Uncountable)?;
         let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
         let multiple_paths: Vec<(String, String)> = factors
             .iter()
             .flat_map(|f| f.axes.iter().filter_map(|a| a.multiples_of.clone().map(|m| (a.path.clone(), m))))
             .collect();
-        let mut plan = Plan {
-            name: spec.name.clone(),
-            factors,
-            replicates: spec.replicates,
-            master_seed: spec.seed,
-            jobs: Vec::new(),
-            swept,
-            multiple_paths,
-            trace_every: spec.output.trace_every,
-        };
-        plan.jobs.reserve(total);
-        let dims: Vec<usize> = plan.factors.iter().map(|f| f.len()).collect();
+        let mut jobs = Vec::with_capacity(total);
         for cell in 0..cells {
-            // Mixed-radix digits, last factor fastest.
-            let mut rem = cell;
-            let mut digit = vec![0; dims.len()];
-            for (k, d) in dims.iter().enumerate().rev() {
-                digit[k] = rem % d;
-                rem /= d;
-            }
-            let mut assignments = Vec::new();
-            let mut pending = Vec::new();
-            for (k, f) in plan.factors.iter().enumerate() {
-                for (a_i, a) in f.axes.iter().enumerate() {
-                    let v = canon[k][a_i][digit[k]].clone();
-                    match &a.multiples_of {
-                        None => assignments.push((a.path.clone(), v)),
-                        Some(of) => pending.push((a.path.clone(), of.clone(), as_f64(&v).expect("checked numeric"))),
-                    }
-                }
-            }
-            let mut multipliers = Vec::new();
-            for (path, of, m) in pending {
-                let reference = assignments
-                    .iter()
-                    .find(|(p, _)| *p == of)
-                    .map(|(_, v)| v.clone())
-                    .or_else(|| model.base_value(&of))
-                    .and_then(|v| as_f64(&v))
-                    .ok_or_else(|| format!("{path}: multiples_of `{of}` is not a numeric setting"))?;
-                let value = model
-                    .canonical(&path, &toml::Value::Float(m * reference))
-                    .map_err(|e| format!("axis `{path}` ({m} x `{of}`): {e}"))?;
-                assignments.push((path.clone(), value));
-                multipliers.push((path, m));
-            }
-            // Keep the column order of `swept`.
-            assignments.sort_by_key(|(p, _)| plan.swept.iter().position(|s| s == p));
+            let (assignments, multipliers) = expand_cell(&factors, &canon, &digits(cell, &dims), &swept, model)?;
             for r in 0..spec.replicates {
-                let traced = match spec.output.traces {
-                    TraceMode::None => false,
-                    TraceMode::All => true,
-                    TraceMode::Subset => {
-                        spec.output.trace_replicates.as_ref().is_none_or(|rs| rs.contains(&r))
-                            && matches_where(&spec.output.trace_where, &assignments)
-                    }
-                };
-                plan.jobs.push(JobSpec {
-                    index: plan.jobs.len(),
+                jobs.push(JobSpec {
+                    index: jobs.len(),
                     id: job_id(&assignments, r),
                     replicate: r,
                     seed: replicate_seed(spec.seed, r),
                     assignments: assignments.clone(),
                     multipliers: multipliers.clone(),
-                    traced,
+                    traced: traced(&spec.output, r, &assignments),
                 });
             }
         }
-        let mut ids: Vec<&str> = plan.jobs.iter().map(|j| j.id.as_str()).collect();
-        ids.sort_unstable();
-        if ids.windows(2).any(|w| w[0] == w[1]) {
-            return Err("two jobs have the same parameters (an axis lists a value twice)".into());
-        }
-        Ok(plan)
+        check_unique(&jobs)?;
+        Ok(Plan {
+            name: spec.name.clone(),
+            factors,
+            replicates: spec.replicates,
+            master_seed: spec.seed,
+            jobs,
+            swept,
+            multiple_paths,
+            trace_every: spec.output.trace_every,
+        })
     }
 
     /// Number of parameter cells (jobs / replicates).
@@ -262,9 +355,9 @@ impl Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("shard `{s}`: expected I/N with 1 <= I <= N, e.g. 2/8");
+    type Err = PlanError;
+    fn from_str(s: &str) -> Result<Self, PlanError> {
+        let bad = || PlanError::BadShard { text: s.to_string() };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if n == 0 || i == 0 || i > n {
@@ -282,6 +375,7 @@ impl std::fmt::Display for Shard {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Toy;
     use super::*;
 
     #[test]
@@ -306,8 +400,97 @@ mod tests {
     #[test]
     fn shard_specs() {
         assert_eq!("2/3".parse::<Shard>().unwrap(), Shard { index: 2, count: 3 });
+        assert_eq!(" 1 / 1 ".parse::<Shard>().unwrap(), Shard::ALL);
         for bad in ["3/2", "0/0", "0/2", "1", "a/b", "1/0"] {
-            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert_eq!(e.to_string(), format!("--shard {bad}: expected I/N with 1 <= I <= N, e.g. 2/8"));
+            assert!(e.is_input());
         }
+    }
+
+    fn spec(rest: &str) -> SweepSpec {
+        super::super::spec::parse(&format!("name = \"t\"\n{rest}"), "t.toml").unwrap()
+    }
+
+    fn plan_error(rest: &str) -> String {
+        Plan::new(&spec(rest), &Toy).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn every_plan_error_names_the_axis_and_what_is_valid() {
+        let cases = [
+            ("[grid]\na = [1, -2]\n", "axis `a`: must be >= 0"),
+            ("[grid]\nb = [1]\n", "axis `b`: unknown setting `b`"),
+            ("[grid]\na = [-1, 2]\n[[zip]]\nn = [1, 2]\n", "axis `a`: must be >= 0"),
+            ("[grid]\nn = [3]\nzz = { values = [1], multiples_of = \"n\" }\n", "axis `zz`: unknown setting"),
+            ("[grid]\nn = { values = [1], multiples_of = \"zz\" }\n", "axis `n`: multiples_of `zz` is not a setting"),
+            (
+                "[grid]\nn = { values = [1], multiples_of = \"flag\" }\n",
+                "axis `n`: multiples_of `flag` is not a numeric setting",
+            ),
+            (
+                "replicates = 2\n[grid]\nflag = [true]\nn = [1, 1.0]\n",
+                "two jobs have the same parameters (flag = true, n = 1, replicate 0): an axis lists the same value twice \
+                 (perhaps written differently)",
+            ),
+        ];
+        let wrong: Vec<_> = cases.iter().map(|(t, want)| (plan_error(t), want)).filter(|(m, w)| m != *w).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
+    }
+
+    #[test]
+    fn a_refused_multiple_names_the_multiplier_and_the_model_error() {
+        // a = 2 x n, where n = -1 in the cell: the model refuses a = -2.
+        let e = Plan::new(&spec("[grid]\nn = [-1]\na = { values = [2.0], multiples_of = \"n\" }\n"), &Toy).unwrap_err();
+        assert!(matches!(e, PlanError::RefusedMultiple { .. }), "{e:?}");
+        assert_eq!(e.to_string(), "axis `a` (2 x `n`): must be >= 0");
+        let source = std::error::Error::source(&e).expect("the model's error");
+        assert_eq!(source.to_string(), "must be >= 0");
+    }
+
+    #[test]
+    fn sweeps_too_large_to_run_or_to_count_are_refused() {
+        let big = spec("replicates = 2\n[grid]\na = { linspace = [0, 1, 1000] }\nn = { linspace = [0, 999, 1000] }\n");
+        assert_eq!(check_job_count(&big, true).unwrap(), 2_000_000);
+        let e = check_job_count(&big, false).unwrap_err();
+        assert_eq!(e.to_string(), "the sweep would produce 2000000 jobs, more than 1000000; pass --yes if you mean it");
+        let huge = spec(&format!(
+            "replicates = {}\n[grid]\na = {{ linspace = [0, 1, 100000] }}\nn = {{ linspace = [0, 1, 100000] }}\n",
+            u32::MAX
+        ));
+        let e = job_count(&huge).unwrap_err();
+        assert!(matches!(e, PlanError::Uncountable));
+        assert_eq!(e.to_string(), "the sweep has more jobs than this machine can count");
+        assert_eq!(Plan::new(&huge, &Toy).unwrap_err().to_string(), e.to_string());
+    }
+
+    #[test]
+    fn spec_errors_pass_through_and_loaded_specs_name_their_file() {
+        let mut s = spec("");
+        s.grid.insert("a".into(), toml::Value::Array(Vec::new()));
+        let e = job_count(&s).unwrap_err();
+        assert!(matches!(e, PlanError::Spec(SpecError::EmptyAxis { .. })), "{e:?}");
+        assert_eq!(e.to_string(), "grid.\"a\" is empty: an axis needs at least one value");
+        let loaded = LoadedSpec {
+            spec: spec("[grid]\na = [-1]\n"),
+            path: "p.toml".into(),
+            text: String::new(),
+            overrides: vec![],
+        };
+        let e = Plan::of_loaded(&loaded, &Toy, false).unwrap_err();
+        assert_eq!(e.to_string(), "p.toml: axis `a`: must be >= 0");
+        assert!(e.is_input());
+    }
+
+    #[test]
+    fn multiples_take_the_cell_value_or_the_base_value() {
+        let p = Plan::new(&spec("[grid]\nn = [4]\na = { values = [0.5], multiples_of = \"n\" }\n"), &Toy).unwrap();
+        assert_eq!(
+            p.jobs[0].assignments,
+            [("n".to_string(), toml::Value::Integer(4)), ("a".to_string(), toml::Value::Float(2.0))]
+        );
+        let p = Plan::new(&spec("[grid]\na = { values = [0.5], multiples_of = \"n\" }\n"), &Toy).unwrap();
+        assert_eq!(p.jobs[0].assignments, [("a".to_string(), toml::Value::Float(1.0))]);
+        assert_eq!(p.jobs[0].multipliers, [("a".to_string(), 0.5)]);
     }
 }

@@ -1,15 +1,20 @@
 //! Running a sweep: the plan's jobs in parallel (rayon), results journaled
 //! as they finish, resumable, sharded, and merged at the end.
 
+use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
 
-use super::plan::{Plan, hex16};
-use super::spec::LoadedSpec;
-use super::store::{Manifest, MergeReport, PartWriter, Store, StoreError, StoredRow, git_revision, merge};
-use super::{Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Model, Shard, Status, cell_of, kind_of};
+use super::plan::{Plan, PlanError, hex16};
+use super::spec::{LoadedSpec, SpecError, apply_overrides};
+use super::store::{Locks, Manifest, MergeReport, PartWriter, Store, StoreError, StoredRow, git_revision, merge};
+use super::{
+    Blame, Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Located, Model, ModelError, Shard, Status, cell_of,
+    kind_of,
+};
 use crate::export::write_parquet;
 
 /// Options of `gaitsweep run`.
@@ -24,18 +29,48 @@ pub struct RunOptions {
     pub max_jobs: Option<usize>,
 }
 
-/// Errors of a run; `Input` ones exit with code 2.
+/// Why a run (or a merge) stopped: one variant per cause, and the errors
+/// of the spec, the plan and the folder it met.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("{0}")]
-    Input(String),
+    #[error("--threads must be at least 1")]
+    ZeroThreads,
+    #[error("cannot start {threads} threads: {source}")]
+    Threads { threads: usize, source: rayon::ThreadPoolBuildError },
+    #[error("--fresh cannot be combined with --shard (other shards may be writing)")]
+    FreshWithShard,
+    #[error(
+        "{dir}: holds results of a different sweep (`{old_name}`, identity {old_identity}; this one is `{name}`, \
+         identity {identity}): its base configuration, swept paths, seed or output options differ. \
+         Use another --out, or --fresh to discard them"
+    )]
+    OtherSweep { dir: String, old_name: String, old_identity: String, name: String, identity: String },
+    #[error("{dir}: no manifest.json; not a gaitsweep sweep folder")]
+    NoManifest { dir: String },
+    /// The model cannot be made from the manifest's stored base configuration.
+    #[error("{manifest}: {source}")]
+    Model { manifest: String, source: ModelError },
+    #[error(transparent)]
+    Spec(#[from] Located<SpecError>),
+    #[error(transparent)]
+    Plan(#[from] Located<PlanError>),
     #[error(transparent)]
     Store(#[from] StoreError),
 }
 
-impl RunError {
-    pub fn is_input(&self) -> bool {
-        matches!(self, RunError::Input(_) | RunError::Store(StoreError::Input(_)))
+impl Blame for RunError {
+    fn is_input(&self) -> bool {
+        match self {
+            RunError::Threads { .. } => false,
+            RunError::ZeroThreads
+            | RunError::FreshWithShard
+            | RunError::OtherSweep { .. }
+            | RunError::NoManifest { .. }
+            | RunError::Model { .. } => true,
+            RunError::Spec(e) => e.is_input(),
+            RunError::Plan(e) => e.is_input(),
+            RunError::Store(e) => e.is_input(),
+        }
     }
 }
 
@@ -158,6 +193,21 @@ fn run_one(model: &dyn Model, job: &JobSpec, trace_every: usize, columns: usize)
     }
 }
 
+/// What the workers send the writer: a finished job, or the error of writing its trace.
+type Finished<'p> = (&'p JobSpec, Result<JobOutput, StoreError>);
+
+/// What the writer thread and the workers share.
+struct Shared<'a> {
+    plan: &'a Plan,
+    model: &'a dyn Model,
+    store: &'a Store,
+    opts: &'a RunOptions,
+    /// Set by a signal handler, or by the writer after `max_jobs`.
+    stop: &'a AtomicBool,
+    /// Set by the writer when it cannot record a job.
+    failed: AtomicBool,
+}
+
 /// Runs (or resumes) a sweep into `opts.out`. `stop` set by a signal
 /// handler stops it cleanly: jobs in flight finish and are recorded.
 pub fn run(
@@ -168,39 +218,18 @@ pub fn run(
     stop: &AtomicBool,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
-    let input = |m: String| RunError::Input(format!("{}: {m}", loaded.path.display()));
-    super::plan::check_job_count(&loaded.spec, opts.yes).map_err(input)?;
-    let plan = Plan::new(&loaded.spec, model).map_err(input)?;
+    let plan = Plan::of_loaded(loaded, model, opts.yes)?;
     if opts.threads == 0 {
-        return Err(RunError::Input("--threads must be at least 1".into()));
+        return Err(RunError::ZeroThreads);
     }
     let store = Store::new(&opts.out);
-    store.create()?;
-    let _locks = store.lock(opts.shard)?;
-    let m = manifest(loaded, &plan, model);
-    claim(&store, &m, opts.fresh, opts.shard)?;
-    let done: std::collections::HashSet<String> = store.read_rows(&m.schema)?.into_iter().map(|r| r.id).collect();
-    let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
-    let pending: Vec<&JobSpec> = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
-    let already_done = in_shard.len() - pending.len();
-    progress.start(in_shard.len(), already_done);
-
-    let stem = format!(
-        "s{}of{}-p{}-{}",
-        opts.shard.index,
-        opts.shard.count,
-        std::process::id(),
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos())
-    );
-    let mut writer = PartWriter::new(&store, stem, m.schema.clone());
-    let columns = model.columns().len();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .map_err(|e| RunError::Input(format!("cannot start {} threads: {e}", opts.threads)))?;
+    let claimed = claim_jobs(loaded, &plan, model, &store, opts)?;
+    let already_done = claimed.in_shard - claimed.pending.len();
+    progress.start(claimed.in_shard, already_done);
+    let mut writer = PartWriter::new(&store, part_stem(opts.shard), claimed.manifest.schema.clone());
     let mut report = RunReport {
         jobs_in_plan: plan.jobs.len(),
-        jobs_in_shard: in_shard.len(),
+        jobs_in_shard: claimed.in_shard,
         already_done,
         ran: 0,
         ok: 0,
@@ -211,84 +240,149 @@ pub fn run(
         wall_seconds: 0.0,
         work: 0,
     };
-    let failed = AtomicBool::new(false);
-    let (tx, rx) = std::sync::mpsc::channel::<(&JobSpec, Result<JobOutput, StoreError>)>();
-    let write_result: Result<(), StoreError> = std::thread::scope(|scope| {
-        let report = &mut report;
-        let writer = &mut writer;
-        let progress = &mut *progress;
-        let failed = &failed;
-        let plan = &plan;
-        let handle = scope.spawn(move || -> Result<(), StoreError> {
-            for (job, out) in rx {
-                let out = match out {
-                    Ok(o) => o,
-                    Err(e) => {
-                        failed.store(true, Ordering::SeqCst);
-                        return Err(e);
-                    }
-                };
-                let row = StoredRow {
-                    id: job.id.clone(),
-                    row: row_of(plan, job, &out),
-                    wall_seconds: out.wall_seconds,
-                    work: out.work,
-                };
-                if let Err(e) = writer.push(row) {
-                    failed.store(true, Ordering::SeqCst);
-                    return Err(e);
-                }
-                report.ran += 1;
-                report.work += out.work;
-                match out.status {
-                    Status::Ok => report.ok += 1,
-                    Status::Fell => report.fell += 1,
-                    Status::Error => report.errors += 1,
-                }
-                progress.job_done(out.status);
-                if opts.max_jobs.is_some_and(|m| report.ran >= m) {
-                    stop.store(true, Ordering::SeqCst);
-                }
-            }
-            Ok(())
-        });
-        let store = &store;
-        pool.install(|| {
-            use rayon::prelude::*;
-            pending.par_iter().for_each_with(tx, |tx, job| {
-                if stop.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
-                    return;
-                }
-                let mut out = run_one(model, job, plan.trace_every, columns);
-                let result = match out.trace.take() {
-                    Some(t) => {
-                        let p = store.trace_part(&job.id);
-                        write_parquet(&p, &t, &out.trace_metadata)
-                            .map(|_| out)
-                            .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
-                    }
-                    None => Ok(out),
-                };
-                let _ = tx.send((job, result));
-            });
-        });
-        handle.join().expect("writer thread does not panic")
-    });
+    let shared = Shared { plan: &plan, model, store: &store, opts, stop, failed: AtomicBool::new(false) };
+    let written = run_pending(&shared, &claimed.pending, &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
-    write_result?;
+    written?;
     compacted?;
     report.interrupted = report.already_done + report.ran < report.jobs_in_shard;
     if !report.interrupted && opts.shard == Shard::ALL {
         let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
-        report.merged = Some(merge(&store, &m, &ids)?);
+        report.merged = Some(merge(&store, &claimed.manifest, &ids)?);
     }
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
 }
 
+/// An output folder claimed for a run: its locks, the manifest written, and
+/// the jobs of the shard that are not done yet.
+struct Claimed<'p> {
+    _locks: Locks,
+    manifest: Manifest,
+    in_shard: usize,
+    pending: Vec<&'p JobSpec>,
+}
+
+/// Creates and locks the folder, claims it for this sweep and finds what is left to do.
+fn claim_jobs<'p>(
+    loaded: &LoadedSpec,
+    plan: &'p Plan,
+    model: &dyn Model,
+    store: &Store,
+    opts: &RunOptions,
+) -> Result<Claimed<'p>, RunError> {
+    store.create()?;
+    let locks = store.lock(opts.shard)?;
+    let manifest = manifest(loaded, plan, model);
+    claim(store, &manifest, opts.fresh, opts.shard)?;
+    let done: HashSet<String> = store.read_rows(&manifest.schema)?.into_iter().map(|r| r.id).collect();
+    let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
+    let pending = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
+    Ok(Claimed { _locks: locks, manifest, in_shard: in_shard.len(), pending })
+}
+
+/// The name of this run's journal and parts: shard, process and start time.
+fn part_stem(shard: Shard) -> String {
+    format!(
+        "s{}of{}-p{}-{}",
+        shard.index,
+        shard.count,
+        std::process::id(),
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos())
+    )
+}
+
+/// Runs `pending` on a pool of `opts.threads` workers while one thread
+/// records the results as they finish.
+fn run_pending(
+    shared: &Shared,
+    pending: &[&JobSpec],
+    writer: &mut PartWriter,
+    report: &mut RunReport,
+    progress: &mut (dyn Progress + Send),
+) -> Result<(), RunError> {
+    let threads = shared.opts.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| RunError::Threads { threads, source })?;
+    let (tx, rx) = std::sync::mpsc::channel::<Finished>();
+    std::thread::scope(|scope| {
+        let handle = scope.spawn(|| record(shared, rx, writer, report, progress));
+        pool.install(|| work(shared, pending, tx));
+        handle.join().expect("writer thread does not panic")
+    })?;
+    Ok(())
+}
+
+/// The writer: journals every finished job, counts it and reports progress;
+/// stops the workers after `max_jobs`, or when a job cannot be recorded.
+fn record(
+    shared: &Shared,
+    rx: Receiver<Finished>,
+    writer: &mut PartWriter,
+    report: &mut RunReport,
+    progress: &mut (dyn Progress + Send),
+) -> Result<(), StoreError> {
+    let fail = |e: StoreError| {
+        shared.failed.store(true, Ordering::SeqCst);
+        Err(e)
+    };
+    for (job, out) in rx {
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => return fail(e),
+        };
+        let row = StoredRow {
+            id: job.id.clone(),
+            row: row_of(shared.plan, job, &out),
+            wall_seconds: out.wall_seconds,
+            work: out.work,
+        };
+        if let Err(e) = writer.push(row) {
+            return fail(e);
+        }
+        report.ran += 1;
+        report.work += out.work;
+        match out.status {
+            Status::Ok => report.ok += 1,
+            Status::Fell => report.fell += 1,
+            Status::Error => report.errors += 1,
+        }
+        progress.job_done(out.status);
+        if shared.opts.max_jobs.is_some_and(|m| report.ran >= m) {
+            shared.stop.store(true, Ordering::SeqCst);
+        }
+    }
+    Ok(())
+}
+
+/// The workers (on the current rayon pool): run each job, write its trace
+/// part, and send the result to the writer; none starts once stopped.
+fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) {
+    use rayon::prelude::*;
+    let columns = shared.model.columns().len();
+    pending.par_iter().for_each_with(tx, |tx, job| {
+        if shared.stop.load(Ordering::SeqCst) || shared.failed.load(Ordering::SeqCst) {
+            return;
+        }
+        let mut out = run_one(shared.model, job, shared.plan.trace_every, columns);
+        let result = match out.trace.take() {
+            Some(t) => {
+                let p = shared.store.trace_part(&job.id);
+                write_parquet(&p, &t, &out.trace_metadata)
+                    .map(|_| out)
+                    .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
+            }
+            None => Ok(out),
+        };
+        let _ = tx.send((job, result));
+    });
+}
+
 /// Makes the model of a sweep folder from its manifest's stored base.
-pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, String>;
+pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, ModelError>;
 
 /// Claims an output folder for the sweep of manifest `m` (the caller holds
 /// its locks): refuses a folder holding a different sweep's results unless
@@ -297,21 +391,17 @@ pub fn claim(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<(
     if let Some(old) = store.read_manifest()? {
         if fresh {
             if shard != Shard::ALL {
-                return Err(RunError::Input(
-                    "--fresh cannot be combined with --shard (other shards may be writing)".into(),
-                ));
+                return Err(RunError::FreshWithShard);
             }
             store.clear()?;
         } else if old.identity != m.identity {
-            return Err(RunError::Input(format!(
-                "{}: holds results of a different sweep (`{}`, identity {}; this one is `{}`, identity {}): \
-                 its base configuration, swept paths, seed or output options differ. Use another --out, or --fresh to discard them",
-                store.dir.display(),
-                old.name,
-                old.identity,
-                m.name,
-                m.identity
-            )));
+            return Err(RunError::OtherSweep {
+                dir: store.dir.display().to_string(),
+                old_name: old.name,
+                old_identity: old.identity,
+                name: m.name.clone(),
+                identity: m.identity.clone(),
+            });
         }
     }
     store.write_manifest(m)?;
@@ -322,16 +412,156 @@ pub fn claim(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<(
 /// compacts the parts. `model_for` makes the model from the stored base.
 pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(MergeReport, Manifest), RunError> {
     let store = Store::new(dir);
-    let m = store
-        .read_manifest()?
-        .ok_or_else(|| RunError::Input(format!("{}: no manifest.json; not a gaitsweep sweep folder", dir.display())))?;
+    let m = store.read_manifest()?.ok_or_else(|| RunError::NoManifest { dir: dir.display().to_string() })?;
     let _lock = store.lock_exclusive()?;
-    let model = model_for(&m).map_err(RunError::Input)?;
-    let mut spec = super::spec::parse(&m.spec, &m.spec_path).map_err(|e| RunError::Input(e.to_string()))?;
-    for o in &m.overrides {
-        super::spec::apply_override(&mut spec, o).map_err(|e| RunError::Input(format!("--set {o}: {e}")))?;
-    }
-    let plan = Plan::new(&spec, model.as_ref()).map_err(RunError::Input)?;
+    let model = model_for(&m)
+        .map_err(|source| RunError::Model { manifest: store.manifest_path().display().to_string(), source })?;
+    let mut spec = super::spec::parse(&m.spec, &m.spec_path)?;
+    apply_overrides(&mut spec, &m.overrides)?;
+    let plan = Plan::new(&spec, model.as_ref()).map_err(|e| Located::new(&m.spec_path, e))?;
     let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
     Ok((merge(&store, &m, &ids)?, m))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::super::Toy;
+    use super::super::spec::parse;
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gaitsweep-run-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    const SPEC: &str = "name = \"t\"\nreplicates = 2\n[grid]\na = [1, 2]\n";
+
+    fn loaded(text: &str) -> LoadedSpec {
+        LoadedSpec { spec: parse(text, "t.toml").unwrap(), path: "t.toml".into(), text: text.into(), overrides: vec![] }
+    }
+
+    fn options(out: &Path, threads: usize) -> RunOptions {
+        RunOptions { out: out.into(), threads, shard: Shard::ALL, fresh: false, yes: false, max_jobs: None }
+    }
+
+    fn run_toy(l: &LoadedSpec, o: &RunOptions) -> Result<RunReport, RunError> {
+        run(l, &Toy, o, &mut Silent, &AtomicBool::new(false))
+    }
+
+    fn toy_model(_: &Manifest) -> Result<Box<dyn Model>, ModelError> {
+        Ok(Box::new(Toy))
+    }
+
+    #[test]
+    fn a_run_records_every_job_once_and_the_same_bytes_on_any_number_of_threads() {
+        let d = scratch("threads");
+        let l = loaded(SPEC);
+        let one = run_toy(&l, &options(&d.join("one"), 1)).unwrap();
+        assert_eq!((one.jobs_in_plan, one.ran, one.ok, one.interrupted), (4, 4, 4, false));
+        assert_eq!(one.merged.as_ref().map(|m| (m.rows, m.missing)), Some((4, 0)));
+        let two = run_toy(&l, &options(&d.join("two"), 2)).unwrap();
+        assert_eq!(two.ran, 4);
+        let summary = |dir: &str| std::fs::read(d.join(dir).join("summary.parquet")).unwrap();
+        assert_eq!(summary("one"), summary("two"));
+        // Again: nothing left to do.
+        let again = run_toy(&l, &options(&d.join("one"), 2)).unwrap();
+        assert_eq!((again.already_done, again.ran), (4, 0));
+        // Two shards, then a merge.
+        for i in 1..=2 {
+            let o = RunOptions { shard: Shard { index: i, count: 2 }, ..options(&d.join("shards"), 1) };
+            let r = run_toy(&l, &o).unwrap();
+            assert_eq!((r.jobs_in_shard, r.ran, r.merged.is_none()), (2, 2, true));
+        }
+        let (merged, _) = merge_dir(&d.join("shards"), &toy_model).unwrap();
+        assert_eq!(merged.rows, 4);
+        assert_eq!(summary("shards"), summary("one"));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn every_run_error_says_what_to_do() {
+        let d = scratch("errors");
+        let l = loaded(SPEC);
+        let out = d.join("out");
+        let message = |r: Result<RunReport, RunError>| {
+            let e = r.unwrap_err();
+            assert!(e.is_input(), "{e}");
+            e.to_string()
+        };
+        assert_eq!(message(run_toy(&l, &options(&out, 0))), "--threads must be at least 1");
+        assert_eq!(
+            message(run_toy(&loaded("name = \"t\"\n[grid]\na = [-1]\n"), &options(&out, 1))),
+            "t.toml: axis `a`: must be >= 0"
+        );
+        assert!(!out.exists());
+        run_toy(&l, &options(&out, 1)).unwrap();
+        let fresh_shard = RunOptions { fresh: true, shard: Shard { index: 1, count: 2 }, ..options(&out, 1) };
+        assert_eq!(
+            message(run_toy(&l, &fresh_shard)),
+            "--fresh cannot be combined with --shard (other shards may be writing)"
+        );
+        let other = loaded("name = \"u\"\nseed = 5\n[grid]\na = [1]\n");
+        let identities = [&l, &other].map(|l| identity(l, &Plan::new(&l.spec, &Toy).unwrap(), &Toy));
+        assert_eq!(
+            message(run_toy(&other, &options(&out, 1))),
+            format!(
+                "{}: holds results of a different sweep (`t`, identity {}; this one is `u`, identity {}): its base \
+                 configuration, swept paths, seed or output options differ. Use another --out, or --fresh to \
+                 discard them",
+                out.display(),
+                identities[0],
+                identities[1]
+            )
+        );
+        let file = d.join("file");
+        std::fs::write(&file, "").unwrap();
+        assert_eq!(message(run_toy(&l, &options(&file, 1))), format!("{}: exists and is not a folder", file.display()));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn every_merge_error_names_the_folder_or_the_spec() {
+        let d = scratch("merge");
+        let empty = d.join("empty");
+        std::fs::create_dir_all(&empty).unwrap();
+        let e = merge_dir(&empty, &toy_model).unwrap_err();
+        assert_eq!(e.to_string(), format!("{}: no manifest.json; not a gaitsweep sweep folder", empty.display()));
+        let out = d.join("out");
+        run_toy(&loaded(SPEC), &options(&out, 1)).unwrap();
+        let store = Store::new(&out);
+        let broken = |_: &Manifest| -> Result<Box<dyn Model>, ModelError> { Err("base is broken".into()) };
+        let e = merge_dir(&out, &broken).unwrap_err();
+        assert_eq!(e.to_string(), format!("{}: base is broken", store.manifest_path().display()));
+        let good = store.read_manifest().unwrap().unwrap();
+        let edit = |change: &dyn Fn(&mut Manifest)| {
+            let mut m = good.clone();
+            change(&mut m);
+            store.write_manifest(&m).unwrap();
+            merge_dir(&out, &toy_model).unwrap_err()
+        };
+        let e = edit(&|m| m.overrides = vec!["replicates=0".into()]);
+        assert!(matches!(e, RunError::Spec(_)), "{e:?}");
+        assert_eq!(e.to_string(), "--set replicates=0: `replicates` = 0: must be at least 1");
+        let e = edit(&|m| m.spec = "name = \"t\"\n[grid]\na = [-1]\n".into());
+        assert!(matches!(e, RunError::Plan(_)), "{e:?}");
+        assert_eq!(e.to_string(), "t.toml: axis `a`: must be >= 0");
+        assert!(e.is_input());
+        std::fs::write(store.manifest_path(), "{").unwrap();
+        let e = merge_dir(&out, &toy_model).unwrap_err();
+        assert!(matches!(e, RunError::Store(StoreError::BadManifest { .. })), "{e:?}");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn threads_that_cannot_start_are_a_failure_not_the_users_input() {
+        // The global pool can be built once: the second build fails.
+        let _ = rayon::ThreadPoolBuilder::new().build_global();
+        let source = rayon::ThreadPoolBuilder::new().build_global().unwrap_err();
+        let e = RunError::Threads { threads: 3, source };
+        assert_eq!(e.to_string(), "cannot start 3 threads: The global thread pool has already been initialized.");
+        assert!(!e.is_input());
+    }
 }

@@ -6,18 +6,133 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::{Blame, Located};
+use crate::diagnostics::{did_you_mean, nearest, toml_message};
+
 /// Top-level keys of a sweep spec.
 pub const SPEC_KEYS: &[&str] = &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output"];
 
 /// Most values one range may produce.
 pub const MAX_RANGE_VALUES: i64 = 1_000_000;
 
-/// An error in a sweep spec; `Display` is the one line the user reads.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{origin}: {message}")]
-pub struct SpecError {
-    pub origin: String,
-    pub message: String,
+/// What is wrong with a sweep spec (or a `--set` of it): one variant per
+/// cause. `Display` is the line the user reads after the spec's origin (see
+/// [`Located`]): the key or value, then what is valid.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    #[error("cannot read the spec: {0}")]
+    Unreadable(std::io::Error),
+    /// TOML syntax, or a value of the wrong type (with its line and column).
+    #[error("{}", toml_message(.0))]
+    Toml(toml::de::Error),
+    #[error("unknown top-level key `{key}`{}; valid keys: {}", did_you_mean(*.nearest), SPEC_KEYS.join(", "))]
+    UnknownKey { key: String, nearest: Option<&'static str> },
+    #[error(
+        "`name` = {name:?}: must be a non-empty name without slashes or a leading dot (it names the output folder)"
+    )]
+    BadName { name: String },
+    #[error("`replicates` = 0: must be at least 1")]
+    ZeroReplicates,
+    #[error("`output.trace_every` = 0: must be at least 1")]
+    ZeroTraceEvery,
+
+    // One axis; `axis` says where it is written (`grid."a.b"`, `zip[0]."a.b"`).
+    #[error("{axis} = {value}: an axis is a list of values or a range table like {{ linspace = [from, to, n] }}")]
+    NotAnAxis { axis: String, value: toml::Value },
+    #[error("{axis}: unknown key `{key}`{}; valid: {}", did_you_mean(*.nearest), AXIS_KEYS.join(", "))]
+    UnknownAxisKey { axis: String, key: String, nearest: Option<&'static str> },
+    #[error("{axis}.multiples_of = {value}: must be a dotted path string")]
+    MultiplesOfNotText { axis: String, value: toml::Value },
+    #[error("{axis}: `multiples_of` cannot name the axis itself")]
+    MultiplesOfItself { axis: String },
+    #[error("{axis}.values = {value}: must be a list")]
+    ValuesNotList { axis: String, value: toml::Value },
+    #[error("{axis}: give a list, `linspace = [from, to, n]` or `logspace = [from, to, n]`")]
+    NoValues { axis: String },
+    #[error("{axis} is empty: an axis needs at least one value")]
+    EmptyAxis { axis: String },
+    #[error("{axis}: value {value} is not a number or boolean")]
+    NotNumberOrBoolean { axis: String, value: toml::Value },
+    #[error("{axis}: value {value} is not a number (the values of a multiples_of axis are multipliers)")]
+    NotNumber { axis: String, value: toml::Value },
+    #[error("{axis}: value {value} is not finite")]
+    NotFinite { axis: String, value: toml::Value },
+    #[error("{axis}.{kind} = {value}: must be [from, to, n]")]
+    RangeForm { axis: String, kind: RangeKind, value: toml::Value },
+    #[error("{axis}.{kind} = {value}: from and to must be finite numbers")]
+    RangeBounds { axis: String, kind: RangeKind, value: toml::Value },
+    #[error("{axis}.{kind}: n = {n} must be an integer")]
+    CountNotInteger { axis: String, kind: RangeKind, n: toml::Value },
+    #[error("{axis}.{kind}: n = {n} must be at least 1 and at most {MAX_RANGE_VALUES}")]
+    CountOutOfRange { axis: String, kind: RangeKind, n: i64 },
+    #[error("{axis}.logspace: bounds must be > 0 (got {from} and {to}); bounds are values, not exponents")]
+    LogspaceBounds { axis: String, from: f64, to: f64 },
+
+    // The axes together.
+    #[error("zip group {group} is empty: a group needs at least one axis")]
+    EmptyZipGroup { group: usize },
+    #[error(
+        "zip group {group}: `{path}` has {len} values but `{first}` has {first_len}; zipped axes need equal lengths"
+    )]
+    ZipLengths { group: usize, path: String, len: usize, first: String, first_len: usize },
+    #[error("`{path}` is swept twice (in [grid] and a [[zip]] group, or in two groups); sweep it in one place")]
+    SweptTwice { path: String },
+    #[error("`{path}` is both swept and fixed in [set]; remove one")]
+    SweptAndFixed { path: String },
+
+    // `--set PATH=VALUE` of the spec.
+    #[error("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")]
+    OverrideForm,
+    #[error("`{text}` is not a TOML value (a number, true or false, a [list], or a \"quoted string\")")]
+    OverrideValue { text: String },
+    #[error("`{path}` = {value}: must be an integer")]
+    NotInteger { path: String, value: toml::Value },
+    #[error("`replicates` = {value}: must be at least 1 and at most {}", u32::MAX)]
+    ReplicatesOutOfRange { value: i64 },
+    #[error("`seed` = {value}: must be >= 0")]
+    NegativeSeed { value: i64 },
+    #[error("`name` = {value}: must be a string")]
+    NameNotText { value: toml::Value },
+    #[error("`{path}`: use zip.<group>.<path>, e.g. zip.0.noise.state=[0,1e-5]")]
+    ZipOverrideForm { path: String },
+    #[error("`zip.{group}`: the group must be a number (0 for the first [[zip]])")]
+    ZipGroupNotNumber { group: String },
+    #[error("there is no zip group {group} (the spec has {groups})")]
+    NoSuchZipGroup { group: usize, groups: usize },
+    #[error("zip group {group} has no axis `{path}` (its axes: {})", .axes.join(", "))]
+    NoSuchZipAxis { group: usize, path: String, axes: Vec<String> },
+    #[error("`{path}`: {}", .error.message())]
+    BadOutput { path: String, error: toml::de::Error },
+    #[error("`{path}` is swept; override its values with {axis}=[...]")]
+    SweptOverriddenAsFixed { path: String, axis: String },
+}
+
+impl Blame for SpecError {
+    /// Every spec error is the user's to fix, even an unreadable file.
+    fn is_input(&self) -> bool {
+        true
+    }
+}
+
+/// The keys of an axis table (besides a plain list).
+pub const AXIS_KEYS: &[&str] = &["linspace", "logspace", "values", "multiples_of"];
+
+/// The two kinds of range axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RangeKind {
+    /// Evenly spaced values.
+    Linspace,
+    /// Evenly spaced in log10.
+    Logspace,
+}
+
+impl std::fmt::Display for RangeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RangeKind::Linspace => "linspace",
+            RangeKind::Logspace => "logspace",
+        })
+    }
 }
 
 /// The base of every job: a preset, a protocol and an optional config file.
@@ -132,14 +247,11 @@ pub struct LoadedSpec {
 
 impl LoadedSpec {
     /// Reads and checks a spec, then applies `--set` overrides.
-    pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedSpec, SpecError> {
+    pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedSpec, Located<SpecError>> {
         let origin = path.display().to_string();
-        let err = |message: String| SpecError { origin: origin.clone(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Located::new(&origin, SpecError::Unreadable(e)))?;
         let mut spec = parse(&text, &origin)?;
-        for o in overrides {
-            apply_override(&mut spec, o).map_err(|m| SpecError { origin: format!("--set {o}"), message: m })?;
-        }
+        apply_overrides(&mut spec, overrides)?;
         Ok(LoadedSpec { spec, path: path.to_path_buf(), text, overrides: overrides.to_vec() })
     }
 
@@ -154,86 +266,77 @@ impl LoadedSpec {
 }
 
 /// Parses spec text; unknown top-level keys get the nearest valid one.
-pub fn parse(text: &str, origin: &str) -> Result<SweepSpec, SpecError> {
-    let err = |message: String| SpecError { origin: origin.to_string(), message };
-    let table: toml::Table = toml::from_str(text).map_err(|e| err(one_line(&e)))?;
-    for key in table.keys() {
-        if !SPEC_KEYS.contains(&key.as_str()) {
-            let near = SPEC_KEYS
-                .iter()
-                .min_by_key(|k| strsim::levenshtein(k, key))
-                .filter(|k| strsim::levenshtein(k, key) <= 3);
-            let hint = near.map(|n| format!(" (did you mean `{n}`?)")).unwrap_or_default();
-            return Err(err(format!("unknown top-level key `{key}`{hint}; valid keys: {}", SPEC_KEYS.join(", "))));
-        }
+/// Errors are located at `origin` (the spec's file name).
+pub fn parse(text: &str, origin: &str) -> Result<SweepSpec, Located<SpecError>> {
+    parse_text(text).map_err(|e| Located::new(origin, e))
+}
+
+fn parse_text(text: &str) -> Result<SweepSpec, SpecError> {
+    let table: toml::Table = toml::from_str(text).map_err(SpecError::Toml)?;
+    if let Some(key) = table.keys().find(|k| !SPEC_KEYS.contains(&k.as_str())) {
+        let nearest = nearest(key, SPEC_KEYS.iter().copied());
+        return Err(SpecError::UnknownKey { key: key.clone(), nearest });
     }
-    let spec: SweepSpec = toml::from_str(text).map_err(|e| err(one_line(&e)))?;
-    validate_shape(&spec).map_err(err)?;
+    let spec: SweepSpec = toml::from_str(text).map_err(SpecError::Toml)?;
+    validate_shape(&spec)?;
     Ok(spec)
 }
 
-fn one_line(e: &toml::de::Error) -> String {
-    e.to_string().trim_end().lines().map(str::trim).filter(|l| !l.is_empty() && *l != "|").collect::<Vec<_>>().join(" ")
+/// Applies `--set` overrides in order; an error is located at the `--set` that caused it.
+pub fn apply_overrides(spec: &mut SweepSpec, overrides: &[String]) -> Result<(), Located<SpecError>> {
+    for o in overrides {
+        apply_override(spec, o).map_err(|e| Located::new(format!("--set {o}"), e))?;
+    }
+    Ok(())
 }
 
-fn validate_shape(spec: &SweepSpec) -> Result<(), String> {
+fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
     if spec.name.trim().is_empty() || spec.name.contains(['/', '\\']) || spec.name.starts_with('.') {
-        return Err(format!(
-            "`name` = {:?}: must be a non-empty name without slashes (it names the output folder)",
-            spec.name
-        ));
+        return Err(SpecError::BadName { name: spec.name.clone() });
     }
     if spec.replicates == 0 {
-        return Err("`replicates` = 0: must be at least 1".into());
+        return Err(SpecError::ZeroReplicates);
     }
     if spec.output.trace_every == 0 {
-        return Err("`output.trace_every` = 0: must be at least 1".into());
+        return Err(SpecError::ZeroTraceEvery);
     }
     factors(spec).map(|_| ())
 }
 
 /// The factors of the product, in order: grid axes as written, then zip groups.
-pub fn factors(spec: &SweepSpec) -> Result<Vec<Factor>, String> {
+pub fn factors(spec: &SweepSpec) -> Result<Vec<Factor>, SpecError> {
     let mut out = Vec::new();
     let mut seen = std::collections::HashSet::new();
     let mut check_dup = |p: &str| {
         if spec.set.contains_key(p) {
-            return Err(format!("`{p}` is both swept and fixed in [set]"));
+            return Err(SpecError::SweptAndFixed { path: p.to_string() });
         }
-        if !seen.insert(p.to_string()) { Err(format!("`{p}` is swept twice")) } else { Ok(()) }
+        if !seen.insert(p.to_string()) { Err(SpecError::SweptTwice { path: p.to_string() }) } else { Ok(()) }
     };
     for (path, def) in &spec.grid {
         check_dup(path)?;
         out.push(Factor { axes: vec![axis(&format!("grid.\"{path}\""), path, def)?] });
     }
-    for (i, group) in spec.zip.iter().enumerate() {
-        if group.is_empty() {
-            return Err(format!("zip group {i} is empty"));
+    for (group, table) in spec.zip.iter().enumerate() {
+        if table.is_empty() {
+            return Err(SpecError::EmptyZipGroup { group });
         }
         let mut axes = Vec::new();
-        for (path, def) in group {
+        for (path, def) in table {
             check_dup(path)?;
-            axes.push(axis(&format!("zip[{i}].\"{path}\""), path, def)?);
+            axes.push(axis(&format!("zip[{group}].\"{path}\""), path, def)?);
         }
-        let n = axes[0].values.len();
-        if let Some(bad) = axes.iter().find(|a| a.values.len() != n) {
-            return Err(format!(
-                "zip group {i}: `{}` has {} values but `{}` has {n}; zipped axes need equal lengths",
-                bad.path,
-                bad.values.len(),
-                axes[0].path
-            ));
+        let first_len = axes[0].values.len();
+        if let Some(bad) = axes.iter().find(|a| a.values.len() != first_len) {
+            return Err(SpecError::ZipLengths {
+                group,
+                path: bad.path.clone(),
+                len: bad.values.len(),
+                first: axes[0].path.clone(),
+                first_len,
+            });
         }
         out.push(Factor { axes });
-    }
-    for f in &out {
-        for a in &f.axes {
-            if let Some(m) = &a.multiples_of
-                && m == &a.path
-            {
-                return Err(format!("{}: `multiples_of` cannot name the axis itself", a.path));
-            }
-        }
     }
     Ok(out)
 }
@@ -246,85 +349,80 @@ fn number(v: &toml::Value) -> Option<f64> {
     }
 }
 
-/// Parses one axis definition.
-fn axis(location: &str, path: &str, def: &toml::Value) -> Result<Axis, String> {
+/// Parses one axis definition written at `location`.
+fn axis(location: &str, path: &str, def: &toml::Value) -> Result<Axis, SpecError> {
+    let at = || location.to_string();
     let (values, multiples_of) = match def {
         toml::Value::Array(list) => (list.clone(), None),
-        toml::Value::Table(t) => {
-            let mut multiples_of = None;
-            let mut values = None;
-            for (k, v) in t {
-                match k.as_str() {
-                    "multiples_of" => {
-                        multiples_of = Some(
-                            v.as_str()
-                                .ok_or(format!("{location}.multiples_of must be a dotted path string"))?
-                                .to_string(),
-                        )
-                    }
-                    "values" => values = Some(v.as_array().ok_or(format!("{location}.values must be a list"))?.clone()),
-                    "linspace" | "logspace" => values = Some(range(location, k, v)?),
-                    other => {
-                        return Err(format!(
-                            "{location}: unknown key `{other}` (valid: a list, linspace, logspace, values, multiples_of)"
-                        ));
-                    }
-                }
-            }
-            (
-                values.ok_or(format!(
-                    "{location}: give a list, `linspace = [from, to, n]` or `logspace = [from, to, n]`"
-                ))?,
-                multiples_of,
-            )
-        }
-        other => {
-            return Err(format!(
-                "{location} = {other}: an axis is a list of values or a range table like {{ linspace = [from, to, n] }}"
-            ));
-        }
+        toml::Value::Table(t) => axis_table(location, t)?,
+        other => return Err(SpecError::NotAnAxis { axis: at(), value: other.clone() }),
     };
+    if multiples_of.as_deref() == Some(path) {
+        return Err(SpecError::MultiplesOfItself { axis: at() });
+    }
     if values.is_empty() {
-        return Err(format!("{location} is empty: an axis needs at least one value"));
+        return Err(SpecError::EmptyAxis { axis: at() });
     }
     for v in &values {
-        let ok = matches!(v, toml::Value::Float(_) | toml::Value::Integer(_) | toml::Value::Boolean(_));
-        if !ok || (multiples_of.is_some() && number(v).is_none()) {
-            return Err(format!(
-                "{location}: value {v} is not a number{}",
-                if multiples_of.is_some() { "" } else { " or boolean" }
-            ));
-        }
-        if let Some(x) = number(v)
-            && !x.is_finite()
-        {
-            return Err(format!("{location}: value {v} is not finite"));
+        let value = || v.clone();
+        match (number(v), v, &multiples_of) {
+            (None, toml::Value::Boolean(_), None) => {}
+            (None, _, None) => return Err(SpecError::NotNumberOrBoolean { axis: at(), value: value() }),
+            (None, _, Some(_)) => return Err(SpecError::NotNumber { axis: at(), value: value() }),
+            (Some(x), _, _) if !x.is_finite() => return Err(SpecError::NotFinite { axis: at(), value: value() }),
+            (Some(_), _, _) => {}
         }
     }
     Ok(Axis { path: path.to_string(), values, multiples_of })
 }
 
-fn range(location: &str, kind: &str, v: &toml::Value) -> Result<Vec<toml::Value>, String> {
-    let arr = v.as_array().filter(|a| a.len() == 3).ok_or(format!("{location}.{kind} must be [from, to, n]"))?;
+/// The values and `multiples_of` of an axis written as a table.
+fn axis_table(location: &str, t: &toml::Table) -> Result<(Vec<toml::Value>, Option<String>), SpecError> {
+    let at = || location.to_string();
+    let mut multiples_of = None;
+    let mut values = None;
+    for (k, v) in t {
+        match k.as_str() {
+            "multiples_of" => {
+                let of = v.as_str().ok_or_else(|| SpecError::MultiplesOfNotText { axis: at(), value: v.clone() })?;
+                multiples_of = Some(of.to_string());
+            }
+            "values" => {
+                let list = v.as_array().ok_or_else(|| SpecError::ValuesNotList { axis: at(), value: v.clone() })?;
+                values = Some(list.clone());
+            }
+            "linspace" => values = Some(range(location, RangeKind::Linspace, v)?),
+            "logspace" => values = Some(range(location, RangeKind::Logspace, v)?),
+            other => {
+                let nearest = nearest(other, AXIS_KEYS.iter().copied());
+                return Err(SpecError::UnknownAxisKey { axis: at(), key: other.to_string(), nearest });
+            }
+        }
+    }
+    Ok((values.ok_or_else(|| SpecError::NoValues { axis: at() })?, multiples_of))
+}
+
+fn range(location: &str, kind: RangeKind, v: &toml::Value) -> Result<Vec<toml::Value>, SpecError> {
+    let axis = || location.to_string();
+    let arr = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| SpecError::RangeForm {
+        axis: axis(),
+        kind,
+        value: v.clone(),
+    })?;
     let (from, to) = match (number(&arr[0]), number(&arr[1])) {
         (Some(a), Some(b)) if a.is_finite() && b.is_finite() => (a, b),
-        _ => return Err(format!("{location}.{kind}: from and to must be finite numbers")),
+        _ => return Err(SpecError::RangeBounds { axis: axis(), kind, value: v.clone() }),
     };
     let n = match &arr[2] {
         toml::Value::Integer(n) => *n,
         toml::Value::Float(f) if f.fract() == 0.0 => *f as i64,
-        other => return Err(format!("{location}.{kind}: n = {other} must be an integer")),
+        other => return Err(SpecError::CountNotInteger { axis: axis(), kind, n: other.clone() }),
     };
-    if n < 1 {
-        return Err(format!("{location}.{kind}: n = {n} must be at least 1"));
+    if !(1..=MAX_RANGE_VALUES).contains(&n) {
+        return Err(SpecError::CountOutOfRange { axis: axis(), kind, n });
     }
-    if n > MAX_RANGE_VALUES {
-        return Err(format!("{location}.{kind}: n = {n} is more than {MAX_RANGE_VALUES}"));
-    }
-    if kind == "logspace" && (from <= 0.0 || to <= 0.0) {
-        return Err(format!(
-            "{location}.logspace: bounds must be > 0 (got {from} and {to}); bounds are values, not exponents"
-        ));
+    if kind == RangeKind::Logspace && (from <= 0.0 || to <= 0.0) {
+        return Err(SpecError::LogspaceBounds { axis: axis(), from, to });
     }
     let n = n as usize;
     let at = |i: usize| -> f64 {
@@ -336,9 +434,9 @@ fn range(location: &str, kind: &str, v: &toml::Value) -> Result<Vec<toml::Value>
         }
         let f = i as f64 / (n - 1) as f64;
         match kind {
-            "linspace" => from + (to - from) * f,
+            RangeKind::Linspace => from + (to - from) * f,
             // Base 10, so that decades land on round numbers.
-            _ => 10f64.powf(from.log10() + (to.log10() - from.log10()) * f),
+            RangeKind::Logspace => 10f64.powf(from.log10() + (to.log10() - from.log10()) * f),
         }
     };
     Ok((0..n).map(|i| toml::Value::Float(at(i))).collect())
@@ -347,50 +445,44 @@ fn range(location: &str, kind: &str, v: &toml::Value) -> Result<Vec<toml::Value>
 /// Applies one `--set PATH=VALUE` to the spec itself:
 /// `replicates`, `seed`, `name`, `grid.<path>`, `zip.<i>.<path>`,
 /// `output.<key>`, `set.<path>`, or any other configuration path (a fixed override).
-pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), String> {
+pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), SpecError> {
     let (path, text) = assignment
         .split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
         .filter(|(p, v)| !p.is_empty() && !v.is_empty())
-        .ok_or("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")?;
+        .ok_or(SpecError::OverrideForm)?;
     let value = parse_value(text)?;
-    let int = |v: &toml::Value| v.as_integer().ok_or(format!("`{path}` must be an integer"));
+    let int =
+        |v: &toml::Value| v.as_integer().ok_or_else(|| SpecError::NotInteger { path: path.into(), value: v.clone() });
     match path {
         "replicates" => {
             let n = int(&value)?;
-            if n < 1 || n > u32::MAX as i64 {
-                return Err(format!("`replicates` = {n}: must be at least 1"));
-            }
-            spec.replicates = n as u32;
+            spec.replicates = match u32::try_from(n) {
+                Ok(0) => return Err(SpecError::ZeroReplicates),
+                Ok(r) => r,
+                Err(_) => return Err(SpecError::ReplicatesOutOfRange { value: n }),
+            };
         }
         "seed" => {
             let n = int(&value)?;
-            if n < 0 {
-                return Err(format!("`seed` = {n}: must be >= 0"));
-            }
-            spec.seed = n as u64;
+            spec.seed = u64::try_from(n).map_err(|_| SpecError::NegativeSeed { value: n })?;
         }
-        "name" => spec.name = value.as_str().ok_or("`name` must be a string")?.to_string(),
+        "name" => {
+            spec.name = value.as_str().ok_or_else(|| SpecError::NameNotText { value: value.clone() })?.to_string()
+        }
         _ => {
             if let Some(axis_path) = path.strip_prefix("grid.") {
                 spec.grid.insert(axis_path.to_string(), value);
             } else if let Some(rest) = path.strip_prefix("zip.") {
-                let (i, axis_path) = rest.split_once('.').ok_or("use zip.<group>.<path>")?;
-                let i: usize = i.parse().map_err(|_| format!("`zip.{i}`: the group must be a number"))?;
-                let groups = spec.zip.len();
-                let g = spec.zip.get_mut(i).ok_or(format!("there is no zip group {i} (the spec has {groups})"))?;
-                if !g.contains_key(axis_path) {
-                    return Err(format!("zip group {i} has no axis `{axis_path}`"));
-                }
-                g.insert(axis_path.to_string(), value);
+                override_zip(spec, path, rest, value)?;
             } else if let Some(key) = path.strip_prefix("output.") {
-                let mut t = toml::Table::try_from(&spec.output).map_err(|e| e.to_string())?;
+                let mut t = toml::Table::try_from(&spec.output).expect("output spec serializes");
                 t.insert(key.to_string(), value);
-                spec.output = t.try_into().map_err(|e: toml::de::Error| format!("`{path}`: {}", e.message()))?;
+                spec.output = t.try_into().map_err(|error| SpecError::BadOutput { path: path.to_string(), error })?;
             } else {
                 let p = path.strip_prefix("set.").unwrap_or(path);
-                if spec.grid.contains_key(p) || spec.zip.iter().any(|g| g.contains_key(p)) {
-                    return Err(format!("`{p}` is swept; override its values with grid.{p}=[...]"));
+                if let Some(axis) = swept_as(spec, p) {
+                    return Err(SpecError::SweptOverriddenAsFixed { path: p.to_string(), axis });
                 }
                 spec.set.insert(p.to_string(), value);
             }
@@ -399,9 +491,32 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Stri
     validate_shape(spec)
 }
 
+/// `zip.<group>.<axis path>` (`rest` is what follows `zip.`): replaces the
+/// values of an axis of that group.
+fn override_zip(spec: &mut SweepSpec, path: &str, rest: &str, value: toml::Value) -> Result<(), SpecError> {
+    let (group, axis_path) = rest.split_once('.').ok_or_else(|| SpecError::ZipOverrideForm { path: path.into() })?;
+    let group: usize = group.parse().map_err(|_| SpecError::ZipGroupNotNumber { group: group.to_string() })?;
+    let groups = spec.zip.len();
+    let g = spec.zip.get_mut(group).ok_or(SpecError::NoSuchZipGroup { group, groups })?;
+    if !g.contains_key(axis_path) {
+        let axes = g.keys().cloned().collect();
+        return Err(SpecError::NoSuchZipAxis { group, path: axis_path.to_string(), axes });
+    }
+    g.insert(axis_path.to_string(), value);
+    Ok(())
+}
+
+/// How to override the values of `path` if it is swept: `grid.<path>` or `zip.<i>.<path>`.
+fn swept_as(spec: &SweepSpec, path: &str) -> Option<String> {
+    if spec.grid.contains_key(path) {
+        return Some(format!("grid.{path}"));
+    }
+    spec.zip.iter().position(|g| g.contains_key(path)).map(|i| format!("zip.{i}.{path}"))
+}
+
 /// Parses a value written on the command line as TOML (numbers, booleans,
 /// lists, inline tables, quoted strings; a bare word is a string).
-fn parse_value(text: &str) -> Result<toml::Value, String> {
+fn parse_value(text: &str) -> Result<toml::Value, SpecError> {
     #[derive(Deserialize)]
     struct V {
         v: toml::Value,
@@ -411,7 +526,7 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
         Err(_) if text.chars().all(|c| c.is_ascii_alphanumeric() || "-_".contains(c)) => {
             Ok(toml::Value::String(text.into()))
         }
-        Err(_) => Err(format!("`{text}` is not a TOML value")),
+        Err(_) => Err(SpecError::OverrideValue { text: text.to_string() }),
     }
 }
 
@@ -462,42 +577,215 @@ preset = "reference"
         parse(text, "s.toml").unwrap_err().to_string()
     }
 
+    /// `name = "x"` and then `rest`.
+    fn named(rest: &str) -> String {
+        format!("name = \"x\"\n{rest}")
+    }
+
     #[test]
-    fn bad_specs_name_the_problem() {
-        assert!(
-            message("name = \"x\"\nreplicate = 2\n")
-                .contains("unknown top-level key `replicate` (did you mean `replicates`?)")
-        );
-        assert!(message("name = \"x\"\n[grid\n").starts_with("s.toml: TOML parse error at line 2, column"));
-        assert!(message("name = \"x\"\n[grid]\n\"a.b\" = []\n").contains("is empty"));
-        assert!(message("name = \"x\"\n[grid]\n\"a.b\" = [\"fast\"]\n").contains("is not a number or boolean"));
-        assert!(
-            message("name = \"x\"\n[grid]\n\"a.b\" = { linspace = [0, 1, 0] }\n").contains("n = 0 must be at least 1")
-        );
-        assert!(message("name = \"x\"\n[grid]\n\"a.b\" = { logspace = [0, 1, 3] }\n").contains("bounds must be > 0"));
-        assert!(message("name = \"x\"\n[grid]\n\"a.b\" = 3\n").contains("is a list of values or a range"));
-        assert!(
-            message("name = \"x\"\n[[zip]]\n\"a.b\" = [1, 2]\n\"c.d\" = [1, 2, 3]\n")
-                .contains("zip group 0: `c.d` has 3 values but `a.b` has 2")
-        );
-        assert!(message("name = \"x\"\n[set]\n\"a.b\" = 1\n[grid]\n\"a.b\" = [1]\n").contains("both swept and fixed"));
-        assert!(message("name = \"x/y\"\n").contains("without slashes"));
-        assert!(message("name = \"x\"\nreplicates = 0\n").contains("must be at least 1"));
+    fn every_spec_error_names_the_file_the_key_and_what_is_valid() {
+        let cases = [
+            (
+                named("replicate = 2\n"),
+                "s.toml: unknown top-level key `replicate` (did you mean `replicates`?); valid keys: name, description, \
+                 base, set, grid, zip, replicates, seed, output",
+            ),
+            (
+                named("qqqqqq = 2\n"),
+                "s.toml: unknown top-level key `qqqqqq`; valid keys: name, description, base, set, grid, zip, \
+                 replicates, seed, output",
+            ),
+            (named("[grid\n"), "s.toml: TOML parse error at line 2, column 6 unclosed table, expected `]`"),
+            (
+                named("replicates = \"two\"\n"),
+                "s.toml: TOML parse error at line 2, column 14 invalid type: string \"two\", expected u32",
+            ),
+            (
+                "name = \"x/y\"\n".into(),
+                "s.toml: `name` = \"x/y\": must be a non-empty name without slashes or a leading dot (it names the \
+                 output folder)",
+            ),
+            (
+                "name = \".x\"\n".into(),
+                "s.toml: `name` = \".x\": must be a non-empty name without slashes or a leading dot (it names the output folder)",
+            ),
+            (named("replicates = 0\n"), "s.toml: `replicates` = 0: must be at least 1"),
+            (named("[output]\ntrace_every = 0\n"), "s.toml: `output.trace_every` = 0: must be at least 1"),
+            (
+                named("[grid]\n\"a.b\" = 3\n"),
+                "s.toml: grid.\"a.b\" = 3: an axis is a list of values or a range table like { linspace = [from, to, n] }",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { linspac = [0, 1, 2] }\n"),
+                "s.toml: grid.\"a.b\": unknown key `linspac` (did you mean `linspace`?); valid: linspace, logspace, \
+                 values, multiples_of",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { values = [1], multiples_of = 2 }\n"),
+                "s.toml: grid.\"a.b\".multiples_of = 2: must be a dotted path string",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { values = [1], multiples_of = \"a.b\" }\n"),
+                "s.toml: grid.\"a.b\": `multiples_of` cannot name the axis itself",
+            ),
+            (named("[grid]\n\"a.b\" = { values = 1 }\n"), "s.toml: grid.\"a.b\".values = 1: must be a list"),
+            (
+                named("[grid]\n\"a.b\" = { multiples_of = \"c\" }\n"),
+                "s.toml: grid.\"a.b\": give a list, `linspace = [from, to, n]` or `logspace = [from, to, n]`",
+            ),
+            (named("[grid]\n\"a.b\" = []\n"), "s.toml: grid.\"a.b\" is empty: an axis needs at least one value"),
+            (
+                named("[grid]\n\"a.b\" = [\"fast\"]\n"),
+                "s.toml: grid.\"a.b\": value \"fast\" is not a number or boolean",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { values = [true], multiples_of = \"c\" }\n"),
+                "s.toml: grid.\"a.b\": value true is not a number (the values of a multiples_of axis are multipliers)",
+            ),
+            (named("[grid]\n\"a.b\" = [1.0, nan]\n"), "s.toml: grid.\"a.b\": value nan is not finite"),
+            (
+                named("[grid]\n\"a.b\" = { linspace = [0, 1] }\n"),
+                "s.toml: grid.\"a.b\".linspace = [0, 1]: must be [from, to, n]",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { logspace = [0, inf, 3] }\n"),
+                "s.toml: grid.\"a.b\".logspace = [0, inf, 3]: from and to must be finite numbers",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { linspace = [0, 1, 2.5] }\n"),
+                "s.toml: grid.\"a.b\".linspace: n = 2.5 must be an integer",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { linspace = [0, 1, 0] }\n"),
+                "s.toml: grid.\"a.b\".linspace: n = 0 must be at least 1 and at most 1000000",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { linspace = [0, 1, 1000001] }\n"),
+                "s.toml: grid.\"a.b\".linspace: n = 1000001 must be at least 1 and at most 1000000",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { logspace = [0, 1, 3] }\n"),
+                "s.toml: grid.\"a.b\".logspace: bounds must be > 0 (got 0 and 1); bounds are values, not exponents",
+            ),
+            (named("[[zip]]\n"), "s.toml: zip group 0 is empty: a group needs at least one axis"),
+            (
+                named("[[zip]]\n\"a.b\" = [1, 2]\n\"c.d\" = [1, 2, 3]\n"),
+                "s.toml: zip group 0: `c.d` has 3 values but `a.b` has 2; zipped axes need equal lengths",
+            ),
+            (
+                named("[[zip]]\n\"a.b\" = [1, 2]\n[[zip]]\n\"a.b\" = [3]\n"),
+                "s.toml: `a.b` is swept twice (in [grid] and a [[zip]] group, or in two groups); sweep it in one place",
+            ),
+            (
+                named("[set]\n\"a.b\" = 1\n[grid]\n\"a.b\" = [1]\n"),
+                "s.toml: `a.b` is both swept and fixed in [set]; remove one",
+            ),
+            (
+                named("[[zip]]\n\"a.b\" = [0]\n\"c.d\" = [[1]]\n"),
+                "s.toml: zip[0].\"c.d\": value [1] is not a number or boolean",
+            ),
+        ];
+        let wrong: Vec<_> = cases.iter().map(|(t, want)| (message(t), want)).filter(|(m, want)| m != *want).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
+    }
+
+    #[test]
+    fn an_unreadable_spec_is_named() {
+        let e = LoadedSpec::load(Path::new("/nonexistent/s.toml"), &[]).unwrap_err();
+        assert_eq!(e.to_string(), "/nonexistent/s.toml: cannot read the spec: No such file or directory (os error 2)");
+        assert!(e.is_input());
+    }
+
+    fn override_error(assignment: &str) -> String {
+        let mut s = parse(SPEC, "t.toml").unwrap();
+        let e = apply_overrides(&mut s, &[assignment.to_string()]).unwrap_err();
+        assert!(e.is_input());
+        e.to_string()
+    }
+
+    #[test]
+    fn every_override_error_names_the_set_and_what_is_valid() {
+        let cases = [
+            (
+                "replicates",
+                "--set replicates: expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]",
+            ),
+            ("=2", "--set =2: expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]"),
+            (
+                "grid.a.b=[1,",
+                "--set grid.a.b=[1,: `[1,` is not a TOML value (a number, true or false, a [list], or a \"quoted string\")",
+            ),
+            ("replicates=2.5", "--set replicates=2.5: `replicates` = 2.5: must be an integer"),
+            ("seed=x", "--set seed=x: `seed` = \"x\": must be an integer"),
+            ("replicates=0", "--set replicates=0: `replicates` = 0: must be at least 1"),
+            ("replicates=-1", "--set replicates=-1: `replicates` = -1: must be at least 1 and at most 4294967295"),
+            ("seed=-3", "--set seed=-3: `seed` = -3: must be >= 0"),
+            ("name=3", "--set name=3: `name` = 3: must be a string"),
+            (
+                "name=\"a/b\"",
+                "--set name=\"a/b\": `name` = \"a/b\": must be a non-empty name without slashes or a leading dot (it names the output folder)",
+            ),
+            ("zip.0=[1]", "--set zip.0=[1]: `zip.0`: use zip.<group>.<path>, e.g. zip.0.noise.state=[0,1e-5]"),
+            (
+                "zip.a.noise.state=[1]",
+                "--set zip.a.noise.state=[1]: `zip.a`: the group must be a number (0 for the first [[zip]])",
+            ),
+            ("zip.1.noise.state=[1]", "--set zip.1.noise.state=[1]: there is no zip group 1 (the spec has 1)"),
+            (
+                "zip.0.noise.stat=[1]",
+                "--set zip.0.noise.stat=[1]: zip group 0 has no axis `noise.stat` (its axes: noise.motor_unresolved, \
+                 noise.state)",
+            ),
+            (
+                "zip.0.noise.state=[1]",
+                "--set zip.0.noise.state=[1]: zip group 0: `noise.state` has 1 values but `noise.motor_unresolved` has 2; zipped axes need equal lengths",
+            ),
+            (
+                "output.traces=some",
+                "--set output.traces=some: `output.traces`: unknown variant `some`, expected one of `none`, `all`, `subset`",
+            ),
+            (
+                "output.trace_evry=2",
+                "--set output.trace_evry=2: `output.trace_evry`: unknown field `trace_evry`, expected one of `traces`, `trace_where`, `trace_replicates`, `trace_every`",
+            ),
+            (
+                "learner.exploration_std=1",
+                "--set learner.exploration_std=1: `learner.exploration_std` is swept; override its values with \
+                 grid.learner.exploration_std=[...]",
+            ),
+            (
+                "set.noise.state=1",
+                "--set set.noise.state=1: `noise.state` is swept; override its values with zip.0.noise.state=[...]",
+            ),
+            ("grid.x.y=[]", "--set grid.x.y=[]: grid.\"x.y\" is empty: an axis needs at least one value"),
+        ];
+        let wrong: Vec<_> =
+            cases.iter().map(|(a, want)| (override_error(a), want)).filter(|(m, want)| m != *want).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
     }
 
     #[test]
     fn overrides_change_replicates_axes_and_fixed_settings() {
         let mut s = parse(SPEC, "t.toml").unwrap();
         apply_override(&mut s, "replicates=5").unwrap();
+        apply_override(&mut s, "seed=9").unwrap();
         apply_override(&mut s, "grid.learner.learning_rate=[1e-4]").unwrap();
+        apply_override(&mut s, "zip.0.noise.state=[1e-6, 2e-6]").unwrap();
         apply_override(&mut s, "learner.memory_length=40").unwrap();
+        apply_override(&mut s, "set.noise.velocity=1e-5").unwrap();
         apply_override(&mut s, "output.traces=all").unwrap();
-        assert_eq!(s.replicates, 5);
+        apply_override(&mut s, "name=other").unwrap();
+        assert_eq!((s.replicates, s.seed, s.name.as_str()), (5, 9, "other"));
         assert_eq!(factors(&s).unwrap()[0].len(), 1);
+        assert_eq!(s.zip[0]["noise.state"], toml::Value::Array(vec![1e-6.into(), 2e-6.into()]));
         assert_eq!(s.set["learner.memory_length"].as_integer(), Some(40));
+        assert_eq!(s.set["noise.velocity"].as_float(), Some(1e-5));
         assert_eq!(s.output.traces, TraceMode::All);
-        assert!(apply_override(&mut s, "replicates=0").is_err());
-        assert!(apply_override(&mut s, "learner.exploration_std=1").unwrap_err().contains("is swept"));
-        assert!(apply_override(&mut s, "grid.x.y=[]").unwrap_err().contains("is empty"));
+    }
+
+    #[test]
+    fn range_kinds_read_as_written() {
+        assert_eq!(RangeKind::Linspace.to_string(), "linspace");
+        assert_eq!(RangeKind::Logspace.to_string(), "logspace");
     }
 }

@@ -24,7 +24,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde::{Deserialize, Serialize};
 
-use super::{Cell, ColumnKind, ColumnSpec, rows_to_table};
+use super::{Cell, ColumnKind, ColumnSpec, Shard, rows_to_table};
 use crate::export::{Column, Table, write_atomic, write_parquet};
 
 /// Version of the folder layout.
@@ -49,17 +49,51 @@ pub struct Manifest {
     pub git_revision: String,
 }
 
-/// Errors of the output folder; `input` ones are the user's to fix.
+/// What is wrong with an output folder, one variant per cause. All but
+/// [`StoreError::Io`] are the user's to fix (another `--out`, or a folder
+/// left by another gaitsweep); `Display` names the folder or file first.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    #[error("{0}")]
-    Input(String),
+    #[error("{dir}: exists and is not a folder")]
+    NotAFolder { dir: String },
+    #[error("{dir}: the folder is not empty and holds no gaitsweep manifest; choose another --out")]
+    Foreign { dir: String },
+    #[error("{dir}: another gaitsweep run is writing into this folder (lock held); wait for it or use another --out")]
+    Locked { dir: String },
+    #[error("{path}: not a gaitsweep manifest ({source})")]
+    BadManifest { path: String, source: serde_json::Error },
+    #[error("{path}: layout version {found} (this gaitsweep reads {FORMAT})")]
+    OtherLayout { path: String, found: u32 },
+    #[error("{path}: line {line} does not fit this sweep's columns")]
+    JournalLine { path: String, line: usize },
+    #[error("{path}: unreadable part ({source})")]
+    UnreadablePart { path: String, source: parquet::errors::ParquetError },
+    #[error("{path}: column `{column}` does not fit this sweep's columns")]
+    PartColumn { path: String, column: String },
+    #[error("{path}: trace columns differ from the other jobs'")]
+    TraceColumns { path: String },
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
 }
 
+impl super::Blame for StoreError {
+    fn is_input(&self) -> bool {
+        !matches!(self, StoreError::Io { .. })
+    }
+}
+
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
     move |source| StoreError::Io { path: path.display().to_string(), source }
+}
+
+/// The [`StoreError`] carried through an I/O error (out of a closure that
+/// can only return `std::io::Error`), or the I/O error at `path`.
+fn unwrap_store_error(e: std::io::Error, path: &Path) -> StoreError {
+    if e.get_ref().is_some_and(|inner| inner.is::<StoreError>()) {
+        let inner = e.into_inner().expect("checked above");
+        return *inner.downcast::<StoreError>().expect("checked above");
+    }
+    io(path)(e)
 }
 
 /// The git revision this binary was built from.
@@ -116,7 +150,7 @@ impl Store {
     /// something other than a gaitsweep sweep.
     pub fn create(&self) -> Result<(), StoreError> {
         if self.dir.exists() && !self.dir.is_dir() {
-            return Err(StoreError::Input(format!("{}: exists and is not a folder", self.dir.display())));
+            return Err(StoreError::NotAFolder { dir: self.dir.display().to_string() });
         }
         if self.dir.is_dir() && !self.manifest_path().exists() {
             let foreign = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?.filter_map(Result::ok).any(|e| {
@@ -124,10 +158,7 @@ impl Store {
                 !(n.starts_with(".lock") || n == "parts")
             });
             if foreign {
-                return Err(StoreError::Input(format!(
-                    "{}: the folder is not empty and holds no gaitsweep manifest; choose another --out",
-                    self.dir.display()
-                )));
+                return Err(StoreError::Foreign { dir: self.dir.display().to_string() });
             }
         }
         std::fs::create_dir_all(self.trace_parts()).map_err(io(&self.dir))
@@ -135,17 +166,12 @@ impl Store {
 
     /// Takes the locks of a run: the sweep lock (exclusive for an unsharded
     /// run, shared for a shard) and the shard's own lock (exclusive).
-    pub fn lock(&self, shard: super::Shard) -> Result<Locks, StoreError> {
+    pub fn lock(&self, shard: Shard) -> Result<Locks, StoreError> {
         let open = |name: &str| {
             let p = self.dir.join(name);
             OpenOptions::new().create(true).truncate(false).write(true).open(&p).map_err(io(&p))
         };
-        let busy = || {
-            StoreError::Input(format!(
-                "{}: another gaitsweep run is writing into this folder (lock held); wait for it or use another --out",
-                self.dir.display()
-            ))
-        };
+        let busy = || StoreError::Locked { dir: self.dir.display().to_string() };
         let sweep = open(".lock")?;
         let exclusive = shard.count == 1;
         let got = if exclusive { sweep.try_lock() } else { sweep.try_lock_shared() };
@@ -161,7 +187,7 @@ impl Store {
 
     /// Takes the sweep lock exclusively (for `merge` and `--fresh`).
     pub fn lock_exclusive(&self) -> Result<Locks, StoreError> {
-        self.lock(super::Shard::ALL)
+        self.lock(Shard::ALL)
     }
 
     pub fn read_manifest(&self) -> Result<Option<Manifest>, StoreError> {
@@ -170,14 +196,11 @@ impl Store {
             return Ok(None);
         }
         let text = std::fs::read_to_string(&p).map_err(io(&p))?;
-        let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| StoreError::Input(format!("{}: not a gaitsweep manifest ({e})", p.display())))?;
+        let path = || p.display().to_string();
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|source| StoreError::BadManifest { path: path(), source })?;
         if m.format != FORMAT {
-            return Err(StoreError::Input(format!(
-                "{}: layout version {} (this gaitsweep reads {FORMAT})",
-                p.display(),
-                m.format
-            )));
+            return Err(StoreError::OtherLayout { path: path(), found: m.format });
         }
         Ok(Some(m))
     }
@@ -313,7 +336,7 @@ fn write_part(p: &Path, schema: &[ColumnSpec], rows: &[StoredRow]) -> Result<(),
 fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
     let f = File::open(p).map_err(io(p))?;
     let mut out = Vec::new();
-    for line in BufReader::new(f).lines() {
+    for (i, line) in BufReader::new(f).lines().enumerate() {
         let line = line.map_err(io(p))?;
         // A process killed while writing leaves at most a torn last line: skip it.
         let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
@@ -330,12 +353,7 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
         })();
         match parsed {
             Some(r) => out.push(r),
-            None => {
-                return Err(StoreError::Input(format!(
-                    "{}: a journal line does not fit this sweep's columns",
-                    p.display()
-                )));
-            }
+            None => return Err(StoreError::JournalLine { path: p.display().to_string(), line: i + 1 }),
         }
     }
     Ok(out)
@@ -343,18 +361,16 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
 
 fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, StoreError> {
     let f = File::open(p).map_err(io(p))?;
-    let bad = |e: parquet::errors::ParquetError| StoreError::Input(format!("{}: unreadable part ({e})", p.display()));
+    let bad = |source| StoreError::UnreadablePart { path: p.display().to_string(), source };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(bad)?.build().map_err(bad)?;
-    reader
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| StoreError::Input(format!("{}: unreadable part ({e})", p.display())))
+    reader.collect::<Result<Vec<_>, _>>().map_err(|e| bad(e.into()))
 }
 
 fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
-    let mismatch = |what: &str| StoreError::Input(format!("{}: {what} does not fit this sweep's columns", p.display()));
+    let mismatch = |column: &str| StoreError::PartColumn { path: p.display().to_string(), column: column.to_string() };
     let mut out = Vec::new();
     for batch in read_batches(p)? {
-        let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(&format!("column `{name}`")));
+        let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(name));
         let mut columns = Vec::new();
         for s in schema {
             columns.push(col(&s.name)?.clone());
@@ -368,11 +384,11 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
         for i in 0..batch.num_rows() {
             let mut row = Vec::with_capacity(schema.len());
             for (s, a) in schema.iter().zip(&columns) {
-                row.push(cell_at(a.as_ref(), i, s.kind).ok_or_else(|| mismatch(&format!("column `{}`", s.name)))?);
+                row.push(cell_at(a.as_ref(), i, s.kind).ok_or_else(|| mismatch(&s.name))?);
             }
             let id = match &row[0] {
                 Cell::Str(s) => s.clone(),
-                _ => return Err(mismatch("the job id")),
+                _ => return Err(mismatch(&schema[0].name)),
             };
             out.push(StoredRow { id, row, wall_seconds: wall.value(i), work: work.value(i) as u64 });
         }
@@ -470,10 +486,7 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
                 cols.extend(batch.columns().iter().cloned());
                 let b = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
                 if first.as_ref().is_some_and(|f| f.fields() != schema.fields()) {
-                    return Err(std::io::Error::other(format!(
-                        "{}: trace columns differ from the other jobs'",
-                        p.display()
-                    )));
+                    return Err(std::io::Error::other(StoreError::TraceColumns { path: p.display().to_string() }));
                 }
                 if writer.is_none() {
                     writer = Some(
@@ -492,13 +505,162 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
         }
         Ok(())
     })
-    .map_err(io(&out))?;
+    .map_err(|e| unwrap_store_error(e, &out))?;
     Ok(parts.len())
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::Blame;
     use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gaitsweep-store-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn manifest(schema: Vec<ColumnSpec>) -> Manifest {
+        Manifest {
+            format: FORMAT,
+            name: "t".into(),
+            identity: "0123456789abcdef".into(),
+            spec: "name = \"t\"\n".into(),
+            spec_path: "t.toml".into(),
+            overrides: vec![],
+            base_config: String::new(),
+            jobs: 1,
+            schema,
+            version: "0".into(),
+            git_revision: "unknown".into(),
+        }
+    }
+
+    fn schema() -> Vec<ColumnSpec> {
+        vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::F64)]
+    }
+
+    fn row(id: &str, x: f64) -> StoredRow {
+        StoredRow { id: id.into(), row: vec![Cell::Str(id.into()), Cell::F64(x)], wall_seconds: 0.5, work: 3 }
+    }
+
+    /// The error's message with the folder written as `DIR`, and whether it is the user's input.
+    fn said(e: StoreError, dir: &Path) -> (String, bool) {
+        let input = e.is_input();
+        (e.to_string().replace(&dir.display().to_string(), "DIR"), input)
+    }
+
+    #[test]
+    fn folders_that_are_not_this_sweeps_are_refused_by_name() {
+        let d = scratch("folders");
+        std::fs::create_dir_all(&d).unwrap();
+        let file = d.join("file");
+        std::fs::write(&file, "").unwrap();
+        let e = Store::new(&file).create().unwrap_err();
+        assert_eq!(said(e, &d), ("DIR/file: exists and is not a folder".into(), true));
+        let foreign = d.join("foreign");
+        std::fs::create_dir_all(&foreign).unwrap();
+        std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+        let e = Store::new(&foreign).create().unwrap_err();
+        let want = "DIR/foreign: the folder is not empty and holds no gaitsweep manifest; choose another --out";
+        assert_eq!(said(e, &d), (want.into(), true));
+        let store = Store::new(d.join("sweep"));
+        store.create().unwrap();
+        let held = store.lock(Shard { index: 1, count: 2 }).unwrap();
+        let e = store.lock_exclusive().unwrap_err();
+        let want = "DIR/sweep: another gaitsweep run is writing into this folder (lock held); wait for it or use \
+                    another --out";
+        assert_eq!(said(e, &d), (want.into(), true));
+        let e = store.lock(Shard { index: 1, count: 2 }).unwrap_err();
+        assert!(matches!(e, StoreError::Locked { .. }));
+        store.lock(Shard { index: 2, count: 2 }).unwrap();
+        drop(held);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn manifests_of_other_tools_or_layouts_are_refused_by_name() {
+        let d = scratch("manifests");
+        let store = Store::new(&d);
+        store.create().unwrap();
+        std::fs::write(store.manifest_path(), "{").unwrap();
+        let e = store.read_manifest().unwrap_err();
+        let want = "DIR/manifest.json: not a gaitsweep manifest (EOF while parsing an object at line 1 column 1)";
+        assert_eq!(said(e, &d), (want.into(), true));
+        let mut m = manifest(schema());
+        m.format = FORMAT + 1;
+        store.write_manifest(&m).unwrap();
+        let e = store.read_manifest().unwrap_err();
+        assert_eq!(
+            said(e, &d),
+            (format!("DIR/manifest.json: layout version {} (this gaitsweep reads 1)", FORMAT + 1), true)
+        );
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn parts_that_do_not_fit_are_refused_by_file_line_and_column() {
+        let d = scratch("parts");
+        let store = Store::new(&d);
+        store.create().unwrap();
+        let journal = store.parts().join("journal-a.jsonl");
+        let line = |cells: &str| format!("{{\"id\":\"j\",\"row\":[{cells}],\"wall_seconds\":1.0,\"work\":2}}\n");
+        std::fs::write(&journal, line("\"j\",1.0") + &line("\"j\"")).unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert_eq!(said(e, &d), ("DIR/parts/journal-a.jsonl: line 2 does not fit this sweep's columns".into(), true));
+        std::fs::remove_file(&journal).unwrap();
+
+        let part = store.parts().join("rows-a.parquet");
+        let other = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("y", ColumnKind::F64)];
+        write_part(&part, &other, &[row("j", 1.0)]).unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert_eq!(
+            said(e, &d),
+            ("DIR/parts/rows-a.parquet: column `x` does not fit this sweep's columns".into(), true)
+        );
+        let as_int = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::I64)];
+        let e = store.read_rows(&as_int).unwrap_err();
+        assert!(matches!(&e, StoreError::PartColumn { column, .. } if column == "x"), "{e}");
+
+        std::fs::write(&part, "not parquet").unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert!(matches!(e, StoreError::UnreadablePart { .. }), "{e:?}");
+        let (message, input) = said(e, &d);
+        assert!(message.starts_with("DIR/parts/rows-a.parquet: unreadable part (Parquet error: "), "{message}");
+        assert!(input);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn traces_with_other_columns_are_refused_by_file() {
+        let d = scratch("traces");
+        let store = Store::new(&d);
+        store.create().unwrap();
+        for (id, column) in [("a", "x"), ("b", "y")] {
+            let mut t = Table::default();
+            t.push(column, Column::F64(vec![1.0]));
+            write_parquet(&store.trace_part(id), &t, &[]).unwrap();
+        }
+        let m = manifest(schema());
+        let mut w = PartWriter::new(&store, "t".into(), schema());
+        w.push(row("a", 1.0)).unwrap();
+        w.push(row("b", 2.0)).unwrap();
+        let e = merge(&store, &m, &["a".into(), "b".into()]).unwrap_err();
+        assert_eq!(said(e, &d), ("DIR/parts/traces/b.parquet: trace columns differ from the other jobs'".into(), true));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn io_errors_name_the_path_and_are_failures() {
+        let e = io(Path::new("/x/summary.parquet"))(std::io::Error::other("disk full"));
+        assert_eq!((e.to_string(), e.is_input()), ("/x/summary.parquet: disk full".into(), false));
+        // An I/O error that carries a store error is that error.
+        let inner = std::io::Error::other(StoreError::TraceColumns { path: "p".into() });
+        let e = unwrap_store_error(inner, Path::new("/x"));
+        assert_eq!(e.to_string(), "p: trace columns differ from the other jobs'");
+        let e = unwrap_store_error(std::io::Error::other("disk full"), Path::new("/x"));
+        assert_eq!(e.to_string(), "/x: disk full");
+    }
 
     #[test]
     fn journal_lines_round_trip_floats_exactly() {
