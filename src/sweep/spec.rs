@@ -611,6 +611,18 @@ preset = "reference"
             ),
             (named("replicates = 0\n"), "s.toml: `replicates` = 0: must be at least 1"),
             (named("[output]\ntrace_every = 0\n"), "s.toml: `output.trace_every` = 0: must be at least 1"),
+        ];
+        assert_messages(&cases);
+    }
+
+    fn assert_messages(cases: &[(String, &str)]) {
+        let wrong: Vec<_> = cases.iter().map(|(t, want)| (message(t), want)).filter(|(m, want)| m != *want).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
+    }
+
+    #[test]
+    fn every_axis_error_names_the_axis_and_what_is_valid() {
+        let cases = [
             (
                 named("[grid]\n\"a.b\" = 3\n"),
                 "s.toml: grid.\"a.b\" = 3: an axis is a list of values or a range table like { linspace = [from, to, n] }",
@@ -685,8 +697,7 @@ preset = "reference"
                 "s.toml: zip[0].\"c.d\": value [1] is not a number or boolean",
             ),
         ];
-        let wrong: Vec<_> = cases.iter().map(|(t, want)| (message(t), want)).filter(|(m, want)| m != *want).collect();
-        assert!(wrong.is_empty(), "{wrong:#?}");
+        assert_messages(&cases);
     }
 
     #[test]
