@@ -93,8 +93,8 @@ pub enum ConfigError {
     #[error("unknown setting `{path}`{}", did_you_mean(.nearest.as_deref()))]
     UnknownPath { path: String, nearest: Option<String> },
     /// A value of the wrong type for its setting.
-    #[error("`{path}` = {value}: {reason}")]
-    Type { path: String, value: String, reason: String },
+    #[error("`{path}` = {value}: {source}")]
+    Type { path: String, value: String, source: Box<crate::paths::PathError> },
     #[error(transparent)]
     Invalid(#[from] Invalid),
     #[error("unknown preset `{0}` (valid: {valid})", valid = PRESET_NAMES.join(", "))]
@@ -237,10 +237,10 @@ impl Config {
         }
         let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
             crate::paths::PathError::Unknown => self.unknown(&path),
-            crate::paths::PathError::Type(reason) => ConfigError::Type {
+            source => ConfigError::Type {
                 value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
                 path,
-                reason,
+                source: Box::new(source),
             },
         })?;
         updated.validate()?;
@@ -250,10 +250,10 @@ impl Config {
 
     /// `set` with the value given as text (`0.001`, `30`, `true`).
     pub fn set_str(&mut self, path: &str, text: &str) -> Result<(), ConfigError> {
-        let value = crate::paths::parse_value(text).map_err(|reason| ConfigError::Type {
+        let value = crate::paths::parse_value(text).map_err(|source| ConfigError::Type {
             path: path.to_string(),
             value: text.to_string(),
-            reason,
+            source: Box::new(source),
         })?;
         self.set(path, value)
     }

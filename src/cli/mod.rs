@@ -275,10 +275,10 @@ impl ConfigArgs {
         let mut set = Vec::new();
         for s in &self.set {
             let (path, text) = split_assignment(s)?;
-            let value = crate::paths::parse_value(text).map_err(|reason| ConfigError::Type {
+            let value = crate::paths::parse_value(text).map_err(|source| ConfigError::Type {
                 path: path.to_string(),
                 value: text.to_string(),
-                reason,
+                source: Box::new(source),
             })?;
             set.push((path.to_string(), value));
         }
