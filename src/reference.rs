@@ -1,6 +1,7 @@
 //! Replaying the reference implementation's golden cases (the format of
-//! `../shared/reference/`): a sidecar TOML says what was run and how to
-//! compare; the CSV holds the inputs, the recorded draws and the outputs.
+//! `tests/reference/`, described in its README): a sidecar TOML says what
+//! was run and how to compare; the CSV holds the inputs, the recorded draws
+//! and the outputs.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
