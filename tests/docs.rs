@@ -123,7 +123,7 @@ fn the_model_documentation_keeps_sections_0_to_11_in_order() {
 fn the_checker_finds_missing_files_functions_and_malformed_references() {
     let (root, _) = model_md();
     let text = "see (`src/model/step.rs`, `Walker::step`) and (`src/model/step.rs`,\n  `Walker::walk`), \
-                (`src/nowhere.rs`, `f`), (`src/job.rs`), (`src/job.rs`, `Job::run_with`; `sense`). \
+                (`src/nowhere.rs`, `f`), (`src/job/mod.rs`), (`src/job.rs`, `Job::run_with`; `sense`). \
                 `Gains` in `src/model/step.rs`; (see `src/job.rs`, `sense`)";
     let (refs, malformed) = code_refs(text);
     assert_eq!(
