@@ -1,5 +1,5 @@
 //! gaitsweep: reproducible parameter sweeps of an exploration-based model of
-//! human locomotor adaptation (see MODEL.md).
+//! human locomotor adaptation (see docs/model.md).
 
 // `!(x > 0.0)` is how this crate says "not positive, or NaN": deliberate.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

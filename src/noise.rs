@@ -106,7 +106,7 @@ impl NoiseLevels {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u64)]
 pub enum Channel {
-    /// Item 1 of MODEL.md §5: 8 draws a stride.
+    /// Item 1 of docs/model.md §5: 8 draws a stride.
     Exploration = 1,
     /// Controller velocity feedback: one draw a step.
     Velocity = 2,

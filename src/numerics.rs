@@ -1,4 +1,4 @@
-//! Small numerical kernels the stance solver needs (MODEL.md §11): Carlson's
+//! Small numerical kernels the stance solver needs (docs/model.md §11): Carlson's
 //! `R_F` (from the `ellip` crate) and an adaptive Gauss–Legendre quadrature
 //! (nodes from the `gauss-quad` crate).
 

@@ -1,4 +1,4 @@
-//! Protocols: belt speeds over time, written as phases in seconds (MODEL.md
+//! Protocols: belt speeds over time, written as phases in seconds (docs/model.md
 //! §1) or as raw knots in model time, with the built-in presets shipped in
 //! `protocols/`.
 
@@ -57,7 +57,7 @@ pub struct ProtocolPhase {
     #[serde(default, skip_serializing_if = "is_false")]
     pub exo: bool,
     /// Added leg mass: inertia ratio of leg 1 / leg 2 in this phase (>= 1;
-    /// MODEL.md §7).
+    /// docs/model.md §7).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub leg1_inertia: f64,
     #[serde(default = "one", skip_serializing_if = "is_one")]
@@ -89,17 +89,17 @@ pub struct Knots {
 #[serde(deny_unknown_fields, default = "Protocol::empty")]
 pub struct Protocol {
     pub name: String,
-    /// Ramp between phases, seconds (MODEL.md §1).
+    /// Ramp between phases, seconds (docs/model.md §1).
     pub transition: f64,
     pub phases: Vec<ProtocolPhase>,
     /// Knots in model time, instead of phases.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knots: Option<Knots>,
-    /// The fast belt for the asymmetry metrics (MODEL.md §8); by default
+    /// The fast belt for the asymmetry metrics (docs/model.md §8); by default
     /// the faster belt of the first split phase, or 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fast_belt: Option<u8>,
-    /// Strides to walk; by default the run-length rule of MODEL.md §1.
+    /// Strides to walk; by default the run-length rule of docs/model.md §1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strides: Option<usize>,
 }
@@ -163,7 +163,7 @@ impl Protocol {
             .collect()
     }
 
-    /// The belt schedule (MODEL.md §1).
+    /// The belt schedule (docs/model.md §1).
     pub fn schedule(&self) -> Result<Schedule, crate::model::ScheduleError> {
         match &self.knots {
             Some(k) => Schedule::new(k.t.clone(), k.belt1.clone(), k.belt2.clone()),
@@ -179,7 +179,7 @@ impl Protocol {
         self.strides.unwrap_or_else(|| run_length_strides(schedule.t_last()))
     }
 
-    /// The fast belt (MODEL.md §8).
+    /// The fast belt (docs/model.md §8).
     pub fn fast_belt(&self) -> Belt {
         match self.fast_belt {
             Some(2) => Belt::Two,

@@ -1,5 +1,5 @@
 //! The qualitative signatures of each circumstance of the paper, over
-//! several seeds (MODEL.md §1, §7, §8, §10): signs and directions, not one
+//! several seeds (docs/model.md §1, §7, §8, §10): signs and directions, not one
 //! lucky run.
 #![allow(clippy::field_reassign_with_default)]
 

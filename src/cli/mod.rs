@@ -46,7 +46,7 @@ enum Command {
     },
     /// Write an sbatch script running a sweep as a Slurm job array of shards.
     Slurm(SlurmArgs),
-    /// The set-points minimising the steady-state cost at constant belt speeds (MODEL.md §10), compared with where learning ends.
+    /// The set-points minimising the steady-state cost at constant belt speeds (docs/model.md §10), compared with where learning ends.
     Optimum(OptimumArgs),
     /// Statistics and figures of a sweep's results, into DIR/report/.
     Report {

@@ -1,5 +1,5 @@
 //! A Dormand–Prince 5(4) integrator for the stance pendulum when the torque
-//! depends on time (the time-periodic exoskeleton of MODEL.md §7): no energy
+//! depends on time (the time-periodic exoskeleton of docs/model.md §7): no energy
 //! integral exists then, so the closed form of [`super::stance`] does not
 //! apply. Written for this 2-dimensional system (theta, theta_dot): adaptive
 //! steps at tolerance 1e-12, and the event located by Newton on the step

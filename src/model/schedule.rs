@@ -1,10 +1,10 @@
-//! Belt schedules (MODEL.md §1): knots with linearly interpolated speeds and
+//! Belt schedules (docs/model.md §1): knots with linearly interpolated speeds and
 //! piecewise-constant accelerations, and the conversion of a protocol written
 //! in phases (seconds) into knots (model time).
 
 use serde::{Deserialize, Serialize};
 
-/// Seconds per model time unit: `TAU = sqrt(0.95 / 9.81)` (MODEL.md §0).
+/// Seconds per model time unit: `TAU = sqrt(0.95 / 9.81)` (docs/model.md §0).
 pub const TAU: f64 = 0.311_191_194_003_429_87;
 
 /// Errors in building a schedule; `Display` is what the user reads.
@@ -22,7 +22,7 @@ pub enum ScheduleError {
     FirstNotZero(f64),
 }
 
-/// Which belt a leg stands on: leg k walks on belt k (MODEL.md §0).
+/// Which belt a leg stands on: leg k walks on belt k (docs/model.md §0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Belt {
     One,
@@ -48,7 +48,7 @@ impl Belt {
 }
 
 /// A belt schedule: knots `(t_j, v1_j, v2_j)`, `t` strictly increasing and
-/// starting at 0 (MODEL.md §1).
+/// starting at 0 (docs/model.md §1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
     t: Vec<f64>,
@@ -115,7 +115,7 @@ impl Schedule {
     }
 
     /// Slope used for extrapolation/interpolation around segment `j`: the
-    /// nearest segment's (MODEL.md §1: linear extrapolation of the nearest
+    /// nearest segment's (docs/model.md §1: linear extrapolation of the nearest
     /// segment outside the knots).
     fn interp_slope(&self, belt: Belt, j: usize) -> f64 {
         let n = self.t.len();
@@ -126,7 +126,7 @@ impl Schedule {
     }
 
     /// Belt speed `v_k(t)`: linear interpolation between knots, linear
-    /// extrapolation of the nearest segment outside them (MODEL.md §1).
+    /// extrapolation of the nearest segment outside them (docs/model.md §1).
     pub fn speed(&self, belt: Belt, t: f64) -> f64 {
         let n = self.t.len();
         let j = self.segment(t).min(n.saturating_sub(2));
@@ -135,7 +135,7 @@ impl Schedule {
     }
 
     /// Belt acceleration `a_k(t)`: the slope of the segment `[t_j, t_{j+1})`
-    /// containing `t`, and 0 at and after the last knot (MODEL.md §1).
+    /// containing `t`, and 0 at and after the last knot (docs/model.md §1).
     pub fn acceleration(&self, belt: Belt, t: f64) -> f64 {
         if t < self.t[0] {
             return self.interp_slope(belt, 0);
@@ -167,7 +167,7 @@ impl Schedule {
 }
 
 /// One phase of a protocol: a duration in seconds and the two belt speeds
-/// (MODEL.md §1), plus per-phase switches.
+/// (docs/model.md §1), plus per-phase switches.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Phase {
@@ -182,7 +182,7 @@ pub struct Phase {
 }
 
 /// Converts phases and a transition time (both in seconds) into knots, as
-/// MODEL.md §1 states: `(0, s_1), (c_1, s_1), (c_1 + tr, s_2), (c_2, s_2), …`,
+/// docs/model.md §1 states: `(0, s_1), (c_1, s_1), (c_1 + tr, s_2), (c_2, s_2), …`,
 /// all times divided by `TAU`. A phase's own `ramp` replaces `tr` for the
 /// ramp into it (a gradual protocol).
 pub fn knots_from_phases(phases: &[Phase], transition_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -201,7 +201,7 @@ pub fn knots_from_phases(phases: &[Phase], transition_s: f64) -> (Vec<f64>, Vec<
     (t, v1, v2)
 }
 
-/// The run-length rule of MODEL.md §1: `steps = round(t_last / 1.7 / 100) * 100`
+/// The run-length rule of docs/model.md §1: `steps = round(t_last / 1.7 / 100) * 100`
 /// (half away from zero, as MATLAB's `round`), `strides = floor(steps / 2)`.
 pub fn run_length_strides(t_last: f64) -> usize {
     let steps = (t_last / 1.7 / 100.0).round() * 100.0;

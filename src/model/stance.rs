@@ -1,5 +1,5 @@
-//! The stance phase of one half step (MODEL.md §3), solved in closed form as
-//! MODEL.md §11 describes, with the falls of MODEL.md §9.2.
+//! The stance phase of one half step (docs/model.md §3), solved in closed form as
+//! docs/model.md §11 describes, with the falls of docs/model.md §9.2.
 //!
 //! Between knots of the belt schedule the stance belt's acceleration `a` is
 //! constant and `theta'' = sin(theta) - a cos(theta) + tau_exo(theta)` is a
@@ -35,7 +35,7 @@ use super::schedule::{Belt, Schedule};
 use super::switches::PhaseSwitches;
 use crate::numerics::{carlson_rf, integrate};
 
-/// Why a stance phase fell (MODEL.md §9.2).
+/// Why a stance phase fell (docs/model.md §9.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FallKind {
@@ -89,7 +89,7 @@ pub struct StanceEnd {
 }
 
 /// The torques on the stance leg besides gravity and the belt's
-/// acceleration (MODEL.md §7), and when they act.
+/// acceleration (docs/model.md §7), and when they act.
 #[derive(Debug, Clone, Copy)]
 pub struct Torques<'a> {
     /// The state-dependent exoskeleton (acts for t > its start time).
@@ -138,7 +138,7 @@ impl Torques<'_> {
 }
 
 /// One stance phase to solve: the belt whose acceleration drives the
-/// pendulum, the torques, and the horizon (MODEL.md §3).
+/// pendulum, the torques, and the horizon (docs/model.md §3).
 #[derive(Debug, Clone, Copy)]
 pub struct Stance<'a> {
     pub schedule: &'a Schedule,
@@ -248,7 +248,7 @@ impl Stance<'_> {
 }
 
 /// The pendulum of one segment with constant belt acceleration, from a
-/// given start angle and rate (MODEL.md §11).
+/// given start angle and rate (docs/model.md §11).
 struct Pendulum<'a> {
     r: f64,
     phi: f64,

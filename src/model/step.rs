@@ -118,7 +118,7 @@ impl std::fmt::Display for StrideFall {
     }
 }
 
-/// The biped on its treadmill: the physics of MODEL.md §3–§4, with no
+/// The biped on its treadmill: the physics of docs/model.md §3–§4, with no
 /// knowledge of learning, files or sweeps.
 #[derive(Debug, Clone)]
 pub struct Walker<'a> {

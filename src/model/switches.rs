@@ -1,4 +1,4 @@
-//! Per-phase switches of a protocol in model time (MODEL.md §7): whether
+//! Per-phase switches of a protocol in model time (docs/model.md §7): whether
 //! the exoskeletons act, and added leg mass.
 
 /// One phase's switches, from `from` until `until`.
