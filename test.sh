@@ -3,4 +3,6 @@
 # a test needs it installs here first, or the test fails loudly.
 set -euo pipefail
 cd "$(dirname "$0")"
+cargo fmt --check
+cargo clippy --locked --all-targets -- -D warnings
 cargo test --locked --all-targets "$@"

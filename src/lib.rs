@@ -1,9 +1,6 @@
 //! gaitsweep: reproducible parameter sweeps of an exploration-based model of
 //! human locomotor adaptation (see docs/model.md).
 
-// `!(x > 0.0)` is how this crate says "not positive, or NaN": deliberate.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod cli;
 pub mod config;
 pub mod diagnostics;

@@ -153,31 +153,20 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
     Ok(())
 }
 
-/// Options of `gaitsweep run`.
-pub struct RunCommand {
-    pub spec: PathBuf,
-    pub set: Vec<String>,
-    pub yes: bool,
-    pub out: Option<PathBuf>,
-    pub threads: Option<usize>,
-    pub shard: Option<String>,
-    pub fresh: bool,
-    pub max_jobs: Option<usize>,
-}
-
-pub fn run(c: RunCommand) -> Result<(), CliError> {
+/// `gaitsweep run`: the parsed arguments resolved into the engine's options.
+pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
     let shard: Shard = match &c.shard {
         Some(s) => s.parse::<Shard>()?,
         None => Shard::ALL,
     };
     let max_jobs = c.max_jobs;
-    let (loaded, model) = load(&c.spec, &c.set)?;
+    let (loaded, model) = load(&c.spec.spec, &c.spec.set)?;
     let opts = RunOptions {
         out: out_dir(&loaded, c.out),
         threads: c.threads.unwrap_or_else(default_threads),
         shard,
         fresh: c.fresh,
-        yes: c.yes,
+        yes: c.spec.yes,
         max_jobs,
     };
     let stop = Arc::new(AtomicBool::new(false));
@@ -253,18 +242,6 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Options of `gaitsweep slurm`.
-pub struct SlurmOptions {
-    pub spec: PathBuf,
-    pub set: Vec<String>,
-    pub yes: bool,
-    pub shards: usize,
-    pub out: Option<PathBuf>,
-    pub partition: Option<String>,
-    pub time: Option<String>,
-    pub cpus: usize,
-}
-
 /// Quotes a word for a POSIX shell.
 fn sh_quote(s: &str) -> String {
     if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
@@ -278,17 +255,17 @@ fn absolute(p: &Path) -> Result<PathBuf, CliError> {
     std::path::absolute(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))
 }
 
-pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
+pub(super) fn slurm(o: super::SlurmArgs) -> Result<(), CliError> {
     if o.shards == 0 {
         return Err(CliError::input("--shards must be at least 1"));
     }
     if o.cpus == 0 {
         return Err(CliError::input("--cpus must be at least 1"));
     }
-    let (loaded, model) = load(&o.spec, &o.set)?;
-    let plan = Plan::of_loaded(&loaded, &model, o.yes)?;
+    let (loaded, model) = load(&o.spec.spec, &o.spec.set)?;
+    let plan = Plan::of_loaded(&loaded, &model, o.spec.yes)?;
     let out = absolute(&out_dir(&loaded, o.out))?;
-    let spec = absolute(&o.spec)?;
+    let spec = absolute(&o.spec.spec)?;
     let exe =
         std::env::current_exe().map_err(|e| CliError::failure(format!("cannot find the gaitsweep binary: {e}")))?;
     // Prepare the folder so that the shards find it claimed by this sweep.
@@ -310,11 +287,11 @@ pub fn slurm(o: SlurmOptions) -> Result<(), CliError> {
         "--threads".into(),
         format!("\"${{SLURM_CPUS_PER_TASK:-{}}}\"", o.cpus),
     ];
-    for s in &o.set {
+    for s in &o.spec.set {
         args.push("--set".into());
         args.push(sh_quote(s));
     }
-    if o.yes {
+    if o.spec.yes {
         args.push("--yes".into());
     }
     let mut script = String::from("#!/bin/bash\n");
