@@ -2,7 +2,10 @@
 //! output is deterministic, and degenerate inputs (NaN, empty, all-equal) do not fail.
 use std::path::{Path, PathBuf};
 
-use gaitsweep::report::figures::{Axes, FigureError, Series, heat_map, learning_curves, line_chart};
+use gaitsweep::report::figures::{
+    Axes, FigureError, HeatMap, LearningCurves, LineChart, Panel, Phase, RefLine, Series, heat_map, learning_curves,
+    line_chart,
+};
 
 fn tmp(name: &str) -> PathBuf {
     // Per-test folder under target/ (no extra dev-dependency for temp dirs).
@@ -49,6 +52,37 @@ fn breakdown_series() -> Vec<Series> {
         .collect()
 }
 
+fn chart(axes: Axes, series: Vec<Series>, h: &[(f64, &str)], v: &[(f64, &str)]) -> LineChart {
+    let lines = |l: &[(f64, &str)]| l.iter().map(|(at, label)| RefLine { at: *at, label: label.to_string() }).collect();
+    LineChart { axes, series, h_lines: lines(h), v_lines: lines(v) }
+}
+
+fn map(x: &[f64], y: &[f64], z: Vec<Vec<f64>>) -> HeatMap {
+    HeatMap {
+        title: "t".into(),
+        x_label: "x".into(),
+        y_label: "y".into(),
+        z_label: "z".into(),
+        x_values: x.to_vec(),
+        y_values: y.to_vec(),
+        z,
+    }
+}
+
+fn curves(top: Vec<Series>, bottom: Vec<Series>, phases: Vec<Phase>) -> LearningCurves {
+    LearningCurves {
+        title: "t".into(),
+        x_label: "stride number".into(),
+        top: Panel { y_label: "step length asymmetry".into(), series: top },
+        bottom: Panel { y_label: "step time asymmetry".into(), series: bottom },
+        phases,
+    }
+}
+
+fn phase(start: f64, end: f64, label: &str) -> Phase {
+    Phase { start, end, label: label.into() }
+}
+
 fn axes(log_x: bool) -> Axes {
     Axes {
         title: "Breakdown".into(),
@@ -63,16 +97,16 @@ fn axes(log_x: bool) -> Axes {
 fn line_chart_writes_both_files_and_is_deterministic() {
     let dir = tmp("line");
     let stem = dir.join("nested/folder/breakdown");
-    let h = [(0.5, "half of noise-free learning".to_string())];
-    let v = [(1.0, "noise = exploration".to_string())];
-    line_chart(&stem, &axes(true), &breakdown_series(), &h, &v).expect("first render");
+    let c =
+        chart(axes(true), breakdown_series(), &[(0.5, "half of noise-free learning")], &[(1.0, "noise = exploration")]);
+    line_chart(&stem, &c).expect("first render");
     let (svg1, png1) = check_files(&stem);
     let svg_text = String::from_utf8(svg1.clone()).unwrap();
     assert!(svg_text.contains("half of noise-free learning"));
     assert!(svg_text.contains("DejaVu Sans"));
     // The noise-free cell is labelled "0" on the log axis.
     assert!(svg_text.contains(">\n0\n</text>"), "zero tick on log axis");
-    line_chart(&stem, &axes(true), &breakdown_series(), &h, &v).expect("second render");
+    line_chart(&stem, &c).expect("second render");
     let (svg2, png2) = check_files(&stem);
     assert_eq!(svg1, svg2, "SVG deterministic");
     assert_eq!(png1, png2, "PNG deterministic");
@@ -82,7 +116,7 @@ fn line_chart_writes_both_files_and_is_deterministic() {
 fn stem_with_dot_keeps_its_name() {
     let dir = tmp("dot");
     let stem = dir.join("fig_0.5");
-    line_chart(&stem, &axes(false), &breakdown_series(), &[], &[]).unwrap();
+    line_chart(&stem, &chart(axes(false), breakdown_series(), &[], &[])).unwrap();
     assert!(dir.join("fig_0.5.svg").is_file());
     assert!(dir.join("fig_0.5.png").is_file());
 }
@@ -117,36 +151,27 @@ fn nan_empty_and_equal_data_do_not_fail() {
         let stem = dir.join(name);
         let mut ax = axes(log);
         ax.log_y = log;
-        line_chart(&stem, &ax, &series, &[(nan, "nan line".into())], &[(-1.0, "negative".into())])
+        line_chart(&stem, &chart(ax, series, &[(nan, "nan line")], &[(-1.0, "negative")]))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         check_files(&stem);
     }
     // Heat maps: NaN cell, all NaN, empty, constant.
     let z = vec![vec![0.1, nan, 0.3], vec![0.4, 0.5, 0.6]];
-    heat_map(&dir.join("heat_nan"), "t", "x", "y", "z", &[0.0, 0.5, 1.0], &[1e-4, 2.5e-4], &z).unwrap();
+    heat_map(&dir.join("heat_nan"), &map(&[0.0, 0.5, 1.0], &[1e-4, 2.5e-4], z)).unwrap();
     let (svg, _) = check_files(&dir.join("heat_nan"));
     let svg = String::from_utf8(svg).unwrap();
     assert!(svg.contains("no data"), "NaN note present");
     assert!(svg.contains("2.5e\u{2212}4"), "compact scientific tick label");
-    heat_map(&dir.join("heat_all_nan"), "t", "x", "y", "z", &[1.0], &[1.0], &[vec![nan]]).unwrap();
-    heat_map(&dir.join("heat_empty"), "t", "x", "y", "z", &[], &[], &[]).unwrap();
-    heat_map(&dir.join("heat_const"), "t", "x", "y", "z", &[1.0, 2.0], &[1.0], &[vec![3.0, 3.0]]).unwrap();
+    heat_map(&dir.join("heat_all_nan"), &map(&[1.0], &[1.0], vec![vec![nan]])).unwrap();
+    heat_map(&dir.join("heat_empty"), &map(&[], &[], vec![])).unwrap();
+    heat_map(&dir.join("heat_const"), &map(&[1.0, 2.0], &[1.0], vec![vec![3.0, 3.0]])).unwrap();
     check_files(&dir.join("heat_empty"));
     // Learning curves: empty panels, NaN gaps.
-    learning_curves(&dir.join("lc_empty"), "", "stride", "a", &[], "b", &[], &[]).unwrap();
+    learning_curves(&dir.join("lc_empty"), &LearningCurves::default()).unwrap();
     let s =
         Series { label: "s".into(), x: vec![0.0, 1.0, 2.0, 3.0], y: vec![0.1, nan, 0.2, 0.3], ..Default::default() };
-    learning_curves(
-        &dir.join("lc_nan"),
-        "t",
-        "stride",
-        "a",
-        std::slice::from_ref(&s),
-        "b",
-        std::slice::from_ref(&s),
-        &[(1.0, 1.0, "zero width".into())],
-    )
-    .unwrap();
+    learning_curves(&dir.join("lc_nan"), &curves(vec![s.clone()], vec![s], vec![phase(1.0, 1.0, "zero width")]))
+        .unwrap();
     check_files(&dir.join("lc_nan"));
 }
 
@@ -154,21 +179,17 @@ fn nan_empty_and_equal_data_do_not_fail() {
 fn mismatched_lengths_are_errors_not_panics() {
     let dir = tmp("invalid");
     let bad = Series { label: "bad".into(), x: vec![1.0, 2.0], y: vec![1.0], ..Default::default() };
-    let e = line_chart(&dir.join("bad"), &axes(false), &[bad], &[], &[]).unwrap_err();
+    let e = line_chart(&dir.join("bad"), &chart(axes(false), vec![bad], &[], &[])).unwrap_err();
     assert!(matches!(e, FigureError::InvalidInput(_)), "{e}");
     let bad_ci = Series { label: "ci".into(), x: vec![1.0], y: vec![1.0], y_low: Some(vec![]), y_high: None };
     assert!(matches!(
-        learning_curves(&dir.join("bad2"), "", "", "", &[bad_ci], "", &[], &[]),
+        learning_curves(&dir.join("bad2"), &curves(vec![bad_ci], vec![], vec![])),
         Err(FigureError::InvalidInput(_))
     ));
-    assert!(matches!(
-        heat_map(&dir.join("bad3"), "", "", "", "", &[1.0, 2.0], &[1.0], &[vec![1.0]]),
-        Err(FigureError::InvalidInput(_))
-    ));
-    assert!(matches!(
-        heat_map(&dir.join("bad4"), "", "", "", "", &[1.0], &[1.0, 2.0], &[vec![1.0]]),
-        Err(FigureError::InvalidInput(_))
-    ));
+    let e = heat_map(&dir.join("bad3"), &map(&[1.0, 2.0], &[1.0], vec![vec![1.0]])).unwrap_err();
+    assert_eq!(e.to_string(), "invalid figure input: heat map row 0 has 1 values but there are 2 x values");
+    let e = heat_map(&dir.join("bad4"), &map(&[1.0], &[1.0, 2.0], vec![vec![1.0]])).unwrap_err();
+    assert_eq!(e.to_string(), "invalid figure input: heat map has 1 rows of z but 2 y values");
     assert!(!dir.join("bad.svg").exists(), "nothing written for invalid input");
 }
 
@@ -179,7 +200,7 @@ fn unwritable_path_is_an_io_error() {
     let blocker = dir.join("file");
     std::fs::write(&blocker, b"x").unwrap();
     // A parent that is a regular file cannot be created as a folder.
-    let e = line_chart(&blocker.join("fig"), &axes(false), &breakdown_series(), &[], &[]).unwrap_err();
+    let e = line_chart(&blocker.join("fig"), &chart(axes(false), breakdown_series(), &[], &[])).unwrap_err();
     assert!(matches!(e, FigureError::Io { .. }), "{e}");
 }
 
@@ -209,25 +230,10 @@ fn learning_curves_large_series_deterministic() {
             })
         })
         .collect();
-    let phases = vec![
-        (0.0, 547.0, "baseline".to_string()),
-        (548.0, 2178.0, "split".to_string()),
-        (2179.0, 3950.0, "washout".to_string()),
-    ];
+    let phases = vec![phase(0.0, 547.0, "baseline"), phase(548.0, 2178.0, "split"), phase(2179.0, 3950.0, "washout")];
     let stem = dir.join("lc");
-    let draw = || {
-        learning_curves(
-            &stem,
-            "t",
-            "stride number",
-            "step length asymmetry",
-            &top,
-            "step time asymmetry",
-            &bottom,
-            &phases,
-        )
-        .unwrap()
-    };
+    let spec = curves(top, bottom, phases);
+    let draw = || learning_curves(&stem, &spec).unwrap();
     draw();
     let (svg1, png1) = check_files(&stem);
     let text = String::from_utf8(svg1.clone()).unwrap();

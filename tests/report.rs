@@ -10,10 +10,13 @@ use gaitsweep::export::{Column, read_parquet, write_parquet};
 use gaitsweep::sweep::store::{Manifest, Store};
 use gaitsweep::sweep::{Cell, ColumnKind, ColumnSpec, rows_to_table};
 
+/// The noise levels of the synthetic sweep.
+const LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
+
 /// A summary where learning (split.sla_late - split.sla_early) is
 /// `L0(alpha) / (1 + (k / c(alpha))^2)` with replicate offsets that cancel:
-/// relative learning is exactly 1/2 at k = c(alpha).
-fn synthetic(dir: &Path) {
+/// relative learning is exactly 1/2 at k = c(alpha). Every job has `status`.
+fn synthetic(dir: &Path, levels: &[f64], status: &str) {
     let schema = vec![
         ColumnSpec::new("job_id", ColumnKind::Str),
         ColumnSpec::new("replicate", ColumnKind::I64),
@@ -32,10 +35,9 @@ fn synthetic(dir: &Path) {
     ];
     let rates = [1e-5, 1e-4];
     let half_at: [f64; 2] = [2.0, 0.5]; // c(alpha)
-    let levels: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
     let mut rows = Vec::new();
     for (ri, &rate) in rates.iter().enumerate() {
-        for &k in &levels {
+        for &k in levels {
             for rep in 0..3 {
                 let l0 = 0.2 * (ri + 1) as f64;
                 let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
@@ -49,10 +51,10 @@ fn synthetic(dir: &Path) {
                     Cell::F64(rate),
                     Cell::F64(k * 2e-4),
                     Cell::F64(k),
-                    Cell::Str("ok".into()),
+                    Cell::Str(status.into()),
                     Cell::Null,
                     Cell::Str(String::new()),
-                    Cell::Bool(false),
+                    Cell::Bool(status == "fell"),
                     Cell::F64(-0.15),
                     Cell::F64(-0.15 + learning),
                     Cell::F64(0.05 * rel),
@@ -83,7 +85,7 @@ fn synthetic(dir: &Path) {
 #[test]
 fn the_report_recovers_known_half_levels_and_confidence_intervals() {
     let d = scratch("report-synthetic");
-    synthetic(&d);
+    synthetic(&d, &LEVELS, "ok");
     let o = gaitsweep(&["report", s(&d)]);
     ok(&o);
     let out = stdout(&o);
@@ -122,6 +124,62 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
         }
     }
     assert!(std::fs::read_to_string(d.join("report/report.md")).unwrap().contains("half-learning noise level"));
+    let csv = std::fs::read_to_string(d.join("report/breakdown.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",beyond_tested_levels,status,status_reason"), "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(",false,halves,")), "{csv}");
+}
+
+#[test]
+fn refusals_write_nothing() {
+    let d = scratch("report-refusals");
+    synthetic(&d, &LEVELS, "ok");
+    for (args, message) in [
+        (["--noise", "noise.nope"], "--noise noise.nope: not a swept column (swept: learner.learning_rate, "),
+        (["--rate", "learner.rate"], "--rate learner.rate: not a swept column (swept: learner.learning_rate, "),
+        (["--curve", "seed=7"], "--curve seed=...: not a swept column (swept: learner.learning_rate, "),
+    ] {
+        let o = gaitsweep(&["report", s(&d), args[0], args[1]]);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(message), "{}", stderr(&o));
+        assert!(!d.join("report").exists(), "{args:?} left a report folder");
+    }
+}
+
+/// The breakdown table's `status` and `status_reason` columns.
+fn statuses(d: &Path) -> Vec<(String, String)> {
+    let (b, _) = read_parquet(&d.join("report/breakdown.parquet")).unwrap();
+    match (b.get("status"), b.get("status_reason")) {
+        (Some(Column::Str(s)), Some(Column::Str(r))) => s.iter().cloned().zip(r.iter().cloned()).collect(),
+        _ => panic!("no status columns"),
+    }
+}
+
+#[test]
+fn nothing_to_measure_is_said_so() {
+    for (name, levels, status, why) in [
+        ("report-all-fell", &LEVELS[..], "fell", "every noise-free job fell or failed"),
+        ("report-noise-free-only", &LEVELS[..1], "ok", "only the noise-free level was tested"),
+    ] {
+        let d = scratch(name);
+        synthetic(&d, levels, status);
+        let o = gaitsweep(&["report", s(&d)]);
+        ok(&o);
+        let out = stdout(&o);
+        assert!(out.contains(&format!("sla     learner.learning_rate=1e-5: nothing to measure ({why})")), "{out}");
+        assert!(!out.contains("halves at noise"), "{out}");
+        let st = statuses(&d);
+        assert_eq!(st.len(), 4, "{name}");
+        assert!(st.iter().all(|(s, r)| s == "nothing_to_measure" && r == why), "{name}: {st:?}");
+        let (b, _) = read_parquet(&d.join("report/breakdown.parquet")).unwrap();
+        assert_eq!(b.get("beyond_tested_levels"), Some(&Column::OptBool(vec![Some(false); 4])), "{name}");
+        let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+        assert!(md.contains(&format!("| nothing to measure: {why} |")), "{md}");
+        assert!(
+            md.contains(&format!("Note: sla: nothing to measure in any group ({why}): no breakdown figures")),
+            "{md}"
+        );
+        assert!(!d.join("report/figures/breakdown_sla_0.png").exists(), "{name}");
+    }
 }
 
 #[test]

@@ -535,22 +535,29 @@ fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[Str
         parsed.push((col.to_string(), v));
     }
     let opts = crate::report::ReportOptions { noise, rate, curves: parsed };
-    let r = crate::report::report(dir, &opts).map_err(|e| CliError::input(e.to_string()))?;
+    let r = crate::report::report(dir, &opts)
+        .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
     match &r.noise_axis {
         Some(n) => println!("unresolved noise axis: {n}"),
         None => println!("no unresolved noise axis"),
     }
+    let num = crate::report::format::number;
     for b in &r.breakdown {
-        let group: Vec<String> = b.group.iter().map(|(k, v)| format!("{k}={}", crate::report::fmt_num(*v))).collect();
-        let f = |x: Option<f64>| x.map_or("beyond the tested levels".to_string(), crate::report::fmt_num);
-        println!(
-            "{:<7} {}: learning halves at noise {} (95 % range {} .. {})",
-            b.measure,
-            group.join(" "),
-            f(b.half),
-            f(b.half_low),
-            f(b.half_high)
-        );
+        let group: Vec<String> = b.group.iter().map(|(k, v)| format!("{k}={}", num(*v))).collect();
+        let f = |x: Option<f64>| x.map_or("beyond the tested levels".to_string(), num);
+        match b.status {
+            crate::report::Status::NothingToMeasure(why) => {
+                println!("{:<7} {}: nothing to measure ({why})", b.measure, group.join(" "))
+            }
+            _ => println!(
+                "{:<7} {}: learning halves at noise {} (95 % range {} .. {})",
+                b.measure,
+                group.join(" "),
+                f(b.half),
+                f(b.half_low),
+                f(b.half_high)
+            ),
+        }
     }
     for n in &r.notes {
         println!("note: {n}");

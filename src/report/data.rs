@@ -1,0 +1,185 @@
+//! A sweep's summary as the report reads it, and the axes the report is
+//! about: the unresolved noise (MODEL.md §6), the columns tied to it, the
+//! learning rate. Every option is checked here, before anything is written.
+
+use std::path::{Path, PathBuf};
+
+use super::ReportOptions;
+use super::error::ReportError;
+use crate::export::{Column, Table, read_parquet};
+use crate::sweep::store::{Manifest, Store};
+
+/// Columns the sweep engine writes into every summary (src/sweep/run.rs):
+/// the swept columns lie between `seed` and `status`, the model's results
+/// after `status_reason`.
+pub const JOB_ID: &str = "job_id";
+pub const REPLICATE: &str = "replicate";
+const SEED: &str = "seed";
+const STATUS: &str = "status";
+const STATUS_REASON: &str = "status_reason";
+/// The `status` of a job that walked to the end.
+const STATUS_OK: &str = "ok";
+/// The model's column of whether a job fell: counted over every job, not only the ok ones.
+pub const FELL: &str = "fell";
+
+/// The summary of a sweep.
+pub struct Data {
+    /// The sweep's folder.
+    pub dir: PathBuf,
+    pub table: Table,
+    /// The swept columns, in the summary's order.
+    pub swept: Vec<String>,
+    /// Their values, row by row.
+    swept_values: Vec<Vec<f64>>,
+    pub rows: usize,
+    /// Whether each job ended ok.
+    pub ok: Vec<bool>,
+    pub replicate: Vec<f64>,
+}
+
+impl Data {
+    /// Reads the manifest and summary of the sweep in `dir`.
+    pub fn load(dir: &Path) -> Result<(Data, Manifest), ReportError> {
+        let store = Store::new(dir);
+        let manifest =
+            store.read_manifest().map_err(ReportError::Manifest)?.ok_or_else(|| ReportError::NoManifest(dir.into()))?;
+        let path = store.summary_path();
+        if !path.exists() {
+            return Err(ReportError::NoSummary(dir.into()));
+        }
+        let (table, _) =
+            read_parquet(&path).map_err(|source| ReportError::Unreadable { path: path.clone(), source })?;
+        let names: Vec<&str> = manifest.schema.iter().map(|c| c.name.as_str()).collect();
+        let (Some(a), Some(b)) = (names.iter().position(|n| *n == SEED), names.iter().position(|n| *n == STATUS))
+        else {
+            return Err(ReportError::NotASummary(path));
+        };
+        let swept: Vec<String> = names[a + 1..b].iter().map(|s| s.to_string()).collect();
+        let rows = table.rows();
+        let ok = match table.get(STATUS) {
+            Some(Column::Str(v)) => v.iter().map(|s| s == STATUS_OK).collect(),
+            _ => return Err(ReportError::MissingColumn { path, column: STATUS }),
+        };
+        let Some(replicate) = table.numbers(REPLICATE) else {
+            return Err(ReportError::MissingColumn { path, column: REPLICATE });
+        };
+        let mut data = Data { dir: dir.to_path_buf(), table, swept, swept_values: Vec::new(), rows, ok, replicate };
+        data.swept_values = data.swept.iter().map(|c| data.col(c)).collect();
+        Ok((data, manifest))
+    }
+
+    /// A column as numbers (NaN where absent).
+    pub fn col(&self, name: &str) -> Vec<f64> {
+        self.table.numbers(name).unwrap_or_else(|| vec![f64::NAN; self.rows])
+    }
+
+    /// A column's values in ok jobs, NaN elsewhere.
+    pub fn ok_only(&self, values: Vec<f64>) -> Vec<f64> {
+        values.into_iter().zip(&self.ok).map(|(x, ok)| if *ok { x } else { f64::NAN }).collect()
+    }
+
+    /// The job ids, if the summary has them.
+    pub fn job_ids(&self) -> Option<&[String]> {
+        match self.table.get(JOB_ID) {
+            Some(Column::Str(v)) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// Row `i`'s swept values, leaving out the columns `skip` names.
+    pub fn key(&self, i: usize, skip: &dyn Fn(&str) -> bool) -> Vec<f64> {
+        self.swept.iter().zip(&self.swept_values).filter(|(c, _)| !skip(c)).map(|(_, v)| v[i]).collect()
+    }
+
+    /// The model's result columns: every manifest column after `status_reason`.
+    pub fn metrics(manifest: &Manifest) -> Vec<String> {
+        let start = manifest.schema.iter().position(|c| c.name == STATUS_REASON).map_or(0, |p| p + 1);
+        manifest.schema[start..].iter().map(|c| c.name.clone()).collect()
+    }
+}
+
+/// Sort order of keys of numbers, NaN last.
+pub fn cmp_keys(a: &[f64], b: &[f64]) -> std::cmp::Ordering {
+    a.iter().zip(b).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()).unwrap_or(std::cmp::Ordering::Equal)
+}
+
+/// The distinct keys among `keys`, sorted.
+pub fn distinct(mut keys: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    keys.sort_by(|a, b| cmp_keys(a, b));
+    keys.dedup_by(|a, b| cmp_keys(a, b).is_eq());
+    keys
+}
+
+/// The axes of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepAxes {
+    /// The unresolved-noise column, if any.
+    pub noise: Option<String>,
+    /// Swept columns that vary with the noise (the path behind a multiplier,
+    /// columns zipped with it): not part of a group.
+    pub tied: Vec<String>,
+    /// The learning-rate column.
+    pub rate: String,
+}
+
+/// The learning-rate axis unless `--rate` says otherwise.
+const DEFAULT_RATE: &str = "learner.learning_rate";
+/// Swept paths of noise channels start so.
+const NOISE_PREFIX: &str = "noise.";
+
+impl SweepAxes {
+    /// The axes of `data` by `opts`, every option checked: the noise is
+    /// `--noise`, or the first swept `noise.*` multiplier column, or the first
+    /// swept `noise.*` path that includes 0.
+    pub fn discover(data: &Data, opts: &ReportOptions) -> Result<SweepAxes, ReportError> {
+        if data.rows == 0 {
+            return Err(ReportError::EmptySummary(data.dir.clone()));
+        }
+        let swept = || data.swept.clone();
+        let noise = match &opts.noise {
+            Some(n) if !data.swept.contains(n) => {
+                return Err(ReportError::UnknownNoise { column: n.clone(), swept: swept() });
+            }
+            Some(n) => Some(n.clone()),
+            None => (data.swept.iter())
+                .find(|c| c.starts_with(NOISE_PREFIX) && c.contains('/'))
+                .or_else(|| data.swept.iter().find(|c| c.starts_with(NOISE_PREFIX) && data.col(c).contains(&0.0)))
+                .cloned(),
+        };
+        let rate = opts.rate.clone().unwrap_or_else(|| DEFAULT_RATE.into());
+        if opts.rate.is_some() && !data.swept.contains(&rate) {
+            return Err(ReportError::UnknownRate { column: rate, swept: swept() });
+        }
+        if let Some((c, _)) = opts.curves.iter().find(|(c, _)| !data.swept.contains(c) && c != REPLICATE) {
+            return Err(ReportError::UnknownCurve { column: c.clone(), swept: swept() });
+        }
+        let tied = noise.as_deref().map_or_else(Vec::new, |n| tied_to(data, n));
+        Ok(SweepAxes { noise, tied, rate })
+    }
+
+    /// Whether `c` is the noise or tied to it.
+    pub fn is_noise(&self, c: &str) -> bool {
+        self.noise.as_deref() == Some(c) || self.tied.iter().any(|t| t == c)
+    }
+}
+
+/// The swept columns tied to the noise `n`: the path behind a multiplier
+/// column, and `noise.*` columns that vary and are a function of the noise.
+fn tied_to(data: &Data, n: &str) -> Vec<String> {
+    let nv = data.col(n);
+    let behind = n.split_once('/').map(|(path, _)| path);
+    let follows = |c: &String| {
+        let cv = data.col(c);
+        let varies = cv.iter().any(|x| *x != cv[0]);
+        let mut by_noise: Vec<(f64, f64)> = Vec::new();
+        for (a, b) in nv.iter().zip(&cv) {
+            match by_noise.iter().find(|(k, _)| k == a) {
+                Some((_, v)) if v != b => return false,
+                Some(_) => {}
+                None => by_noise.push((*a, *b)),
+            }
+        }
+        varies && c.starts_with(NOISE_PREFIX)
+    };
+    data.swept.iter().filter(|c| *c != n).filter(|c| behind == Some(c.as_str()) || follows(c)).cloned().collect()
+}

@@ -1,0 +1,125 @@
+//! Why a report could not be made: one variant per cause, each message naming
+//! the folder, file or option and what is valid.
+
+use std::path::PathBuf;
+
+use super::figures::FigureError;
+use crate::sweep::store::StoreError;
+
+/// Errors of `gaitsweep report`.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The folder holds no sweep.
+    #[error("{}: no manifest.json; not a gaitsweep sweep folder", .0.display())]
+    NoManifest(PathBuf),
+    /// The manifest is there but cannot be read.
+    #[error("{0}")]
+    Manifest(#[source] StoreError),
+    /// The sweep has not been merged.
+    #[error("{dir}: no summary.parquet yet; run `gaitsweep merge {dir}` first", dir = .0.display())]
+    NoSummary(PathBuf),
+    /// The manifest's schema lacks the engine's `seed` … `status` columns.
+    #[error("{}: not a gaitsweep summary", .0.display())]
+    NotASummary(PathBuf),
+    /// A table lacks a column every gaitsweep table has.
+    #[error("{}: no {column} column", path.display())]
+    MissingColumn { path: PathBuf, column: &'static str },
+    /// Nothing to report on.
+    #[error("{}: the summary has no rows", .0.display())]
+    EmptySummary(PathBuf),
+    /// `--noise` names a column that is not swept.
+    #[error("--noise {column}: not a swept column (swept: {})", swept.join(", "))]
+    UnknownNoise { column: String, swept: Vec<String> },
+    /// `--rate` names a column that is not swept.
+    #[error("--rate {column}: not a swept column (swept: {})", swept.join(", "))]
+    UnknownRate { column: String, swept: Vec<String> },
+    /// `--curve` names a column that is neither swept nor `replicate`.
+    #[error("--curve {column}=...: not a swept column (swept: {}, or replicate)", swept.join(", "))]
+    UnknownCurve { column: String, swept: Vec<String> },
+    /// The manifest's base configuration does not parse.
+    #[error("manifest base_config: {0}")]
+    BaseConfig(String),
+    /// A table of the sweep cannot be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Unreadable { path: PathBuf, source: std::io::Error },
+    /// A file of the report cannot be written.
+    #[error("{}: cannot write: {source}", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+    /// A figure cannot be drawn or written.
+    #[error("{}: {source}", stem.display())]
+    Figure { stem: PathBuf, source: FigureError },
+}
+
+impl ReportError {
+    /// Whether the user's input is at fault (else the file system is).
+    pub fn is_input(&self) -> bool {
+        !matches!(self, ReportError::Write { .. } | ReportError::Figure { .. })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn swept() -> Vec<String> {
+        vec!["learner.learning_rate".into(), "noise.energy_additive".into()]
+    }
+
+    #[test]
+    fn every_message_names_its_cause() {
+        let io = || std::io::Error::other("denied");
+        let cases = [
+            (ReportError::NoManifest("out/x".into()), "out/x: no manifest.json; not a gaitsweep sweep folder"),
+            (
+                ReportError::Manifest(StoreError::Input("out/x/manifest.json: not a gaitsweep manifest (eof)".into())),
+                "out/x/manifest.json: not a gaitsweep manifest (eof)",
+            ),
+            (
+                ReportError::NoSummary("out/x".into()),
+                "out/x: no summary.parquet yet; run `gaitsweep merge out/x` first",
+            ),
+            (
+                ReportError::NotASummary("out/x/summary.parquet".into()),
+                "out/x/summary.parquet: not a gaitsweep summary",
+            ),
+            (
+                ReportError::MissingColumn { path: "out/x/traces.parquet".into(), column: "job_id" },
+                "out/x/traces.parquet: no job_id column",
+            ),
+            (ReportError::EmptySummary("out/x".into()), "out/x: the summary has no rows"),
+            (
+                ReportError::UnknownNoise { column: "noise.nope".into(), swept: swept() },
+                "--noise noise.nope: not a swept column (swept: learner.learning_rate, noise.energy_additive)",
+            ),
+            (
+                ReportError::UnknownRate { column: "learner.rate".into(), swept: swept() },
+                "--rate learner.rate: not a swept column (swept: learner.learning_rate, noise.energy_additive)",
+            ),
+            (
+                ReportError::UnknownCurve { column: "seed".into(), swept: swept() },
+                "--curve seed=...: not a swept column (swept: learner.learning_rate, noise.energy_additive, or replicate)",
+            ),
+            (ReportError::BaseConfig("expected `=`".into()), "manifest base_config: expected `=`"),
+            (
+                ReportError::Unreadable { path: "out/x/traces.parquet".into(), source: io() },
+                "out/x/traces.parquet: cannot read: denied",
+            ),
+            (
+                ReportError::Write { path: "out/x/report/report.md".into(), source: io() },
+                "out/x/report/report.md: cannot write: denied",
+            ),
+            (
+                ReportError::Figure {
+                    stem: "out/x/report/figures/learning_curves".into(),
+                    source: FigureError::Draw("no font".into()),
+                },
+                "out/x/report/figures/learning_curves: drawing failed: no font",
+            ),
+        ];
+        for (e, message) in cases {
+            assert_eq!(e.to_string(), message);
+        }
+        assert!(ReportError::EmptySummary("x".into()).is_input());
+        assert!(!ReportError::Write { path: "x".into(), source: io() }.is_input());
+    }
+}

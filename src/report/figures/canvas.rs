@@ -1,0 +1,174 @@
+//! The two backends every figure is drawn on (SVG text and PNG pixels), the
+//! embedded font, and the files they become.
+//!
+//! Text is DejaVu Sans, embedded in the binary (`assets/DejaVuSans.ttf`,
+//! licence in `assets/DejaVuSans-LICENSE.txt`) and registered once with
+//! plotters' `ab_glyph` backend, so no system font or fontconfig is needed at
+//! run time. The SVG names it `DejaVu Sans, sans-serif`.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::drawing::DrawingAreaErrorKind;
+use plotters::prelude::*;
+use plotters::style::{FontDesc, FontFamily, FontStyle};
+
+use super::FigureError;
+
+/// Canvas width in pixels (SVG user units and PNG pixels).
+pub const WIDTH: u32 = 1200;
+/// Canvas height in pixels.
+pub const HEIGHT: u32 = 800;
+
+/// Name under which the embedded font is registered; it is also written
+/// verbatim into the SVG `font-family` attribute, hence the CSS fallback.
+const FONT_FAMILY: &str = "DejaVu Sans, sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/DejaVuSans.ttf"));
+
+/// plotters' SVG backend writes `font-size = size / 1.24`, while its ab_glyph
+/// raster backend scales DejaVu so that ascent − descent (1.1641 em) equals
+/// `size`. Multiplying the SVG size by this factor shows both at one em size.
+const SVG_FONT_SCALE: f64 = 1.24 / 1.1641;
+
+/// Which backend a drawing goes to.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Kind {
+    Svg,
+    Png,
+}
+
+/// The root drawing area of one backend: what every figure draws on.
+pub struct Canvas<DB: DrawingBackend> {
+    pub root: DrawingArea<DB, Shift>,
+    pub kind: Kind,
+}
+
+impl<DB: DrawingBackend> Canvas<DB> {
+    /// The embedded font at `size` px (the PNG's em box), as this backend must be told.
+    pub fn font(&self, size: f64) -> FontDesc<'static> {
+        let size = match self.kind {
+            Kind::Png => size,
+            Kind::Svg => size * SVG_FONT_SCALE,
+        };
+        FontDesc::new(FontFamily::Name(FONT_FAMILY), size, FontStyle::Normal)
+    }
+
+    /// Text in the embedded font at `size` px and `color`.
+    pub fn text(&self, size: f64, color: RGBColor) -> TextStyle<'static> {
+        self.font(size).color(&color)
+    }
+
+    /// A line through `points` (data coordinates). plotters' raster backend
+    /// joins wide polylines with unbounded mitres, which leaves spikes on
+    /// zig-zagging data; on the PNG a wide line is drawn segment by segment.
+    pub fn polyline(&self, points: Vec<(f64, f64)>, style: ShapeStyle) -> Vec<PathElement<(f64, f64)>> {
+        if self.kind == Kind::Png && style.stroke_width > 1 && points.len() > 2 {
+            points.windows(2).map(|w| PathElement::new(w.to_vec(), style)).collect()
+        } else {
+            vec![PathElement::new(points, style)]
+        }
+    }
+}
+
+/// Width in px of `s` at font size `size`: the embedded font's metrics, as
+/// drawn in the PNG. Layout is computed with these on both backends.
+pub fn text_width(s: &str, size: f64) -> f64 {
+    let font = FontDesc::new(FontFamily::Name(FONT_FAMILY), size, FontStyle::Normal);
+    match font.box_size(s) {
+        Ok((w, _)) => f64::from(w),
+        Err(_) => 0.6 * size * s.chars().count() as f64,
+    }
+}
+
+/// Registers the embedded font with plotters (once per process).
+fn ensure_font() -> Result<(), FigureError> {
+    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_BYTES)
+                .map_err(|_| "the embedded DejaVuSans.ttf could not be parsed".to_string())
+        })
+        .clone()
+        .map_err(FigureError::Font)
+}
+
+/// What drawing returns: plotters' errors as text (they differ per backend).
+pub type Drawn = Result<(), String>;
+
+/// plotters' drawing errors as [`Drawn`] errors.
+pub trait OrDraw<T> {
+    fn or_draw(self) -> Result<T, String>;
+}
+
+impl<T, E: std::error::Error + Send + Sync> OrDraw<T> for Result<T, DrawingAreaErrorKind<E>> {
+    fn or_draw(self) -> Result<T, String> {
+        self.map_err(|e| e.to_string())
+    }
+}
+
+/// A figure kind: checks its input, then draws itself on either backend.
+pub trait Figure {
+    fn validate(&self) -> Result<(), FigureError>;
+    fn draw<DB: DrawingBackend>(&self, c: &Canvas<DB>) -> Drawn;
+}
+
+/// The files of a figure: `<stem>.svg` and `<stem>.png`. The extension is
+/// appended, so that stems like `fig_0.5` keep their dot.
+pub fn files(stem: &Path) -> [PathBuf; 2] {
+    ["svg", "png"].map(|ext| {
+        let mut s = stem.as_os_str().to_owned();
+        s.push(".");
+        s.push(ext);
+        PathBuf::from(s)
+    })
+}
+
+/// Validates `fig`, then writes it as SVG and PNG (parent folders created).
+pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
+    if stem.file_name().is_none() {
+        return Err(FigureError::InvalidInput(format!("path stem {} has no file name", stem.display())));
+    }
+    fig.validate()?;
+    ensure_font()?;
+    if let Some(parent) = stem.parent()
+        && !parent.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(parent).map_err(|source| FigureError::Io { path: parent.to_path_buf(), source })?;
+    }
+    let [svg_path, png_path] = files(stem);
+
+    // SVG, rendered into memory and written in one go.
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).or_draw().map_err(FigureError::Draw)?;
+        let c = Canvas { root, kind: Kind::Svg };
+        fig.draw(&c).map_err(FigureError::Draw)?;
+        c.root.present().or_draw().map_err(FigureError::Draw)?;
+    }
+    std::fs::write(&svg_path, svg.as_bytes()).map_err(|source| FigureError::Io { path: svg_path.clone(), source })?;
+
+    // PNG, rendered into an RGB buffer and encoded with the `png` crate.
+    let mut buf = vec![255u8; WIDTH as usize * HEIGHT as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).or_draw().map_err(FigureError::Draw)?;
+        let c = Canvas { root, kind: Kind::Png };
+        fig.draw(&c).map_err(FigureError::Draw)?;
+        c.root.present().or_draw().map_err(FigureError::Draw)?;
+    }
+    write_png(&png_path, &buf)
+}
+
+fn write_png(path: &Path, rgb: &[u8]) -> Result<(), FigureError> {
+    let file = std::fs::File::create(path).map_err(|source| FigureError::Io { path: path.to_path_buf(), source })?;
+    let png_err = |e: png::EncodingError| FigureError::Png { path: path.to_path_buf(), message: e.to_string() };
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), WIDTH, HEIGHT);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Balanced);
+    let mut writer = enc.write_header().map_err(png_err)?;
+    writer.write_image_data(rgb).map_err(png_err)?;
+    writer.finish().map_err(png_err)
+}

@@ -1,0 +1,86 @@
+//! How well learning worked in each job (from the MODEL.md §8 metrics of the
+//! protocol's first split phase), and that learning relative to the same
+//! group and replicate without unresolved noise (MODEL.md §6; the seeds are
+//! shared, so the pairing is by replicate).
+
+use std::collections::BTreeMap;
+
+use super::data::{Data, SweepAxes};
+use crate::summary::{metric, phase_column};
+use crate::sweep::ColumnSpec;
+
+/// The two measures of learning in a job, and what they are.
+pub const MEASURES: [(&str, &str); 2] = [
+    ("sla", "change of step length asymmetry over the adaptation phase"),
+    ("energy", "energy-rate reduction over the adaptation phase"),
+];
+
+/// A measure's name and its value per job.
+pub type Named = (String, Vec<f64>);
+
+/// What a measure is, for titles ("" if unknown).
+pub fn description(measure: &str) -> &'static str {
+    MEASURES.iter().find(|(m, _)| *m == measure).map_or("", |(_, d)| d)
+}
+
+/// The label of the first split phase: the first phase with an adaptation
+/// time constant in the schema.
+pub fn split_phase(schema: &[ColumnSpec]) -> Option<String> {
+    schema.iter().find_map(|c| {
+        let (phase, m) = c.name.rsplit_once('.')?;
+        (m == metric::SLA_TAU && phase_column(phase, m) == c.name).then(|| phase.to_string())
+    })
+}
+
+/// The measures per job in the phase `split` (NaN unless the job ended ok):
+/// the change of step length asymmetry (late − early) and the energy-rate reduction.
+pub fn absolute(data: &Data, split: &str) -> Vec<Named> {
+    let col = |m: &str| data.col(&phase_column(split, m));
+    let (late, early) = (col(metric::SLA_LATE), col(metric::SLA_EARLY));
+    let sla = late.iter().zip(&early).map(|(l, e)| l - e).collect();
+    vec![(MEASURES[0].0.into(), data.ok_only(sla)), (MEASURES[1].0.into(), data.ok_only(col(metric::ENERGY_REDUCTION)))]
+}
+
+/// Each measure relative to the noise-free job of the same group and
+/// replicate (`<name>_rel`; NaN without one), and how many noise-free
+/// (group, replicate) pairs there are.
+pub fn relative(data: &Data, axes: &SweepAxes, absolute: &[Named]) -> (Vec<Named>, usize) {
+    let Some(noise) = axes.noise.as_deref() else {
+        return (Vec::new(), 0);
+    };
+    let nv = data.col(noise);
+    let pair = |i: usize| -> (Vec<u64>, u64) {
+        let group = data.key(i, &|c| axes.is_noise(c)).iter().map(|x| x.to_bits()).collect();
+        (group, data.replicate[i].to_bits())
+    };
+    let mut zero_cells = 0;
+    let mut out = Vec::new();
+    for (name, vals) in absolute {
+        let mut base: BTreeMap<(Vec<u64>, u64), f64> = BTreeMap::new();
+        for i in (0..data.rows).filter(|&i| nv[i] == 0.0) {
+            base.insert(pair(i), vals[i]);
+        }
+        zero_cells = base.len();
+        let rel = (0..data.rows).map(|i| base.get(&pair(i)).map_or(f64::NAN, |b| vals[i] / b)).collect();
+        out.push((format!("{name}_rel"), rel));
+    }
+    (out, zero_cells)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::ColumnKind;
+
+    #[test]
+    fn the_split_phase_is_found_through_the_metric_names() {
+        let schema: Vec<ColumnSpec> = ["fell", "tied1.sla_late", "split2.sla_late", "split2.sla_tau", "split4.sla_tau"]
+            .iter()
+            .map(|n| ColumnSpec::new(*n, ColumnKind::F64))
+            .collect();
+        assert_eq!(split_phase(&schema).as_deref(), Some("split2"));
+        assert_eq!(split_phase(&schema[..3]), None);
+        assert_eq!(description("energy"), "energy-rate reduction over the adaptation phase");
+        assert_eq!(description("other"), "");
+    }
+}
