@@ -1,4 +1,5 @@
-//! The breakdown of learning under unresolved noise (MODEL.md §6): per
+//! The breakdown of learning under unresolved noise (docs/model.md §6), by the
+//! half-learning level of docs/model.md §14: per
 //! measure and group (every swept value but the noise's), relative learning
 //! along the noise levels and the level where it falls to one half, with the
 //! 95 % range of that level from the confidence band. A group where there is

@@ -1,4 +1,4 @@
-//! Learning curves: step length and step time asymmetry (MODEL.md §8) stride
+//! Learning curves: step length and step time asymmetry (docs/model.md §8) stride
 //! by stride, from the traces, for chosen cells: `--curve` conditions, or by
 //! default replicate 0 without and with the most noise (every traced cell of
 //! replicate 0 without a noise axis); at most [`MAX_CURVES`].

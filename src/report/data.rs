@@ -1,5 +1,5 @@
 //! A sweep's summary as the report reads it, and the axes the report is
-//! about: the unresolved noise (MODEL.md §6), the columns tied to it, the
+//! about: the unresolved noise (docs/model.md §6), the columns tied to it, the
 //! learning rate. Every option is checked here, before anything is written.
 
 use std::path::{Path, PathBuf};

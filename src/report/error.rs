@@ -71,10 +71,6 @@ mod tests {
         let cases = [
             (ReportError::NoManifest("out/x".into()), "out/x: no manifest.json; not a gaitsweep sweep folder"),
             (
-                ReportError::Manifest(StoreError::Input("out/x/manifest.json: not a gaitsweep manifest (eof)".into())),
-                "out/x/manifest.json: not a gaitsweep manifest (eof)",
-            ),
-            (
                 ReportError::NoSummary("out/x".into()),
                 "out/x: no summary.parquet yet; run `gaitsweep merge out/x` first",
             ),
@@ -121,5 +117,17 @@ mod tests {
         }
         assert!(ReportError::EmptySummary("x".into()).is_input());
         assert!(!ReportError::Write { path: "x".into(), source: io() }.is_input());
+    }
+
+    #[test]
+    fn an_unreadable_manifest_is_reported_as_the_store_says() {
+        let dir = std::env::temp_dir().join(format!("gaitsweep-report-error-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("manifest.json"), "{").unwrap();
+        let store = crate::sweep::store::Store::new(&dir);
+        let e = ReportError::Manifest(store.read_manifest().unwrap_err());
+        let path = store.manifest_path();
+        assert!(e.to_string().starts_with(&format!("{}: not a gaitsweep manifest (", path.display())), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,7 +1,8 @@
-//! How well learning worked in each job (from the MODEL.md §8 metrics of the
-//! protocol's first split phase), and that learning relative to the same
-//! group and replicate without unresolved noise (MODEL.md §6; the seeds are
-//! shared, so the pairing is by replicate).
+//! The learning measures of docs/model.md §14: how well learning worked in
+//! each job (from the docs/model.md §8 metrics of the protocol's first split
+//! phase), and that learning relative to the same group and replicate
+//! without unresolved noise (docs/model.md §6; the seeds are shared, so the
+//! pairing is by replicate).
 
 use std::collections::BTreeMap;
 

@@ -1,7 +1,7 @@
-//! `gaitsweep report DIR`: statistics and figures from a sweep's summary and
-//! traces: per-cell means with 95 % confidence intervals, learning relative
-//! to the noise-free cell, the unresolved-noise level (MODEL.md §6) at which
-//! learning halves, and figures (SVG and PNG).
+//! `gaitsweep report DIR` (docs/model.md §14): statistics and figures from a
+//! sweep's summary and traces: per-cell means with 95 % confidence
+//! intervals, learning relative to the noise-free cell, the unresolved-noise
+//! level (docs/model.md §6) at which learning halves, and figures (SVG and PNG).
 //!
 //! By concern: [`data`] reads the summary and finds the axes (every option is
 //! checked there), [`measures`] gives learning per job, [`aggregate`] the

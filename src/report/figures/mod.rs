@@ -1,5 +1,5 @@
 //! Publication figures of a report, drawn with plotters: learning against
-//! unresolved noise (MODEL.md §6) and the gait metrics of MODEL.md §8 over
+//! unresolved noise (docs/model.md §6) and the gait metrics of docs/model.md §8 over
 //! strides.
 //!
 //! One file per figure kind, each taking one spec struct and writing
