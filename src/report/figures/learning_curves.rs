@@ -1,6 +1,6 @@
 //! Learning curves: two stacked panels sharing the stride axis, the
 //! protocol's phases as alternating grey bands behind the curves, their names
-//! in a strip above the upper panel, one legend right of the upper panel.
+//! in a strip above the upper panel, one legend above them.
 //!
 //! Series with the same label get the same colour in both panels and one
 //! legend entry. `y_low`/`y_high`, if given, are drawn as a translucent band.
@@ -53,7 +53,6 @@ pub fn learning_curves(stem: &Path, curves: &LearningCurves) -> Result<(), Figur
     canvas::render(stem, curves)
 }
 
-const LEGEND_GAP: f64 = 20.0;
 /// Between the two panels, px (the upper one's tick marks included).
 const PANEL_GAP: f64 = 18.0;
 
@@ -68,6 +67,8 @@ struct Layout {
     bottom: f64,
     plot_w: f64,
     panel_h: f64,
+    /// Above the upper plot: the legend's rows, the phase names.
+    legend_h: f64,
     strip_h: f64,
     names: Vec<PhaseLabel>,
 }
@@ -107,7 +108,7 @@ impl LearningCurves {
         out
     }
 
-    fn layout(&self, (w, h): (f64, f64), legend_w: f64) -> Layout {
+    fn layout(&self, (w, h): (f64, f64), entries: &[Entry]) -> Layout {
         let ticks = |l: &str| text_width(l, TICK_SIZE);
         let x_desc = Fitted::new(&self.x_label, LABEL_SIZE, MIN_TEXT_SIZE, w - 2.0 * MARGIN - 300.0);
         let bottom = mesh::bottom_area(Some(&x_desc));
@@ -116,11 +117,11 @@ impl LearningCurves {
         let phase_x: Vec<f64> = self.phases.iter().flat_map(|p| [p.start, p.end]).collect();
         let x_base = Scale::from_values(&xs, &phase_x, false, 0.0);
         // The phase strip needs the plot's width; the panels' height needs the strip's.
-        let legend_room = if legend_w > 0.0 { legend_w + LEGEND_GAP } else { 0.0 };
-        let guess_w = w - 2.0 * MARGIN - 2.0 * LABEL_SIZE - 80.0 - legend_room;
+        let legend_h = legend::rows_height(entries, w - 2.0 * MARGIN);
+        let guess_w = w - 2.0 * MARGIN - 2.0 * LABEL_SIZE - 80.0;
         let rows = phases::place_names(&self.phases, &x_base, guess_w).iter().map(|p| p.row + 1).max().unwrap_or(0);
         let strip_h = if rows > 0 { rows as f64 * phases::ROW_H + 6.0 } else { 0.0 };
-        let panel_h = ((h - strip_h - 8.0 - PANEL_GAP - bottom - MARGIN) / 2.0).max(40.0);
+        let panel_h = ((h - legend_h - strip_h - 8.0 - PANEL_GAP - bottom - MARGIN) / 2.0).max(40.0);
         let y = values.map(|(_, v, mut extra)| {
             extra.push(0.0);
             let mut s = Scale::from_values(&v, &extra, false, 0.06);
@@ -131,15 +132,15 @@ impl LearningCurves {
         let left = (0..2).map(|i| mesh::side_area(y[i].max_label_width(&ticks), Some(&y_desc[i]))).fold(0.0, f64::max);
         let mut right_pad = 10.0;
         loop {
-            let plot_w = w - MARGIN - left - MARGIN - legend_room - right_pad;
+            let plot_w = w - MARGIN - left - MARGIN - right_pad;
             let mut x = x_base.clone();
             x.choose_ticks(plot_w, &ticks, 16.0, 11, &[]);
             let px = |u: f64| (u - x.u0) / (x.u1 - x.u0) * plot_w;
             let over = x.ticks.iter().map(|(u, l)| px(*u) + ticks(l) / 2.0 - plot_w).fold(0.0, f64::max);
             if over + 2.0 <= right_pad || right_pad > 200.0 {
                 let names = phases::place_names(&self.phases, &x, plot_w);
-                let right = MARGIN + legend_room + right_pad;
-                return Layout { x, y, x_desc, y_desc, left, right, bottom, plot_w, panel_h, strip_h, names };
+                let right = MARGIN + right_pad;
+                return Layout { x, y, x_desc, y_desc, left, right, bottom, plot_w, panel_h, legend_h, strip_h, names };
             }
             right_pad = over + 2.0;
         }
@@ -243,13 +244,13 @@ impl Figure for LearningCurves {
         let body = text::title(c, &self.title)?;
         let entries = self.legend_entries();
         let (w, h) = body.dim_in_pixel();
-        let legend_w = legend::width(&entries);
-        let l = self.layout((f64::from(w), f64::from(h)), legend_w);
-        let top_h = l.strip_h + 8.0 + l.panel_h + PANEL_GAP;
+        let l = self.layout((f64::from(w), f64::from(h)), &entries);
+        let head = l.legend_h + l.strip_h + 8.0;
+        let top_h = head + l.panel_h + PANEL_GAP;
         let (upper, lower) = body.split_vertically(top_h.round() as i32);
         let tick_area = 2.0 * TICK_LEN;
         for (i, area) in [&upper, &lower].into_iter().enumerate() {
-            let (top, bottom) = if i == 0 { (l.strip_h + 8.0, tick_area) } else { (0.0, l.bottom) };
+            let (top, bottom) = if i == 0 { (head, tick_area) } else { (0.0, l.bottom) };
             let mut chart = ChartBuilder::on(area)
                 .margin_top(top.round() as i32)
                 .margin_bottom(if i == 0 { (PANEL_GAP - tick_area) as i32 } else { MARGIN as i32 })
@@ -273,8 +274,7 @@ impl Figure for LearningCurves {
             mesh::draw(c, &mut chart, &m)?;
             self.draw_panel(c, &mut chart, &self.panels()[i].series, &l.x, &l.y[i], l.plot_w)?;
         }
-        let beside = upper.margin(0, 0, (f64::from(w) - MARGIN - legend_w - LEGEND_GAP).round() as i32, 0);
-        legend::draw(c, &beside, &entries, (LEGEND_GAP as i32, (l.strip_h + 8.0).round() as i32))?;
-        phases::draw_names(c, &upper, &l.names, (MARGIN + l.left, l.strip_h + 8.0))
+        legend::draw_rows(c, &upper, &entries)?;
+        phases::draw_names(c, &upper, &l.names, (MARGIN + l.left, head))
     }
 }

@@ -20,7 +20,7 @@ use plotters_backend::{BackendCoord, DrawingErrorKind};
 
 use super::canvas::{Canvas, Drawn, OrDraw, text_width};
 use super::scale::Coord;
-use super::style::{CI_SWATCH, LEGEND_BORDER, LEGEND_SIZE, MISSING_FILL, MISSING_HATCH, Marker, TEXT};
+use super::style::{CI_SWATCH, LEGEND_BORDER, LEGEND_SIZE, MARGIN, MISSING_FILL, MISSING_HATCH, Marker, TEXT};
 
 /// A chart in scale units on both axes.
 pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Coord, Coord>>;
@@ -68,6 +68,17 @@ pub fn draw<DB: DrawingBackend>(
     entries: &[Entry],
     at: (i32, i32),
 ) -> Drawn {
+    draw_styled(c, area, entries, at, (WHITE.filled(), LEGEND_BORDER.stroke_width(1)))
+}
+
+/// [`draw`] with a background and a border style.
+fn draw_styled<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    area: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+    at: (i32, i32),
+    (background, border): (ShapeStyle, ShapeStyle),
+) -> Drawn {
     if entries.is_empty() {
         return Ok(());
     }
@@ -86,10 +97,54 @@ pub fn draw<DB: DrawingBackend>(
         .legend_area_size(SWATCH_W)
         .margin(PAD)
         .label_font(c.text(LEGEND_SIZE, TEXT))
-        .background_style(WHITE.filled())
-        .border_style(LEGEND_BORDER)
+        .background_style(background)
+        .border_style(border)
         .draw()
         .or_draw()
+}
+
+/// Height of a row of a legend in rows, px.
+const ROW_H: f64 = LEGEND_SIZE * 1.6;
+
+/// `entries` in rows of at most `max_w` px: the entries' indices per row.
+fn rows(entries: &[Entry], max_w: f64) -> Vec<Vec<usize>> {
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    let mut row_w = f64::INFINITY;
+    for (i, e) in entries.iter().enumerate() {
+        let w = width(std::slice::from_ref(e));
+        if row_w + w > max_w {
+            rows.push(Vec::new());
+            row_w = 0.0;
+        }
+        rows.last_mut().expect("a row was started").push(i);
+        row_w += w;
+    }
+    rows
+}
+
+/// Height of the legend of `entries` in rows across `max_w` px (0 without entries).
+pub fn rows_height(entries: &[Entry], max_w: f64) -> f64 {
+    let n = rows(entries, max_w).len();
+    if n == 0 { 0.0 } else { n as f64 * ROW_H + 4.0 }
+}
+
+/// Draws `entries` in unframed rows centred across the top of `area`.
+/// plotters' legend stacks its entries in one column, so
+/// the rows are laid out here and each entry is drawn by plotters' series labels.
+pub fn draw_rows<DB: DrawingBackend>(c: &Canvas<DB>, area: &DrawingArea<DB, Shift>, entries: &[Entry]) -> Drawn {
+    let area_w = f64::from(area.dim_in_pixel().0);
+    for (r, row) in rows(entries, area_w - 2.0 * MARGIN).iter().enumerate() {
+        let total: f64 = row.iter().map(|&i| width(std::slice::from_ref(&entries[i]))).sum();
+        let mut x = (area_w - total) / 2.0;
+        let y = r as f64 * ROW_H;
+        for &i in row {
+            let e = std::slice::from_ref(&entries[i]);
+            let at = (x.round() as i32, y.round() as i32);
+            draw_styled(c, area, e, at, (TRANSPARENT.filled(), TRANSPARENT.stroke_width(1)))?;
+            x += width(e);
+        }
+    }
+    Ok(())
 }
 
 /// What a [`Mark`] draws.
