@@ -145,6 +145,17 @@ fn refusals_write_nothing() {
     }
 }
 
+#[test]
+fn a_report_that_cannot_be_written_is_an_io_failure() {
+    let d = scratch("report-unwritable");
+    synthetic(&d, &LEVELS, "ok");
+    // A file where the report folder should go.
+    std::fs::write(d.join("report"), b"x").unwrap();
+    let o = gaitsweep(&["report", s(&d)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("{}: cannot write: ", d.join("report").display())), "{}", stderr(&o));
+}
+
 /// The breakdown table's `status` and `status_reason` columns.
 fn statuses(d: &Path) -> Vec<(String, String)> {
     let (b, _) = read_parquet(&d.join("report/breakdown.parquet")).unwrap();

@@ -1,6 +1,6 @@
 //! Publication figures of a report, drawn with plotters: learning against
-//! unresolved noise (docs/model.md §6) and the gait metrics of docs/model.md §8 over
-//! strides.
+//! unresolved noise (docs/model.md §6) and the gait metrics of docs/model.md
+//! §8 over strides.
 //!
 //! One file per figure kind, each taking one spec struct and writing
 //! `<stem>.svg` and `<stem>.png` (1200 × 800 px, white background):
@@ -14,18 +14,20 @@
 //!
 //! Shared pieces: `canvas` (the two backends, the embedded font, the files),
 //! `style` (sizes, palette, markers), `text` (titles and fitted labels),
-//! `scale` (axes in scale units and their ticks), `mesh` (plotters' mesh in
-//! one style), `legend` (plotters' series labels and their swatches).
+//! `scale` and `ticks` (axes in scale units and their ticks), `mesh`
+//! (plotters' mesh in one style), `legend` (plotters' series labels, their
+//! swatches and the series markers), `phases` (phase names over learning
+//! curves).
 //!
 //! plotters' chart layer does the charting: `ChartBuilder` lays out the
 //! plotting and label areas, `configure_mesh` draws axes, tick marks, tick
 //! labels, grids and axis descriptions, elements (`PathElement`, `ErrorBar`,
 //! `Rectangle`, `Polygon`, `Text`) are drawn in data coordinates, and
-//! `configure_series_labels` draws every legend. What is hand-written, and
-//! why, is said in the module that does it: titles that wrap (`text`), the
-//! zero slot of log axes and tick sets that do not overlap (`scale`), the
-//! hatch of missing cells (`legend`), and the placement of phase names
-//! (`learning_curves`).
+//! `configure_series_labels` draws every legend entry. What is hand-written,
+//! and why, is said in the module that does it: titles that wrap (`text`),
+//! the zero slot of log axes and tick sets that do not overlap (`scale`,
+//! `ticks`), markers, swatches and the hatch of missing cells as one element
+//! and legends in rows (`legend`), the placement of phase names (`phases`).
 //!
 //! # Conventions
 //!
