@@ -16,7 +16,6 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::FigureError;
 use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
-use super::line_chart::no_data;
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
 use super::style::*;
@@ -233,7 +232,7 @@ impl Figure for HeatMap {
             .build_cartesian_2d(l.x.coord(), l.y.coord())
             .or_draw()?;
         if self.x_values.is_empty() || self.y_values.is_empty() {
-            no_data(c, &mut chart, &l.x, &l.y)?;
+            mesh::no_data(c, &mut chart, &l.x, &l.y)?;
         } else {
             self.draw_cells(c, &mut chart, &l)?;
             let frame = Rectangle::new([(l.x.u0, l.y.u0), (l.x.u1, l.y.u1)], AXIS.stroke_width(1));

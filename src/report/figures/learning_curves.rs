@@ -15,7 +15,6 @@ use plotters::prelude::*;
 
 use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
 use super::legend::{self, Chart, Entry, Swatch};
-use super::line_chart::no_data;
 use super::mesh::{self, Mesh};
 use super::phases::{self, PhaseLabel};
 use super::scale::Scale;
@@ -196,7 +195,7 @@ impl LearningCurves {
             }
         }
         if !any {
-            no_data(c, chart, x, y)?;
+            mesh::no_data(c, chart, x, y)?;
         }
         Ok(())
     }

@@ -12,7 +12,6 @@ use std::path::Path;
 
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
@@ -265,22 +264,10 @@ impl Figure for LineChart {
         mesh::draw(c, &mut chart, &m)?;
         self.draw_references(&mut chart, &l)?;
         if !self.draw_series(c, &mut chart, &l)? {
-            no_data(c, &mut chart, &l.x, &l.y)?;
+            mesh::no_data(c, &mut chart, &l.x, &l.y)?;
         }
         Self::draw_breaks(&mut chart, &l)?;
         let beside = body.margin(0, 0, (f64::from(w) - MARGIN - legend_w - LEGEND_GAP).round() as i32, 0);
         legend::draw(c, &beside, &entries, (LEGEND_GAP as i32, TOP as i32))
     }
-}
-
-/// A "no data" note in the upper middle of an empty plot.
-pub(super) fn no_data<DB: DrawingBackend>(c: &Canvas<DB>, chart: &mut Chart<'_, DB>, x: &Scale, y: &Scale) -> Drawn {
-    let at = ((x.u0 + x.u1) / 2.0, y.u1 - 0.35 * (y.u1 - y.u0));
-    let hw = (text_width("no data", LABEL_SIZE) / 2.0 + 8.0).round() as i32;
-    let hh = (0.6 * LABEL_SIZE).round() as i32;
-    let style = c.text(LABEL_SIZE, NOTE_TEXT).pos(Pos::new(HPos::Center, VPos::Center));
-    let note = EmptyElement::at(at)
-        + Rectangle::new([(-hw, -hh), (hw, hh)], WHITE.filled())
-        + Text::new("no data", (0, 0), style);
-    chart.plotting_area().draw(&note).or_draw()
 }

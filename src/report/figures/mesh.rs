@@ -1,12 +1,14 @@
 //! Axes, tick marks, tick labels, grid lines and axis descriptions: plotters'
-//! mesh (`configure_mesh`) over two [`Scale`]s, in one style for every figure.
+//! mesh (`configure_mesh`) over two [`Scale`]s, in one style for every figure;
+//! and the note of an empty plot.
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::canvas::{Canvas, Drawn, OrDraw};
+use super::canvas::{Canvas, Drawn, OrDraw, text_width};
 use super::legend::Chart;
 use super::scale::Scale;
-use super::style::{AXIS, GRID, GRID_MINOR, LABEL_SIZE, TEXT, TICK_LEN, TICK_SIZE};
+use super::style::{AXIS, GRID, GRID_MINOR, LABEL_SIZE, NOTE_TEXT, TEXT, TICK_LEN, TICK_SIZE};
 use super::text::Fitted;
 
 /// What the mesh of one chart shows.
@@ -67,4 +69,16 @@ pub fn bottom_area(desc: Option<&Fitted>) -> f64 {
 /// wide and a rotated `desc`, px.
 pub fn side_area(label_w: f64, desc: Option<&Fitted>) -> f64 {
     2.0 * TICK_LEN + label_w + 10.0 + desc.map_or(0.0, Fitted::height)
+}
+
+/// A "no data" note in the upper middle of an empty plot.
+pub fn no_data<DB: DrawingBackend>(c: &Canvas<DB>, chart: &mut Chart<'_, DB>, x: &Scale, y: &Scale) -> Drawn {
+    let at = ((x.u0 + x.u1) / 2.0, y.u1 - 0.35 * (y.u1 - y.u0));
+    let hw = (text_width("no data", LABEL_SIZE) / 2.0 + 8.0).round() as i32;
+    let hh = (0.6 * LABEL_SIZE).round() as i32;
+    let style = c.text(LABEL_SIZE, NOTE_TEXT).pos(Pos::new(HPos::Center, VPos::Center));
+    let note = EmptyElement::at(at)
+        + Rectangle::new([(-hw, -hh), (hw, hh)], WHITE.filled())
+        + Text::new("no data", (0, 0), style);
+    chart.plotting_area().draw(&note).or_draw()
 }
