@@ -34,6 +34,11 @@ pub struct Analysis {
     /// Strides to settle and strides averaged for each steady-state cost.
     pub settle_strides: usize,
     pub average_strides: usize,
+    /// Locked to the periodic pulse: the phase-locking value of the pulse
+    /// phase over the last `lock_window` strides above `lock_threshold`
+    /// (the summary's `pulse_locking` and `pulse_locked_fraction`).
+    pub lock_threshold: f64,
+    pub lock_window: usize,
 }
 
 impl Default for Analysis {
@@ -44,6 +49,8 @@ impl Default for Analysis {
             gradient_check_step: 1e-5,
             settle_strides: how.settle,
             average_strides: how.average,
+            lock_threshold: 0.95,
+            lock_window: 50,
         }
     }
 }
@@ -55,6 +62,10 @@ impl Analysis {
         c.positive("gradient_check_step", self.gradient_check_step);
         let n = self.average_strides;
         c.require(n >= 1, "average_strides", n, Rule::AtLeast { min: 1 });
+        let t = self.lock_threshold;
+        c.require(t > 0.0 && t < 1.0, "lock_threshold", t, Rule::OpenUnitInterval);
+        let w = self.lock_window;
+        c.require(w >= 2, "lock_window", w, Rule::AtLeast { min: 2 });
         c.result()
     }
 

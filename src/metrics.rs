@@ -41,7 +41,6 @@ struct Gait {
     energy_rate: f64,
     step_length_asymmetry: f64,
     step_time_asymmetry: f64,
-    pulse_phase: f64,
 }
 
 impl Gait {
@@ -50,7 +49,6 @@ impl Gait {
             energy_rate: r.energy_rate,
             step_length_asymmetry: r.step_length_asymmetry,
             step_time_asymmetry: r.step_time_asymmetry,
-            pulse_phase: r.pulse_phase,
         }
     }
 }
@@ -82,9 +80,14 @@ pub struct PhaseStats {
     pub summary: PhaseSummary,
     /// Mean cosine of the gradient checks in the phase (NaN without checks).
     pub gradient_cosine: f64,
-    /// Phase locking of the pulse over the phase's last [`LATE_STRIDES`]
-    /// strides (NaN without the pulse).
+    /// Phase locking of the pulse over the phase's last `window` strides
+    /// ([`Locking`]; NaN without the pulse).
     pub pulse_locking: f64,
+    /// The fraction of the phase's strides at which the locking over the
+    /// `window` strides up to them exceeds the threshold ([`Locking`]):
+    /// intermittent locking shows as a fraction between 0 and 1 (NaN
+    /// without the pulse or with fewer strides than the window).
+    pub pulse_locked_fraction: f64,
     /// Step length asymmetry of every stride after the phase's ramp.
     pub settled_sla: Vec<f64>,
 }
@@ -101,6 +104,61 @@ struct Accumulator {
     cosine_sum: f64,
     cosines: usize,
     settled_sla: Vec<f64>,
+    pulse: SlidingLock,
+}
+
+/// The phase locking over a sliding window of strides, and how often it
+/// was above the threshold.
+#[derive(Debug, Clone, Default)]
+struct SlidingLock {
+    /// The pulse phases of the last `window` strides.
+    phases: VecDeque<f64>,
+    /// Strides with a full window and a defined locking, and of those the locked ones.
+    tested: usize,
+    locked: usize,
+}
+
+impl SlidingLock {
+    /// Adds a stride's pulse phase (NaN where the pulse does not act).
+    fn push(&mut self, phase: f64, lock: Locking) {
+        if self.phases.len() == lock.window {
+            self.phases.pop_front();
+        }
+        self.phases.push_back(phase);
+        if self.phases.len() == lock.window && phase.is_finite() {
+            let plv = self.locking();
+            if plv.is_finite() {
+                self.tested += 1;
+                self.locked += usize::from(plv > lock.threshold);
+            }
+        }
+    }
+
+    /// The locking over the current window.
+    fn locking(&self) -> f64 {
+        phase_locking(self.phases.iter().copied())
+    }
+
+    /// The fraction of tested strides that were locked (NaN if none was tested).
+    fn locked_fraction(&self) -> f64 {
+        if self.tested == 0 { f64::NAN } else { self.locked as f64 / self.tested as f64 }
+    }
+}
+
+/// What "locked to the pulse" means (docs/model.md §8.3): the phase-locking
+/// value of the pulse phase over the last `window` strides exceeds
+/// `threshold` (`analysis.lock_threshold`, `analysis.lock_window`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Locking {
+    pub threshold: f64,
+    pub window: usize,
+}
+
+impl Locking {
+    /// The definition of the job's configuration.
+    pub fn of(a: &crate::config::Analysis) -> Self {
+        Locking { threshold: a.lock_threshold, window: a.lock_window }
+    }
 }
 
 /// Accumulates the phase metrics of a job as it walks: a stride belongs to
@@ -110,11 +168,17 @@ struct Accumulator {
 pub struct PhaseMetrics {
     phases: Vec<PhaseSpan>,
     acc: Vec<Accumulator>,
+    locking: Locking,
 }
 
 impl PhaseMetrics {
-    pub fn new(phases: &[PhaseSpan]) -> Self {
-        PhaseMetrics { phases: phases.to_vec(), acc: vec![Accumulator::default(); phases.len()] }
+    pub fn new(phases: &[PhaseSpan], locking: Locking) -> Self {
+        PhaseMetrics { phases: phases.to_vec(), acc: vec![Accumulator::default(); phases.len()], locking }
+    }
+
+    /// The metrics of a job's phases, with its definition of locking.
+    pub fn of(job: &crate::job::Job) -> Self {
+        PhaseMetrics::new(&job.phases, Locking::of(&job.config.analysis))
     }
 
     /// The statistics of every phase, in protocol order.
@@ -131,7 +195,8 @@ impl PhaseMetrics {
                     late: WindowMeans::of(a.late.iter()),
                 },
                 gradient_cosine: if a.cosines == 0 { f64::NAN } else { a.cosine_sum / a.cosines as f64 },
-                pulse_locking: phase_locking(a.late.iter().map(|g| g.pulse_phase)),
+                pulse_locking: a.pulse.locking(),
+                pulse_locked_fraction: a.pulse.locked_fraction(),
                 settled_sla: a.settled_sla.clone(),
             })
             .collect()
@@ -168,6 +233,7 @@ impl Observer for PhaseMetrics {
                 a.cosine_sum += r.gradient_cosine;
                 a.cosines += 1;
             }
+            a.pulse.push(r.pulse_phase, self.locking);
         }
     }
 }
@@ -277,6 +343,29 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
 #[cfg(test)]
 mod locking_tests {
     use super::*;
+
+    #[test]
+    fn the_locked_fraction_counts_strides_whose_window_is_locked() {
+        let lock = Locking { threshold: 0.95, window: 4 };
+        let mut w = SlidingLock::default();
+        // Three strides: no full window yet.
+        for _ in 0..3 {
+            w.push(0.25, lock);
+        }
+        assert!(w.locked_fraction().is_nan());
+        // Locked for 3 strides, then drifting by a quarter period each stride.
+        for _ in 0..3 {
+            w.push(0.25, lock);
+        }
+        for k in 0..6 {
+            w.push((0.25 * k as f64).fract(), lock);
+        }
+        assert_eq!((w.tested, w.locked), (9, 3));
+        assert!((w.locked_fraction() - 1.0 / 3.0).abs() < 1e-15);
+        // Strides where the pulse does not act are not tested.
+        w.push(f64::NAN, lock);
+        assert_eq!(w.tested, 9);
+    }
 
     #[test]
     fn locking_is_one_when_locked_and_small_when_drifting() {

@@ -28,6 +28,7 @@ pub mod metric {
     pub const SLA_TAU_R2: &str = "sla_tau_r2";
     pub const GRADIENT_COSINE: &str = "gradient_cosine";
     pub const PULSE_LOCKING: &str = "pulse_locking";
+    pub const PULSE_LOCKED_FRACTION: &str = "pulse_locked_fraction";
 }
 
 /// The summary column of `metric` in the phase labelled `phase`.
@@ -152,6 +153,10 @@ fn summary_columns(phases: &[PhaseSpan]) -> Vec<SummaryColumn> {
     for (i, p) in phases.iter().enumerate() {
         c.push(float(phase_column(&p.label, metric::PULSE_LOCKING), move |s| s.phases[i].pulse_locking));
     }
+    for (i, p) in phases.iter().enumerate() {
+        let name = phase_column(&p.label, metric::PULSE_LOCKED_FRACTION);
+        c.push(float(name, move |s| s.phases[i].pulse_locked_fraction));
+    }
     for k in 0..8 {
         c.push(float(format!("p_final_{}", k + 1), move |s| s.result.final_p_good.map_or(f64::NAN, |p| p[k])));
     }
@@ -219,7 +224,7 @@ impl Model for BipedModel {
             Ok(j) => j,
             Err(e) => return JobOutput::error(e.to_string(), width),
         };
-        let mut metrics = PhaseMetrics::new(&job.phases);
+        let mut metrics = PhaseMetrics::of(&job);
         let mut recorder = trace_every.map(Recorder::every);
         let result = match recorder.as_mut() {
             Some(r) => job.run(spec.seed, &mut [&mut metrics, r as &mut dyn Observer]),

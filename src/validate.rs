@@ -18,6 +18,8 @@ pub enum Rule {
     UnitInterval,
     #[error("must be in [0, 1)")]
     HalfOpenUnitInterval,
+    #[error("must be in (0, 1)")]
+    OpenUnitInterval,
     #[error("must be in (0, pi/2)")]
     Angle,
     #[error("must be in (0, 1] (a fraction of the period)")]
@@ -134,6 +136,7 @@ mod tests {
             (Rule::Positive, "must be a finite number > 0"),
             (Rule::UnitInterval, "must be in [0, 1]"),
             (Rule::HalfOpenUnitInterval, "must be in [0, 1)"),
+            (Rule::OpenUnitInterval, "must be in (0, 1)"),
             (Rule::Angle, "must be in (0, pi/2)"),
             (Rule::FractionOfPeriod, "must be in (0, 1] (a fraction of the period)"),
             (Rule::PhaseOfPeriod, "must be in [0, 1) (a phase of the period)"),

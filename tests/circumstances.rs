@@ -21,7 +21,7 @@ fn run(
         c.set_str(p, v).unwrap();
     }
     let job = Job::new(c).unwrap();
-    let mut metrics = PhaseMetrics::new(&job.phases);
+    let mut metrics = PhaseMetrics::of(&job);
     let mut recorder = gaitsweep::job::Recorder::every(1);
     let r = job.run(seed, &mut [&mut metrics, &mut recorder]);
     assert!(!r.fell(), "{protocol} {sets:?} seed {seed}: {:?}", r.fall);

@@ -286,7 +286,7 @@ fn simulate(a: SimulateArgs) -> Result<(), CliError> {
         check_output_path(t, "parquet")?;
     }
     let job = Job::new(config)?;
-    let mut metrics = PhaseMetrics::new(&job.phases);
+    let mut metrics = PhaseMetrics::of(&job);
     let mut recorder = a.trace.as_ref().map(|_| Recorder::every(1));
     let result = match recorder.as_mut() {
         Some(r) => job.run(a.seed, &mut [&mut metrics, r as &mut dyn Observer]),
