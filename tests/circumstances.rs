@@ -62,9 +62,8 @@ fn every_built_in_protocol_parses_validates_and_walks() {
 
 #[test]
 fn a_protocol_file_with_a_bad_phase_is_refused_with_its_path() {
-    let d = std::env::temp_dir().join(format!("gaitsweep-proto-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    let f = d.join("p.toml");
+    let d = tempfile::Builder::new().prefix("gaitsweep-proto-").tempdir().unwrap();
+    let f = d.path().join("p.toml");
     std::fs::write(&f, "name = \"p\"\n[[phases]]\nduration = 60.0\nbelt1 = -0.35\nbelt2 = -0.35\nleg1_inertia = 0.5\n")
         .unwrap();
     let mut c = Config::default();

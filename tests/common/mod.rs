@@ -28,12 +28,75 @@ pub fn ok(o: &Output) {
     assert!(o.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", o.status.code(), stdout(o), stderr(o));
 }
 
-/// A fresh scratch folder for one test.
-pub fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gaitsweep-it-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh scratch folder for one test: a `tempfile::TempDir` with a unique
+/// name in the system temp directory, removed with everything in it when
+/// the value is dropped, also when the test fails or panics. It derefs to
+/// its `Path` (`d.join(..)`, `s(&d)`); hold it for the test's life.
+pub struct Scratch(tempfile::TempDir);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+/// A new [`Scratch`] folder whose name starts with `gaitsweep-{name}-`.
+pub fn scratch(name: &str) -> Scratch {
+    let prefix = format!("gaitsweep-{name}-");
+    Scratch(
+        tempfile::Builder::new().prefix(&prefix).tempdir().unwrap_or_else(|e| panic!("scratch folder {prefix}*: {e}")),
+    )
+}
+
+/// Every file under `dir`, sorted (none if it does not exist).
+pub fn files_under(dir: &Path) -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for p in entries.filter_map(Result::ok).map(|e| e.path()) {
+            if p.is_dir() { walk(&p, out) } else { out.push(p) }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, &mut out);
+    out.sort();
+    out
+}
+
+/// Every file under `dir` with its size, one per line, for an assertion
+/// message: the scratch folder itself is gone once the failing test unwinds.
+pub fn listing(dir: &Path) -> String {
+    let line = |p: &PathBuf| format!("{} ({} bytes)", p.display(), std::fs::metadata(p).map_or(0, |m| m.len()));
+    files_under(dir).iter().map(line).collect::<Vec<_>>().join("\n")
+}
+
+/// A child process that is killed and reaped when dropped, so a test that
+/// fails or panics while it runs leaves no process behind.
+pub struct KillOnDrop(Option<std::process::Child>);
+
+impl KillOnDrop {
+    pub fn spawn(cmd: &mut Command) -> KillOnDrop {
+        KillOnDrop(Some(cmd.spawn().expect("the child process starts")))
+    }
+
+    pub fn child(&mut self) -> &mut std::process::Child {
+        self.0.as_mut().expect("the child is still held")
+    }
+
+    /// Waits for the child to exit on its own and collects its output.
+    pub fn wait_with_output(mut self) -> Output {
+        self.0.take().expect("the child is still held").wait_with_output().expect("the child can be waited for")
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.0 {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
 }
 
 /// Writes a spec file and returns its path.
