@@ -54,7 +54,9 @@ fn main() {
     let spec = parse(SPEC, "b").unwrap();
     let loaded = LoadedSpec { spec: spec.clone(), path: "b".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
-    let dir = std::env::temp_dir().join(format!("gaitsweep-phases-{}", std::process::id()));
+    // The engine's output folder, inside a TempDir removed at the end of main.
+    let scratch = tempfile::Builder::new().prefix("gaitsweep-phases-").tempdir().unwrap();
+    let dir = scratch.path().join("out");
     match mode.as_str() {
         "direct" => direct(&plan, &model),
         "ab" => {
@@ -94,5 +96,4 @@ fn main() {
         }
         _ => engine(&loaded, &model, &dir),
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

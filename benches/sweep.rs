@@ -32,7 +32,9 @@ fn sweep_throughput(c: &mut Criterion) {
     let loaded = LoadedSpec { spec: spec.clone(), path: "bench.toml".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
     let jobs = plan.jobs.len();
-    let dir = std::env::temp_dir().join(format!("gaitsweep-bench-{}", std::process::id()));
+    // The engine's output folder, inside a TempDir removed when this returns.
+    let scratch = tempfile::Builder::new().prefix("gaitsweep-bench-").tempdir().unwrap();
+    let dir = scratch.path().join("out");
     let mut g = c.benchmark_group(format!("sweep/{jobs}-jobs-of-{STRIDES}-strides"));
     g.sample_size(20);
     g.bench_function("direct-1-thread", |b| {
@@ -72,7 +74,6 @@ fn sweep_throughput(c: &mut Criterion) {
         });
     }
     g.finish();
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(benches, sweep_throughput);

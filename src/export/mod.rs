@@ -261,9 +261,8 @@ mod tests {
 
     #[test]
     fn writes_typed_columns_and_metadata() {
-        let dir = std::env::temp_dir().join(format!("gaitsweep-export-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("t.parquet");
+        let dir = tempfile::Builder::new().prefix("gaitsweep-export-").tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
         let mut t = Table::default();
         t.push("x", Column::F64(vec![1.0, f64::NAN]));
         t.push("n", Column::U32(vec![1, 2]));
@@ -280,6 +279,5 @@ mod tests {
         write_parquet(&path, &t, &[("k".into(), "v".into())]).unwrap();
         assert_eq!(first, std::fs::read(&path).unwrap());
         assert!(!temporary_name(&path).exists());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -431,10 +431,9 @@ mod tests {
     use super::super::spec::parse;
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("gaitsweep-run-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        d
+    /// A fresh folder, removed with its contents when dropped (also on panic).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new().prefix(&format!("gaitsweep-run-{name}-")).tempdir().unwrap()
     }
 
     const SPEC: &str = "name = \"t\"\nreplicates = 2\n[grid]\na = [1, 2]\n";
@@ -457,7 +456,8 @@ mod tests {
 
     #[test]
     fn a_run_records_every_job_once_and_the_same_bytes_on_any_number_of_threads() {
-        let d = scratch("threads");
+        let tmp = scratch("threads");
+        let d = tmp.path();
         let l = loaded(SPEC);
         let one = run_toy(&l, &options(&d.join("one"), 1)).unwrap();
         assert_eq!((one.jobs_in_plan, one.ran, one.ok, one.interrupted), (4, 4, 4, false));
@@ -478,12 +478,12 @@ mod tests {
         let (merged, _) = merge_dir(&d.join("shards"), &toy_model).unwrap();
         assert_eq!(merged.rows, 4);
         assert_eq!(summary("shards"), summary("one"));
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn every_run_error_says_what_to_do() {
-        let d = scratch("errors");
+        let tmp = scratch("errors");
+        let d = tmp.path();
         let l = loaded(SPEC);
         let out = d.join("out");
         let message = |r: Result<RunReport, RunError>| {
@@ -519,12 +519,12 @@ mod tests {
         let file = d.join("file");
         std::fs::write(&file, "").unwrap();
         assert_eq!(message(run_toy(&l, &options(&file, 1))), format!("{}: exists and is not a folder", file.display()));
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn every_merge_error_names_the_folder_or_the_spec() {
-        let d = scratch("merge");
+        let tmp = scratch("merge");
+        let d = tmp.path();
         let empty = d.join("empty");
         std::fs::create_dir_all(&empty).unwrap();
         let e = merge_dir(&empty, &toy_model).unwrap_err();
@@ -552,7 +552,6 @@ mod tests {
         std::fs::write(store.manifest_path(), "{").unwrap();
         let e = merge_dir(&out, &toy_model).unwrap_err();
         assert!(matches!(e, RunError::Store(StoreError::BadManifest { .. })), "{e:?}");
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]

@@ -514,10 +514,9 @@ mod tests {
     use super::super::Blame;
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("gaitsweep-store-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        d
+    /// A fresh folder, removed with its contents when dropped (also on panic).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new().prefix(&format!("gaitsweep-store-{name}-")).tempdir().unwrap()
     }
 
     fn manifest(schema: Vec<ColumnSpec>) -> Manifest {
@@ -552,72 +551,69 @@ mod tests {
 
     #[test]
     fn folders_that_are_not_this_sweeps_are_refused_by_name() {
-        let d = scratch("folders");
-        std::fs::create_dir_all(&d).unwrap();
+        let tmp = scratch("folders");
+        let d = tmp.path();
         let file = d.join("file");
         std::fs::write(&file, "").unwrap();
         let e = Store::new(&file).create().unwrap_err();
-        assert_eq!(said(e, &d), ("DIR/file: exists and is not a folder".into(), true));
+        assert_eq!(said(e, d), ("DIR/file: exists and is not a folder".into(), true));
         let foreign = d.join("foreign");
         std::fs::create_dir_all(&foreign).unwrap();
         std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
         let e = Store::new(&foreign).create().unwrap_err();
         let want = "DIR/foreign: the folder is not empty and holds no gaitsweep manifest; choose another --out";
-        assert_eq!(said(e, &d), (want.into(), true));
+        assert_eq!(said(e, d), (want.into(), true));
         let store = Store::new(d.join("sweep"));
         store.create().unwrap();
         let held = store.lock(Shard { index: 1, count: 2 }).unwrap();
         let e = store.lock_exclusive().unwrap_err();
         let want = "DIR/sweep: another gaitsweep run is writing into this folder (lock held); wait for it or use \
                     another --out";
-        assert_eq!(said(e, &d), (want.into(), true));
+        assert_eq!(said(e, d), (want.into(), true));
         let e = store.lock(Shard { index: 1, count: 2 }).unwrap_err();
         assert!(matches!(e, StoreError::Locked { .. }));
         store.lock(Shard { index: 2, count: 2 }).unwrap();
         drop(held);
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn manifests_of_other_tools_or_layouts_are_refused_by_name() {
-        let d = scratch("manifests");
-        let store = Store::new(&d);
+        let tmp = scratch("manifests");
+        let d = tmp.path();
+        let store = Store::new(d);
         store.create().unwrap();
         std::fs::write(store.manifest_path(), "{").unwrap();
         let e = store.read_manifest().unwrap_err();
         let want = "DIR/manifest.json: not a gaitsweep manifest (EOF while parsing an object at line 1 column 1)";
-        assert_eq!(said(e, &d), (want.into(), true));
+        assert_eq!(said(e, d), (want.into(), true));
         let mut m = manifest(schema());
         m.format = FORMAT + 1;
         store.write_manifest(&m).unwrap();
         let e = store.read_manifest().unwrap_err();
         assert_eq!(
-            said(e, &d),
+            said(e, d),
             (format!("DIR/manifest.json: layout version {} (this gaitsweep reads 1)", FORMAT + 1), true)
         );
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn parts_that_do_not_fit_are_refused_by_file_line_and_column() {
-        let d = scratch("parts");
-        let store = Store::new(&d);
+        let tmp = scratch("parts");
+        let d = tmp.path();
+        let store = Store::new(d);
         store.create().unwrap();
         let journal = store.parts().join("journal-a.jsonl");
         let line = |cells: &str| format!("{{\"id\":\"j\",\"row\":[{cells}],\"wall_seconds\":1.0,\"work\":2}}\n");
         std::fs::write(&journal, line("\"j\",1.0") + &line("\"j\"")).unwrap();
         let e = store.read_rows(&schema()).unwrap_err();
-        assert_eq!(said(e, &d), ("DIR/parts/journal-a.jsonl: line 2 does not fit this sweep's columns".into(), true));
+        assert_eq!(said(e, d), ("DIR/parts/journal-a.jsonl: line 2 does not fit this sweep's columns".into(), true));
         std::fs::remove_file(&journal).unwrap();
 
         let part = store.parts().join("rows-a.parquet");
         let other = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("y", ColumnKind::F64)];
         write_part(&part, &other, &[row("j", 1.0)]).unwrap();
         let e = store.read_rows(&schema()).unwrap_err();
-        assert_eq!(
-            said(e, &d),
-            ("DIR/parts/rows-a.parquet: column `x` does not fit this sweep's columns".into(), true)
-        );
+        assert_eq!(said(e, d), ("DIR/parts/rows-a.parquet: column `x` does not fit this sweep's columns".into(), true));
         let as_int = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::I64)];
         let e = store.read_rows(&as_int).unwrap_err();
         assert!(matches!(&e, StoreError::PartColumn { column, .. } if column == "x"), "{e}");
@@ -625,16 +621,16 @@ mod tests {
         std::fs::write(&part, "not parquet").unwrap();
         let e = store.read_rows(&schema()).unwrap_err();
         assert!(matches!(e, StoreError::UnreadablePart { .. }), "{e:?}");
-        let (message, input) = said(e, &d);
+        let (message, input) = said(e, d);
         assert!(message.starts_with("DIR/parts/rows-a.parquet: unreadable part (Parquet error: "), "{message}");
         assert!(input);
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn traces_with_other_columns_are_refused_by_file() {
-        let d = scratch("traces");
-        let store = Store::new(&d);
+        let tmp = scratch("traces");
+        let d = tmp.path();
+        let store = Store::new(d);
         store.create().unwrap();
         for (id, column) in [("a", "x"), ("b", "y")] {
             let mut t = Table::default();
@@ -646,8 +642,7 @@ mod tests {
         w.push(row("a", 1.0)).unwrap();
         w.push(row("b", 2.0)).unwrap();
         let e = merge(&store, &m, &["a".into(), "b".into()]).unwrap_err();
-        assert_eq!(said(e, &d), ("DIR/parts/traces/b.parquet: trace columns differ from the other jobs'".into(), true));
-        std::fs::remove_dir_all(&d).unwrap();
+        assert_eq!(said(e, d), ("DIR/parts/traces/b.parquet: trace columns differ from the other jobs'".into(), true));
     }
 
     #[test]
@@ -664,9 +659,8 @@ mod tests {
 
     #[test]
     fn journal_lines_round_trip_floats_exactly() {
-        let dir = std::env::temp_dir().join(format!("gaitsweep-journal-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let store = Store::new(&dir);
+        let tmp = scratch("journal");
+        let store = Store::new(tmp.path());
         store.create().unwrap();
         let schema = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::F64)];
         let mut w = PartWriter::new(&store, "t".into(), schema.clone());
@@ -695,6 +689,5 @@ mod tests {
         let mut f = OpenOptions::new().append(true).open(&journal).unwrap();
         write!(f, "{{\"id\":\"9\",\"row\":[\"9\",0.12").unwrap();
         assert_eq!(store.read_rows(&schema).unwrap().len(), xs.len());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
