@@ -9,7 +9,10 @@ use std::process::Command;
 
 use common::*;
 
-/// Stops the cluster when the test ends, even if it panics.
+/// The cluster in `dir`: started by [`Cluster::start`], stopped (daemons,
+/// job steps and job processes; tests/slurm/cluster.sh `stop`) when dropped,
+/// also when the test fails or panics, before the scratch folder holding
+/// `dir` is removed.
 struct Cluster {
     dir: PathBuf,
 }
@@ -20,8 +23,8 @@ fn cluster_script() -> PathBuf {
 
 impl Cluster {
     fn start(dir: &Path) -> Cluster {
-        let stop = Command::new("bash").arg(cluster_script()).arg("stop").arg(dir).status().unwrap();
-        assert!(stop.success(), "could not clear an earlier cluster in {}", dir.display());
+        // The guard exists before the daemons do: a failed start is cleaned up too.
+        let cluster = Cluster { dir: dir.to_path_buf() };
         let o = Command::new("bash")
             .arg(cluster_script())
             .arg("start")
@@ -36,7 +39,7 @@ impl Cluster {
             stderr(&o)
         );
         assert!(stdout(&o).contains("export SLURM_CONF="));
-        Cluster { dir: dir.to_path_buf() }
+        cluster
     }
 
     fn conf(&self) -> PathBuf {
@@ -46,8 +49,27 @@ impl Cluster {
 
 impl Drop for Cluster {
     fn drop(&mut self) {
-        let _ = Command::new("bash").arg(cluster_script()).arg("stop").arg(&self.dir).status();
+        match Command::new("bash").arg(cluster_script()).arg("stop").arg(&self.dir).output() {
+            Ok(o) if o.status.success() => {}
+            Ok(o) => eprintln!("cluster.sh stop {} failed:\n{}", self.dir.display(), stderr(&o)),
+            Err(e) => eprintln!("cluster.sh stop {} could not run: {e}", self.dir.display()),
+        }
     }
+}
+
+/// The last lines of every file under each of `dirs` (daemon and job logs),
+/// for a failure message: the scratch folder is gone once the test unwinds.
+fn tails(dirs: &[&Path]) -> String {
+    let mut out = String::new();
+    for dir in dirs {
+        for path in files_under(dir) {
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let lines: Vec<&str> = text.lines().collect();
+            let tail = lines[lines.len().saturating_sub(40)..].join("\n");
+            out.push_str(&format!("===== {} =====\n{tail}\n", path.display()));
+        }
+    }
+    out
 }
 
 #[test]
@@ -94,10 +116,11 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
         .current_dir("/")
         .output()
         .unwrap();
-    assert!(sub.status.success(), "sbatch --wait failed:\n{}{}", stdout(&sub), stderr(&sub));
+    let logs = || tails(&[&cluster.dir.join("log"), &out.join("slurm")]);
+    assert!(sub.status.success(), "sbatch --wait failed:\n{}{}\n{}", stdout(&sub), stderr(&sub), logs());
     // Every task logged its shard.
-    let logs: Vec<_> = std::fs::read_dir(out.join("slurm")).unwrap().filter_map(Result::ok).collect();
-    assert_eq!(logs.len(), 3, "one log per array task");
+    let task_logs = std::fs::read_dir(out.join("slurm")).map_or(0, |rd| rd.filter_map(Result::ok).count());
+    assert_eq!(task_logs, 3, "one log per array task:\n{}", logs());
     ok(&gaitsweep(&["merge", s(&out)]));
     assert!(
         bytes(&out.join("summary.parquet")) == bytes(&single.join("summary.parquet")),

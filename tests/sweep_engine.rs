@@ -152,8 +152,8 @@ fn wait_for_jobs(dir: &Path, n: usize, child: &mut std::process::Child) {
         if lines >= n {
             return;
         }
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be interrupted");
-        assert!(start.elapsed() < Duration::from_secs(120), "no progress");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be interrupted:\n{}", listing(dir));
+        assert!(start.elapsed() < Duration::from_secs(120), "no progress:\n{}", listing(dir));
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -177,24 +177,25 @@ fn ctrl_c_and_kill_9_lose_nothing_that_finished() {
 
     for (sig, expect_code) in [("-INT", Some(130)), ("-KILL", None)] {
         let out = d.join(format!("run{sig}"));
-        let mut child = Command::new(bin())
-            .args(["run", s(&spec), "--out", s(&out), "--threads", "1"])
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        wait_for_jobs(&out, 10, &mut child);
-        signal(child.id(), sig);
-        let o = child.wait_with_output().unwrap();
+        // Killed and reaped if the test fails before the signal is sent.
+        let mut child = KillOnDrop::spawn(
+            Command::new(bin())
+                .args(["run", s(&spec), "--out", s(&out), "--threads", "1"])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped()),
+        );
+        wait_for_jobs(&out, 10, child.child());
+        signal(child.child().id(), sig);
+        let o = child.wait_with_output();
         assert_eq!(o.status.code(), expect_code, "{sig}: {}", stderr(&o));
         if sig == "-INT" {
             assert!(stderr(&o).contains("run the same command again to resume"), "{}", stderr(&o));
         }
-        assert!(!out.join("summary.parquet").exists());
+        assert!(!out.join("summary.parquet").exists(), "{sig}:\n{}", listing(&out));
         let o = run_sweep(&spec, &out, &["--threads", "2"]);
         ok(&o);
         assert!(stderr(&o).contains("resuming:"));
-        assert!(outputs(&out) == want, "{sig}: resumed output differs");
+        assert!(outputs(&out) == want, "{sig}: resumed output differs:\n{}", listing(&out));
     }
 }
 
