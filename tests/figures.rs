@@ -1,17 +1,15 @@
 //! File-level tests of the figure module: files are written, SVG/PNG are well formed,
 //! output is deterministic, and degenerate inputs (NaN, empty, all-equal) do not fail.
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use gaitsweep::report::figures::{
     Axes, FigureError, HeatMap, LearningCurves, LineChart, Panel, Phase, RefLine, Series, heat_map, learning_curves,
     line_chart,
 };
 
-fn tmp(name: &str) -> PathBuf {
-    // Per-test folder under target/ (no extra dev-dependency for temp dirs).
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("figures-tests").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A scratch folder for one test, removed when the test ends (also on panic).
+fn tmp(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("gaitsweep-figures-{name}-")).tempdir().unwrap()
 }
 
 fn read(p: &Path) -> Vec<u8> {
@@ -95,7 +93,8 @@ fn axes(log_x: bool) -> Axes {
 
 #[test]
 fn line_chart_writes_both_files_and_is_deterministic() {
-    let dir = tmp("line");
+    let scratch = tmp("line");
+    let dir = scratch.path();
     let stem = dir.join("nested/folder/breakdown");
     let c =
         chart(axes(true), breakdown_series(), &[(0.5, "half of noise-free learning")], &[(1.0, "noise = exploration")]);
@@ -114,7 +113,8 @@ fn line_chart_writes_both_files_and_is_deterministic() {
 
 #[test]
 fn stem_with_dot_keeps_its_name() {
-    let dir = tmp("dot");
+    let scratch = tmp("dot");
+    let dir = scratch.path();
     let stem = dir.join("fig_0.5");
     line_chart(&stem, &chart(axes(false), breakdown_series(), &[], &[])).unwrap();
     assert!(dir.join("fig_0.5.svg").is_file());
@@ -123,7 +123,8 @@ fn stem_with_dot_keeps_its_name() {
 
 #[test]
 fn nan_empty_and_equal_data_do_not_fail() {
-    let dir = tmp("degenerate");
+    let scratch = tmp("degenerate");
+    let dir = scratch.path();
     let nan = f64::NAN;
     let cases: Vec<(&str, Vec<Series>, bool)> = vec![
         ("none", vec![], true),
@@ -177,7 +178,8 @@ fn nan_empty_and_equal_data_do_not_fail() {
 
 #[test]
 fn mismatched_lengths_are_errors_not_panics() {
-    let dir = tmp("invalid");
+    let scratch = tmp("invalid");
+    let dir = scratch.path();
     let bad = Series { label: "bad".into(), x: vec![1.0, 2.0], y: vec![1.0], ..Default::default() };
     let e = line_chart(&dir.join("bad"), &chart(axes(false), vec![bad], &[], &[])).unwrap_err();
     assert!(matches!(e, FigureError::InvalidInput(_)), "{e}");
@@ -195,8 +197,9 @@ fn mismatched_lengths_are_errors_not_panics() {
 
 #[test]
 fn unwritable_path_is_an_io_error() {
-    let dir = tmp("io");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tmp("io");
+    let dir = scratch.path();
+    std::fs::create_dir_all(dir).unwrap();
     let blocker = dir.join("file");
     std::fs::write(&blocker, b"x").unwrap();
     // A parent that is a regular file cannot be created as a folder.
@@ -206,7 +209,8 @@ fn unwritable_path_is_an_io_error() {
 
 #[test]
 fn learning_curves_large_series_deterministic() {
-    let dir = tmp("lc");
+    let scratch = tmp("lc");
+    let dir = scratch.path();
     let n = 3950;
     let x: Vec<f64> = (0..n).map(|i| i as f64).collect();
     let mk = |k: usize, f: &dyn Fn(f64) -> f64| Series {
