@@ -90,6 +90,8 @@ pub struct PhaseStats {
     pub pulse_locked_fraction: f64,
     /// Step length asymmetry of every stride after the phase's ramp.
     pub settled_sla: Vec<f64>,
+    /// Step time asymmetry of every stride after the phase's ramp.
+    pub settled_sta: Vec<f64>,
 }
 
 /// One phase's running windows.
@@ -104,6 +106,7 @@ struct Accumulator {
     cosine_sum: f64,
     cosines: usize,
     settled_sla: Vec<f64>,
+    settled_sta: Vec<f64>,
     pulse: SlidingLock,
 }
 
@@ -198,6 +201,7 @@ impl PhaseMetrics {
                 pulse_locking: a.pulse.locking(),
                 pulse_locked_fraction: a.pulse.locked_fraction(),
                 settled_sla: a.settled_sla.clone(),
+                settled_sta: a.settled_sta.clone(),
             })
             .collect()
     }
@@ -224,6 +228,7 @@ impl Observer for PhaseMetrics {
                     a.early.push(g);
                 }
                 a.settled_sla.push(r.step_length_asymmetry);
+                a.settled_sta.push(r.step_time_asymmetry);
             }
             if a.late.len() == LATE_STRIDES {
                 a.late.pop_front();
@@ -262,15 +267,17 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
-    let solve = |tau: f64| -> (f64, f64, f64) {
+    // exp(-x / tau) of every point, computed once per tau.
+    let mut e = vec![0.0; n];
+    let mut solve = |tau: f64| -> (f64, f64, f64) {
         // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
         let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
-        for &(x, v) in &pts {
-            let e = (-x / tau).exp();
-            se += e;
-            see += e * e;
+        for (ek, &(x, v)) in e.iter_mut().zip(&pts) {
+            *ek = (-x / tau).exp();
+            se += *ek;
+            see += *ek * *ek;
             sy += v;
-            sey += e * v;
+            sey += *ek * v;
         }
         let nn = n as f64;
         let det = nn * see - se * se;
@@ -279,13 +286,14 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
         }
         let b = (nn * sey - se * sy) / det;
         let a = (sy - b * se) / nn;
-        let sse: f64 = pts.iter().map(|&(x, v)| (v - a - b * (-x / tau).exp()).powi(2)).sum();
+        let sse: f64 = e.iter().zip(&pts).map(|(ek, &(_, v))| (v - a - b * ek).powi(2)).sum();
         (a, b, sse)
     };
     let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let best = (0..=grid).min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2)).expect("non-empty");
+    let sse: Vec<f64> = (0..=grid).map(|k| solve(at(k).exp()).2).collect();
+    let best = (0..=grid).min_by(|&i, &j| sse[i].total_cmp(&sse[j])).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     for _ in 0..60 {

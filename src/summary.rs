@@ -26,6 +26,8 @@ pub mod metric {
     pub const ENERGY_REDUCTION_REL: &str = "energy_reduction_rel";
     pub const SLA_TAU: &str = "sla_tau";
     pub const SLA_TAU_R2: &str = "sla_tau_r2";
+    pub const STA_TAU: &str = "sta_tau";
+    pub const STA_TAU_R2: &str = "sta_tau_r2";
     pub const GRADIENT_COSINE: &str = "gradient_cosine";
     pub const PULSE_LOCKING: &str = "pulse_locking";
     pub const PULSE_LOCKED_FRACTION: &str = "pulse_locked_fraction";
@@ -36,12 +38,20 @@ pub fn phase_column(phase: &str, metric: &str) -> String {
     format!("{phase}.{metric}")
 }
 
+/// A split phase's exponential fits: step length and step time asymmetry.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fits {
+    pub sla: Option<ExponentialFit>,
+    pub sta: Option<ExponentialFit>,
+}
+
 /// What the summary columns read: a job's result and its phases' statistics.
 pub struct JobSummary<'a> {
     pub result: &'a JobResult,
     pub phases: &'a [PhaseStats],
-    /// The exponential fit of step length asymmetry, for split phases.
-    pub fits: &'a [Option<ExponentialFit>],
+    /// The exponential fits of step length and step time asymmetry, for
+    /// split phases.
+    pub fits: &'a [Fits],
 }
 
 type Read = Box<dyn Fn(&JobSummary) -> Cell + Send + Sync>;
@@ -116,7 +126,7 @@ fn aftereffect_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
 }
 
 /// Split phases: energy reduction (absolute and relative to early) and the
-/// time constant of step length asymmetry with its R².
+/// time constants of step length and step time asymmetry with their R².
 fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
     let reduction = |s: &JobSummary, i: usize| {
         let p = &s.phases[i].summary;
@@ -127,8 +137,13 @@ fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
         out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION_REL), move |s| {
             reduction(s, i) / s.phases[i].summary.early.energy_rate
         }));
-        out.push(float(phase_column(&p.label, metric::SLA_TAU), move |s| s.fits[i].map_or(f64::NAN, |f| f.tau)));
-        out.push(float(phase_column(&p.label, metric::SLA_TAU_R2), move |s| s.fits[i].map_or(f64::NAN, |f| f.r2)));
+        let fit = |s: &JobSummary, i: usize, sla: bool| if sla { s.fits[i].sla } else { s.fits[i].sta };
+        for (sla, tau, r2) in
+            [(true, metric::SLA_TAU, metric::SLA_TAU_R2), (false, metric::STA_TAU, metric::STA_TAU_R2)]
+        {
+            out.push(float(phase_column(&p.label, tau), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.tau)));
+            out.push(float(phase_column(&p.label, r2), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.r2)));
+        }
     }
 }
 
@@ -192,11 +207,17 @@ impl BipedModel {
 
     /// The summary row of a job.
     fn values(&self, result: &JobResult, phases: &[PhaseStats]) -> Vec<Cell> {
-        let fits: Vec<Option<ExponentialFit>> = self
+        let fits: Vec<Fits> = self
             .phases
             .iter()
             .zip(phases)
-            .map(|(p, s)| if p.is_split() { fit_exponential(&s.settled_sla) } else { None })
+            .map(|(p, s)| {
+                if p.is_split() {
+                    Fits { sla: fit_exponential(&s.settled_sla), sta: fit_exponential(&s.settled_sta) }
+                } else {
+                    Fits::default()
+                }
+            })
             .collect();
         let s = JobSummary { result, phases, fits: &fits };
         self.columns.iter().map(|c| (c.read)(&s)).collect()
