@@ -17,8 +17,12 @@ use crate::learner::LearnerParams;
 pub use crate::model::{Body, Controller, Objective, Physics};
 use crate::model::{Exoskeleton, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
 pub use crate::noise::NoiseLevels;
+use crate::paths::{LeafKind, OptionalLeaf};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::validate::{Checks, Invalid, Rule};
+
+/// Most strides a steady-state evaluation may settle, or average over.
+pub const MAX_SETTLE_STRIDES: usize = 100_000;
 
 /// Measurements that cost extra simulation, off by default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,6 +59,10 @@ impl Analysis {
         c.positive("gradient_check_step", self.gradient_check_step);
         let n = self.average_strides;
         c.require(n >= 1, "average_strides", n, Rule::AtLeast { min: 1 });
+        let max = MAX_SETTLE_STRIDES as u64;
+        c.require(n <= MAX_SETTLE_STRIDES, "average_strides", n, Rule::AtMost { max });
+        let n = self.settle_strides;
+        c.require(n <= MAX_SETTLE_STRIDES, "settle_strides", n, Rule::AtMost { max });
         c.result()
     }
 
@@ -209,9 +217,22 @@ impl Config {
         let v = toml::Table::try_from(self).expect("config serializes");
         let mut out = Vec::new();
         crate::paths::leaves(&toml::Value::Table(v), "", &mut out);
-        for p in OPTIONAL_PATHS {
-            if !out.iter().any(|o| o == p) {
-                out.push(p.to_string());
+        for leaf in self.optional_leaves() {
+            if !out.contains(&leaf.path) {
+                out.push(leaf.path);
+            }
+        }
+        out
+    }
+
+    /// Settings that may be absent (unset) and can still be set by path:
+    /// the unset options, and each phase's `ramp`, `exo`, `leg1_inertia`
+    /// and `leg2_inertia` (written only where they differ from the default).
+    pub fn optional_leaves(&self) -> Vec<OptionalLeaf> {
+        let mut out: Vec<OptionalLeaf> = OPTIONAL_PATHS.iter().map(|(p, k)| OptionalLeaf::new(*p, *k)).collect();
+        for i in 0..self.protocol.phases.len() {
+            for (key, kind) in PHASE_OPTIONAL_KEYS {
+                out.push(OptionalLeaf::new(format!("protocol.phases.{i}.{key}"), *kind));
             }
         }
         out
@@ -235,14 +256,15 @@ impl Config {
         if assignments.is_empty() {
             return Ok(());
         }
-        let updated = crate::paths::set_many(self, assignments, OPTIONAL_PATHS).map_err(|(path, e)| match e {
-            crate::paths::PathError::Unknown => self.unknown(&path),
-            source => ConfigError::Type {
-                value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
-                path,
-                source: Box::new(source),
-            },
-        })?;
+        let updated =
+            crate::paths::set_many(self, assignments, &self.optional_leaves()).map_err(|(path, e)| match e {
+                crate::paths::PathError::Unknown => self.unknown(&path),
+                source => ConfigError::Type {
+                    value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
+                    path,
+                    source: Box::new(source),
+                },
+            })?;
         updated.validate()?;
         *self = updated;
         Ok(())
@@ -316,8 +338,20 @@ impl Config {
     }
 }
 
-/// Settings that may be absent (unset) and can still be set by path.
-pub const OPTIONAL_PATHS: &[&str] = &["noise.context", "protocol.fast_belt", "protocol.strides"];
+/// Options that may be unset and can still be set by path, with their type.
+pub const OPTIONAL_PATHS: &[(&str, LeafKind)] = &[
+    ("noise.context", LeafKind::Float),
+    ("protocol.fast_belt", LeafKind::Integer),
+    ("protocol.strides", LeafKind::Integer),
+];
+
+/// The keys of a protocol phase that a protocol file may leave out.
+pub const PHASE_OPTIONAL_KEYS: &[(&str, LeafKind)] = &[
+    ("ramp", LeafKind::Float),
+    ("exo", LeafKind::Boolean),
+    ("leg1_inertia", LeafKind::Float),
+    ("leg2_inertia", LeafKind::Float),
+];
 
 /// The text without its `protocol = "NAME"` line (checked on its own).
 fn without_protocol_name(text: &str) -> String {
@@ -386,6 +420,29 @@ mod tests {
         assert_eq!(c.protocol.phases[2].belt1, -0.6);
         assert_eq!(c.controller.gains.theta_y, -0.03);
         assert!(c.paths().contains(&"learner.exploration_std".to_string()));
+    }
+
+    #[test]
+    fn every_phase_key_the_readme_lists_can_be_set_even_where_the_protocol_leaves_it_out() {
+        let mut c = Config::default();
+        c.set_str("protocol.phases.2.ramp", "20").unwrap();
+        c.set_str("protocol.phases.2.leg1_inertia", "1.1").unwrap();
+        c.set_str("protocol.phases.3.leg2_inertia", "2").unwrap();
+        c.set_str("protocol.phases.1.exo", "true").unwrap();
+        assert_eq!(c.protocol.phases[2].ramp, Some(20.0));
+        assert_eq!(c.protocol.phases[2].leg1_inertia, 1.1);
+        assert_eq!(c.protocol.phases[3].leg2_inertia, 2.0);
+        assert!(c.protocol.phases[1].exo);
+        assert_eq!(c.get("protocol.phases.2.ramp"), Some(toml::Value::Float(20.0)));
+        for p in ["protocol.phases.0.ramp", "protocol.phases.3.exo", "protocol.phases.0.leg2_inertia"] {
+            assert!(c.paths().iter().any(|q| q == p), "{p}");
+        }
+        let e = c.set_str("protocol.phases.1.exo", "1").unwrap_err();
+        assert_eq!(e.to_string(), "`protocol.phases.1.exo` = 1: must be true or false");
+        let e = c.set_str("protocol.phases.2.leg1_inertia", "0.5").unwrap_err();
+        assert_eq!(e.to_string(), "`protocol.phases.2.leg1_inertia` = 0.5: must be a finite inertia ratio >= 1");
+        let e = c.set_str("protocol.phases.4.ramp", "1").unwrap_err();
+        assert_eq!(e.to_string(), "unknown setting `protocol.phases.4.ramp` (did you mean `protocol.phases.0.ramp`?)");
     }
 
     #[test]

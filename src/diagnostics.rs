@@ -26,22 +26,45 @@ fn is_excerpt(line: &str) -> bool {
 }
 
 /// The candidate nearest to `word`, if it is close enough to be a plausible
-/// typo: within about a third of the word's length (Levenshtein distance),
-/// measured on the whole dotted path or on its last part (so that
+/// typo: at most a third of the word's length in edits (optimal string
+/// alignment: a swap of two neighbours is one edit; words under three
+/// characters must match exactly), on the whole dotted path, or on its last
+/// part when the rest is the same or was left out (so that
 /// `learner.learnig_rate` and `learning_rat` both find
-/// `learner.learning_rate`).
+/// `learner.learning_rate`, and `learner.x` finds nothing).
 pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let leaf = |p: &str| p.rsplit('.').next().unwrap_or(p).to_string();
+    let split = |p: &'a str| p.rsplit_once('.').unwrap_or(("", p));
+    let (word_head, word_leaf) = word.rsplit_once('.').unwrap_or(("", word));
     candidates
         .into_iter()
-        .map(|k| {
-            let whole = strsim::levenshtein(word, k);
-            let last = strsim::levenshtein(&leaf(word), &leaf(k)) + usize::from(word.contains('.') || k.contains('.'));
-            (whole.min(last), k)
+        .filter_map(|k| {
+            let whole = Some(strsim::osa_distance(word, k)).filter(|d| *d <= tolerance(word));
+            let (head, leaf) = split(k);
+            let by_leaf = (word_head.is_empty() || word_head == head)
+                .then(|| strsim::osa_distance(word_leaf, leaf))
+                .filter(|d| *d <= tolerance(word_leaf));
+            whole.into_iter().chain(by_leaf).min().map(|d| (d, k))
         })
         .min_by_key(|(d, _)| *d)
-        .filter(|(d, _)| *d <= 1 + word.chars().count() / 3)
         .map(|(_, k)| k)
+}
+
+/// Edits a typo of `word` may have: a third of its length, at least one
+/// from three characters on, none below.
+fn tolerance(word: &str) -> usize {
+    let n = word.chars().count();
+    if n < 3 { 0 } else { (n / 3).max(1) }
+}
+
+/// `text` with every control character (and every Unicode bidirectional
+/// override, which can make a line read differently than it is) written as
+/// an escape, `\n` or `\u{202e}`: what a message may echo of the user's input.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let hidden = |c: char| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    if !text.chars().any(hidden) {
+        return text.into();
+    }
+    text.chars().map(|c| if hidden(c) { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 /// ` (did you mean `x`?)`, or nothing.
@@ -72,6 +95,33 @@ mod tests {
         assert_eq!(nearest("zzz", known), None);
         assert_eq!(nearest("body.foot_mass", known), None);
         assert_eq!(nearest("replicate", ["replicates", "seed"]), Some("replicates"));
+        assert_eq!(nearest("gird", ["grid", "zip"]), Some("grid"));
+        assert_eq!(nearest("sed", ["replicates", "seed"]), Some("seed"));
+    }
+
+    #[test]
+    fn control_characters_are_escaped_and_the_rest_kept() {
+        assert_eq!(printable("plain `text` \"é\""), "plain `text` \"é\"");
+        assert_eq!(printable("x\ntouch pwned"), "x\\ntouch pwned");
+        assert_eq!(printable("a\u{1b}[31m\u{202e}b"), "a\\u{1b}[31m\\u{202e}b");
+    }
+
+    #[test]
+    fn unrelated_words_get_no_suggestion() {
+        let known = [
+            "learner.learning_rate",
+            "learner.memory_context.0",
+            "learner.momentum",
+            "noise.state",
+            "exo.magnitude",
+            "protocol.name",
+            "protocol.phases.0.belt1",
+        ];
+        for word in ["learner.x", "learner.0", "noise.foo", "exo.mu", "x", "ab", "body.state"] {
+            assert_eq!(nearest(word, known), None, "{word}");
+        }
+        assert_eq!(nearest("output", ["name", "seed", "set", "zip"]), None);
+        assert_eq!(nearest("lin", ["linspace", "logspace", "values", "multiples_of"]), None);
         assert_eq!(did_you_mean(Some("seed")), " (did you mean `seed`?)");
         assert_eq!(did_you_mean(None), "");
     }

@@ -34,11 +34,18 @@ const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05]
 /// the optimum nearest the start without moving the cost measurably.
 const ANCHOR: f64 = 1e-6;
 
+/// Most Nelder–Mead iterations (each settles a gait: ~0.2 ms).
+pub const MAX_ITERS: u64 = 1_000_000;
+
 /// Why no optimum was found; `Display` is what the user reads.
 #[derive(Debug, thiserror::Error)]
 pub enum OptimumError {
     #[error("belt {belt} speed {speed}: belt speeds are negative numbers (the belt moves backwards)")]
     BeltSpeed { belt: u8, speed: f64 },
+    #[error("--learn-strides {0}: at most {max} (0: no learning run)", max = crate::protocol::MAX_STRIDES)]
+    LearnStrides(usize),
+    #[error("--max-iters {0}: must be at least 1 and at most {MAX_ITERS}")]
+    MaxIters(u64),
     #[error("the starting set-points fall on the way to these speeds: {0}")]
     FallsOnApproach(StrideFall),
     #[error("the starting set-points fall at these speeds: {0}")]
@@ -214,6 +221,12 @@ fn constant_speed_protocol(config: &mut Config, speeds: [f64; 2], fast: Belt, st
 /// gait, and where a learning run at those speeds ends.
 pub fn compare(config: &Config, req: &OptimumRequest) -> Result<Comparison, OptimumError> {
     check_speeds(req.speeds)?;
+    if req.learn_strides > crate::protocol::MAX_STRIDES {
+        return Err(OptimumError::LearnStrides(req.learn_strides));
+    }
+    if !(1..=MAX_ITERS).contains(&req.max_iters) {
+        return Err(OptimumError::MaxIters(req.max_iters));
+    }
     let speeds = req.speeds;
     let fast = if speeds[1].abs() > speeds[0].abs() { Belt::Two } else { Belt::One };
     let how = config.analysis.settling();
@@ -265,6 +278,13 @@ mod tests {
         let req = OptimumRequest { speeds: [0.3, -0.35], learn_strides: 0, seed: 1, max_iters: 10 };
         let e = compare(&Config::default(), &req).unwrap_err();
         assert_eq!(e.to_string(), "belt 1 speed 0.3: belt speeds are negative numbers (the belt moves backwards)");
+        let too_long = OptimumRequest { speeds: [-0.35, -0.35], learn_strides: 10_000_001, ..req };
+        let e = compare(&Config::default(), &too_long).unwrap_err();
+        assert_eq!(e.to_string(), "--learn-strides 10000001: at most 10000000 (0: no learning run)");
+        let e = compare(&Config::default(), &OptimumRequest { max_iters: 0, ..too_long }).unwrap_err();
+        assert_eq!(e.to_string(), "--learn-strides 10000001: at most 10000000 (0: no learning run)");
+        let e = compare(&Config::default(), &OptimumRequest { learn_strides: 0, max_iters: 0, ..too_long });
+        assert_eq!(e.unwrap_err().to_string(), "--max-iters 0: must be at least 1 and at most 1000000");
         let e = approach_state(&WalkerParams::default(), [-0.35, f64::NAN], &INITIAL_SET_POINTS).unwrap_err();
         assert_eq!(e.to_string(), "belt 2 speed NaN: belt speeds are negative numbers (the belt moves backwards)");
         // A start that stops the pendulum on the way falls.

@@ -59,15 +59,51 @@ pub fn leaves(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
-fn slot<'a>(root: &'a mut toml::Value, path: &str, optional: bool) -> Option<&'a mut toml::Value> {
+/// The type of a leaf that may be absent (an unset option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeafKind {
+    Integer,
+    Float,
+    Boolean,
+}
+
+impl LeafKind {
+    /// A value of this kind standing in for the absent leaf, so that a value
+    /// given for it is converted as for a present one.
+    fn placeholder(self) -> toml::Value {
+        match self {
+            LeafKind::Integer => toml::Value::Integer(0),
+            LeafKind::Float => toml::Value::Float(f64::NAN),
+            LeafKind::Boolean => toml::Value::Boolean(false),
+        }
+    }
+}
+
+/// A leaf that may be absent from the serialized settings (an `Option`, or
+/// a field skipped at its default) and can still be set by its path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OptionalLeaf {
+    pub path: String,
+    pub kind: LeafKind,
+}
+
+impl OptionalLeaf {
+    pub fn new(path: impl Into<String>, kind: LeafKind) -> Self {
+        OptionalLeaf { path: path.into(), kind }
+    }
+}
+
+fn slot<'a>(root: &'a mut toml::Value, path: &str, absent: Option<LeafKind>) -> Option<&'a mut toml::Value> {
     let parts: Vec<&str> = path.split('.').collect();
     let mut cur = root;
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
         cur = match cur {
             toml::Value::Table(t) => {
-                if last && optional && !t.contains_key(*part) {
-                    t.insert(part.to_string(), toml::Value::Float(f64::NAN));
+                if let (true, Some(kind)) = (last, absent)
+                    && !t.contains_key(*part)
+                {
+                    t.insert(part.to_string(), kind.placeholder());
                 }
                 t.get_mut(*part)?
             }
@@ -81,7 +117,7 @@ fn slot<'a>(root: &'a mut toml::Value, path: &str, optional: bool) -> Option<&'a
 /// The value at `path`.
 pub fn get<T: Serialize>(settings: &T, path: &str) -> Option<toml::Value> {
     let mut v = toml::Value::try_from(settings).ok()?;
-    let s = slot(&mut v, path, false)?;
+    let s = slot(&mut v, path, None)?;
     match s {
         toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::Boolean(_) => Some(s.clone()),
         _ => None,
@@ -90,12 +126,12 @@ pub fn get<T: Serialize>(settings: &T, path: &str) -> Option<toml::Value> {
 
 /// A copy of `settings` with the leaf at `path` set to `value`, converted to
 /// the leaf's type (an integral float for an integer, an integer for a
-/// float). `optional` lists paths that may be absent (unset options).
+/// float). `optional` lists the leaves that may be absent (unset options).
 pub fn set<T: Serialize + DeserializeOwned>(
     settings: &T,
     path: &str,
     value: toml::Value,
-    optional: &[&str],
+    optional: &[OptionalLeaf],
 ) -> Result<T, PathError> {
     set_many(settings, &[(path.to_string(), value)], optional).map_err(|(_, e)| e)
 }
@@ -104,7 +140,7 @@ pub fn set<T: Serialize + DeserializeOwned>(
 pub fn set_many<T: Serialize + DeserializeOwned>(
     settings: &T,
     assignments: &[(String, toml::Value)],
-    optional: &[&str],
+    optional: &[OptionalLeaf],
 ) -> Result<T, (String, PathError)> {
     let mut root = toml::Value::try_from(settings).expect("settings serialize");
     for (path, value) in assignments {
@@ -114,9 +150,9 @@ pub fn set_many<T: Serialize + DeserializeOwned>(
     root.try_into().map_err(|e: toml::de::Error| (last, PathError::DoesNotFit(e)))
 }
 
-fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {
-    let is_optional = optional.contains(&path);
-    let leaf = slot(root, path, is_optional).ok_or(PathError::Unknown)?;
+fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[OptionalLeaf]) -> Result<(), PathError> {
+    let absent = optional.iter().find(|o| o.path == path).map(|o| o.kind);
+    let leaf = slot(root, path, absent).ok_or(PathError::Unknown)?;
     let converted = match (&*leaf, &value) {
         (toml::Value::Float(_), toml::Value::Float(_)) => value,
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
@@ -133,17 +169,6 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&s
         (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::NotNumber),
         _ => return Err(PathError::NotNumberOrBooleanSetting),
     };
-    // An unset option keeps the type of what is given.
-    let converted = match (is_optional, &converted) {
-        (true, toml::Value::Float(f)) if path.ends_with("strides") || path.ends_with("fast_belt") => {
-            if f.fract() == 0.0 {
-                toml::Value::Integer(*f as i64)
-            } else {
-                return Err(PathError::NotInteger);
-            }
-        }
-        _ => converted,
-    };
     *leaf = converted;
     Ok(())
 }
@@ -159,14 +184,20 @@ mod tests {
         on: bool,
         name: String,
         strides: Option<usize>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        on_later: Option<bool>,
     }
 
     fn settings() -> Settings {
-        Settings { rate: 0.5, count: 3, on: true, name: "x".into(), strides: None }
+        Settings { rate: 0.5, count: 3, on: true, name: "x".into(), strides: None, on_later: None }
+    }
+
+    fn optional() -> [OptionalLeaf; 2] {
+        [OptionalLeaf::new("strides", LeafKind::Integer), OptionalLeaf::new("on_later", LeafKind::Boolean)]
     }
 
     fn error(path: &str, value: toml::Value) -> PathError {
-        set(&settings(), path, value, &["strides"]).unwrap_err()
+        set(&settings(), path, value, &optional()).unwrap_err()
     }
 
     #[test]
@@ -207,13 +238,17 @@ mod tests {
         assert_eq!(s.count, 4);
         let s = set(&s, "rate", toml::Value::Integer(2), &[]).unwrap();
         assert_eq!(s.rate, 2.0);
-        let s = set(&s, "strides", toml::Value::Float(30.0), &["strides"]).unwrap();
+        let s = set(&s, "strides", toml::Value::Float(30.0), &optional()).unwrap();
         assert_eq!(s.strides, Some(30));
+        // An absent optional leaf takes the kind it is declared with.
+        let s = set(&s, "on_later", toml::Value::Boolean(true), &optional()).unwrap();
+        assert_eq!(s.on_later, Some(true));
+        assert_eq!(error("on_later", toml::Value::Integer(1)), PathError::NotBoolean);
         assert_eq!(get(&s, "rate"), Some(toml::Value::Float(2.0)));
         assert_eq!(get(&s, "name"), None);
         assert_eq!(parse_value("1e-3"), Ok(toml::Value::Float(1e-3)));
         let mut all = Vec::new();
         leaves(&toml::Value::try_from(&s).unwrap(), "", &mut all);
-        assert_eq!(all, ["rate", "count", "on", "strides"]);
+        assert_eq!(all, ["rate", "count", "on", "strides", "on_later"]);
     }
 }

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::diagnostics::toml_message;
+use crate::diagnostics::{printable, toml_message};
 use crate::model::schedule::{Phase, knots_from_phases, run_length_strides};
 use crate::model::{Belt, Schedule, ScheduleError, TAU};
 use crate::validate::{Checks, Invalid, Rule};
@@ -25,6 +25,16 @@ pub enum ProtocolError {
     #[error("`protocol.{part}`: {source}")]
     Schedule { part: &'static str, source: ScheduleError },
 }
+
+/// Most strides one job may walk (about a minute of simulation at ~5 µs a
+/// stride); more is refused with this limit in the message.
+pub const MAX_STRIDES: usize = 10_000_000;
+/// Most phases a protocol may have (each adds a dozen summary columns).
+pub const MAX_PHASES: usize = 1000;
+/// Most knots a protocol may have.
+pub const MAX_KNOTS: usize = 100_000;
+/// Longest phase label (it names summary columns).
+pub const MAX_LABEL_LEN: usize = 64;
 
 /// Built-in protocols: name and TOML text (the files in `protocols/`).
 pub const PRESETS: &[(&str, &str)] = &[
@@ -275,13 +285,19 @@ impl Protocol {
         if let Some(fb) = self.fast_belt {
             c.require(fb == 1 || fb == 2, "fast_belt", fb, Rule::BeltNumber);
         }
-        if self.strides == Some(0) {
-            c.fail("strides", 0, Rule::AtLeast { min: 1 });
+        if let Some(n) = self.strides {
+            c.require(n >= 1, "strides", n, Rule::AtLeast { min: 1 });
+            c.require(n <= MAX_STRIDES, "strides", n, Rule::AtMost { max: MAX_STRIDES as u64 });
         }
-        if self.knots.is_none() {
+        c.require(!self.name.contains(char::is_control), "name", printable(&self.name), Rule::NoControl);
+        if let Some(k) = &self.knots {
+            c.require(k.t.len() <= MAX_KNOTS, "knots.t", k.t.len(), Rule::TooMany { max: MAX_KNOTS });
+        } else {
             if self.phases.is_empty() {
                 c.fail("phases", "[]", Rule::NoPhases);
             }
+            let n = self.phases.len();
+            c.require(n <= MAX_PHASES, "phases", format!("{n} phases"), Rule::TooMany { max: MAX_PHASES });
             c.non_negative("transition", self.transition);
             for (i, ph) in self.phases.iter().enumerate() {
                 self.check_phase(&mut c, i, ph);
@@ -289,15 +305,47 @@ impl Protocol {
         }
         c.result()?;
         let part = if self.knots.is_some() { "knots" } else { "phases" };
-        self.schedule().map(|_| ()).map_err(|source| ProtocolError::Schedule { part, source })
+        let schedule = self.schedule().map_err(|source| ProtocolError::Schedule { part, source })?;
+        self.check_spans(part, &schedule)
+    }
+
+    /// The phases in model time: at most [`MAX_PHASES`], labels that differ
+    /// (they name summary columns), and no more than [`MAX_STRIDES`] by
+    /// the run-length rule unless `strides` is given.
+    fn check_spans(&self, part: &str, schedule: &Schedule) -> Result<(), ProtocolError> {
+        let mut c = Checks::new("protocol");
+        let spans = self.spans();
+        let n = spans.len();
+        c.require(n <= MAX_PHASES, part, format!("{n} phases"), Rule::TooMany { max: MAX_PHASES });
+        let mut seen = std::collections::HashMap::new();
+        for (i, s) in spans.iter().enumerate() {
+            if let Some(first) = seen.insert(s.label.as_str(), i) {
+                c.fail(&format!("phases.{i}.label"), format!("{:?}", s.label), Rule::DuplicateLabel { first });
+            }
+        }
+        if self.strides.is_none() {
+            let strides = run_length_strides(schedule.t_last());
+            let seconds = format!("{} s in all", schedule.t_last() * TAU);
+            let rule = Rule::RunLengthTooLong { strides: strides as u64, max: MAX_STRIDES as u64 };
+            c.require(strides <= MAX_STRIDES, part, seconds, rule);
+        }
+        c.result().map_err(ProtocolError::from)
     }
 
     fn check_phase(&self, c: &mut Checks, i: usize, ph: &ProtocolPhase) {
         let key = |k: &str| format!("phases.{i}.{k}");
         c.positive(&key("duration"), ph.duration);
-        if i > 0 && ph.duration <= self.transition {
-            let rule = Rule::ShorterThanTransition { transition: self.transition };
+        let ramp = ph.ramp.unwrap_or(self.transition);
+        if let Some(r) = ph.ramp {
+            c.non_negative(&key("ramp"), r);
+        }
+        if i > 0 && ph.duration <= ramp {
+            let rule = Rule::ShorterThanTransition { transition: ramp };
             c.fail(&key("duration"), ph.duration, rule);
+        }
+        if let Some(label) = &ph.label {
+            let ok = !label.is_empty() && label.chars().count() <= MAX_LABEL_LEN && !label.contains(char::is_control);
+            c.require(ok, &key("label"), format!("{label:?}"), Rule::Label { max: MAX_LABEL_LEN });
         }
         c.finite(&key("belt1"), ph.belt1);
         c.finite(&key("belt2"), ph.belt2);
@@ -344,5 +392,56 @@ mod tests {
         let m = p.validate().unwrap_err().to_string();
         assert!(m.starts_with("`protocol.knots`: ") && m.contains("strictly increasing"), "{m}");
         assert!(Protocol::default().validate().is_ok());
+    }
+
+    #[test]
+    fn protocols_that_would_mislabel_or_overrun_a_job_are_refused() {
+        let message = |change: &dyn Fn(&mut Protocol)| {
+            let mut p = Protocol::default();
+            change(&mut p);
+            p.validate().unwrap_err().to_string()
+        };
+        let cases: [(&dyn Fn(&mut Protocol), &str); 8] = [
+            (
+                &|p| p.phases[3].label = Some("split".into()),
+                "`protocol.phases.3.label` = \"split\": is also the label of phase 2; phase labels name summary \
+                 columns and must differ",
+            ),
+            (
+                &|p| {
+                    p.phases[2].label = None;
+                    p.phases[1].label = Some("split3".into());
+                },
+                "`protocol.phases.2.label` = \"split3\": is also the label of phase 1; phase labels name summary \
+                 columns and must differ",
+            ),
+            (&|p| p.strides = Some(MAX_STRIDES + 1), "`protocol.strides` = 10000001: must be at most 10000000"),
+            (
+                &|p| p.phases[0].duration = 1e15,
+                "`protocol.phases` = 1000000000003600 s in all: the run-length rule (docs/model.md §1) gives \
+                 294117647058000 strides, more than 10000000 per job; shorten the phases or set protocol.strides",
+            ),
+            (
+                &|p| p.phases[1].label = Some("a\nb".into()),
+                "`protocol.phases.1.label` = \"a\\nb\": must be 1 to 64 characters without control characters (it \
+                 names summary columns)",
+            ),
+            (&|p| p.phases[1].ramp = Some(-1.0), "`protocol.phases.1.ramp` = -1: must be a finite number >= 0"),
+            (
+                &|p| p.phases[1].ramp = Some(60.0),
+                "`protocol.phases.1.duration` = 60: must be longer than the transition (60 s) that starts it",
+            ),
+            (
+                &|p| p.phases = vec![p.phases[0].clone(); MAX_PHASES + 1],
+                "`protocol.phases` = 1001 phases: too many: at most 1000",
+            ),
+        ];
+        let wrong: Vec<_> = cases.iter().map(|(c, want)| (message(*c), *want)).filter(|(m, w)| m != w).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
+        // A long protocol with its strides given is fine.
+        let mut p = Protocol::default();
+        p.phases[0].duration = 1e15;
+        p.strides = Some(100);
+        p.validate().unwrap();
     }
 }

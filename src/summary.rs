@@ -158,6 +158,33 @@ fn summary_columns(phases: &[PhaseSpan]) -> Vec<SummaryColumn> {
     c
 }
 
+/// Most rows a job's trace may hold (about 1 GB in memory and on disk).
+pub const MAX_TRACE_ROWS: usize = 1_000_000;
+
+/// Rows of the trace of `strides` strides keeping every `every`-th (and the last).
+pub fn trace_rows(strides: usize, every: usize) -> usize {
+    let every = every.max(1);
+    if strides == 0 { 0 } else { strides.div_ceil(every) + usize::from((strides - 1) % every != 0) }
+}
+
+/// A job's trace would be too large to keep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "its trace would hold {rows} rows ({strides} strides, every {every}. kept), more than {MAX_TRACE_ROWS} per job; \
+     raise output.trace_every or trace fewer strides"
+)]
+pub struct TraceTooLarge {
+    pub rows: usize,
+    pub strides: usize,
+    pub every: usize,
+}
+
+/// Refuses a trace of more than [`MAX_TRACE_ROWS`] rows.
+pub fn check_trace(strides: usize, every: usize) -> Result<(), TraceTooLarge> {
+    let rows = trace_rows(strides, every);
+    if rows > MAX_TRACE_ROWS { Err(TraceTooLarge { rows, strides, every }) } else { Ok(()) }
+}
+
 /// The biped, its learner and a protocol, from a resolved base configuration.
 pub struct BipedModel {
     pub base: Config,
@@ -219,6 +246,9 @@ impl Model for BipedModel {
             Ok(j) => j,
             Err(e) => return JobOutput::error(e.to_string(), width),
         };
+        if let Some(Err(e)) = trace_every.map(|k| check_trace(job.strides, k)) {
+            return JobOutput::error(e.to_string(), width);
+        }
         let mut metrics = PhaseMetrics::new(&job.phases);
         let mut recorder = trace_every.map(Recorder::every);
         let result = match recorder.as_mut() {
@@ -250,6 +280,14 @@ impl Model for BipedModel {
         self.base.to_toml()
     }
 
+    fn check(&self, spec: &JobSpec, trace_every: Option<usize>) -> Result<(), ModelError> {
+        // A job whose configuration does not build is an error row when it runs.
+        let (Some(every), Ok(job)) = (trace_every, self.config_for(spec).and_then(Job::new)) else {
+            return Ok(());
+        };
+        Ok(check_trace(job.strides, every)?)
+    }
+
     fn estimate(&self, spec: &JobSpec) -> Estimate {
         const CALIBRATION_STRIDES: usize = 300;
         let Ok(mut config) = self.config_for(spec) else {
@@ -267,5 +305,22 @@ impl Model for BipedModel {
         };
         // ~110 columns of 8 bytes, uncompressed.
         Estimate { seconds, trace_rows: full as u64, trace_row_bytes: 900 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_rows_count_every_kth_stride_and_the_last() {
+        assert_eq!((trace_rows(23, 5), trace_rows(23, 11), trace_rows(23, 1), trace_rows(0, 3)), (6, 3, 23, 0));
+        assert_eq!(trace_rows(20, 4), 6);
+        assert!(check_trace(MAX_TRACE_ROWS, 1).is_ok());
+        assert_eq!(
+            check_trace(3_000_000, 2).unwrap_err().to_string(),
+            "its trace would hold 1500001 rows (3000000 strides, every 2. kept), more than 1000000 per job; raise \
+             output.trace_every or trace fewer strides"
+        );
     }
 }

@@ -38,6 +38,19 @@ pub enum Rule {
     ShorterThanTransition { transition: f64 },
     #[error("a protocol needs at least one phase (or knots)")]
     NoPhases,
+    #[error("must not contain control characters")]
+    NoControl,
+    #[error("too many: at most {max}")]
+    TooMany { max: usize },
+    #[error("is also the label of phase {first}; phase labels name summary columns and must differ")]
+    DuplicateLabel { first: usize },
+    #[error("must be 1 to {max} characters without control characters (it names summary columns)")]
+    Label { max: usize },
+    #[error(
+        "the run-length rule (docs/model.md §1) gives {strides} strides, more than {max} per job; shorten the \
+         phases or set protocol.strides"
+    )]
+    RunLengthTooLong { strides: u64, max: u64 },
 }
 
 /// A setting whose value breaks a rule.
@@ -147,6 +160,21 @@ mod tests {
                 "must be longer than the transition (10 s) that starts it",
             ),
             (Rule::NoPhases, "a protocol needs at least one phase (or knots)"),
+            (Rule::NoControl, "must not contain control characters"),
+            (Rule::TooMany { max: 1000 }, "too many: at most 1000"),
+            (
+                Rule::DuplicateLabel { first: 1 },
+                "is also the label of phase 1; phase labels name summary columns and must differ",
+            ),
+            (
+                Rule::Label { max: 64 },
+                "must be 1 to 64 characters without control characters (it names summary columns)",
+            ),
+            (
+                Rule::RunLengthTooLong { strides: 20, max: 10 },
+                "the run-length rule (docs/model.md §1) gives 20 strides, more than 10 per job; shorten the phases or \
+                 set protocol.strides",
+            ),
         ];
         for (rule, text) in cases {
             assert_eq!(rule.to_string(), text);

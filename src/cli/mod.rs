@@ -11,8 +11,11 @@ use crate::export::write_parquet;
 use crate::job::{Job, JobResult, Observer, Recorder};
 use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
 use crate::optimum::{Comparison, OptimumError, OptimumRequest};
+use crate::protocol::MAX_STRIDES;
+use crate::summary::MAX_TRACE_ROWS;
 
 mod progress;
+mod slurm;
 mod sweeps;
 
 #[derive(Parser)]
@@ -221,16 +224,30 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
-        Command::Slurm(a) => sweeps::slurm(a),
+        Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
         Command::Optimum(a) => optimum(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.message);
+            // Whatever of the user's input a message echoes, it reaches the terminal escaped.
+            eprintln!("error: {}", crate::diagnostics::printable(&e.message));
             ExitCode::from(e.code)
         }
+    }
+}
+
+/// Refuses a path the user gives for gaitsweep to write (a folder or file
+/// name) that is not UTF-8 or holds a control character: it would become a
+/// name no one can type, and the hints printed with it would be wrong.
+pub fn check_path_text(what: &str, p: &Path) -> Result<(), CliError> {
+    match p.to_str() {
+        Some(t) if !t.contains(char::is_control) => Ok(()),
+        _ => Err(CliError::input(format!(
+            "{what} {:?}: a path gaitsweep writes must be UTF-8 without control characters",
+            p.display().to_string()
+        ))),
     }
 }
 
@@ -245,7 +262,10 @@ pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
 impl From<OptimumError> for CliError {
     fn from(e: OptimumError) -> Self {
         match e {
-            OptimumError::BeltSpeed { .. } | OptimumError::Config(_) => CliError::input(e.to_string()),
+            OptimumError::BeltSpeed { .. }
+            | OptimumError::LearnStrides(_)
+            | OptimumError::MaxIters(_)
+            | OptimumError::Config(_) => CliError::input(e.to_string()),
             _ => CliError::failure(e.to_string()),
         }
     }
@@ -277,15 +297,22 @@ impl ConfigArgs {
 fn simulate(a: SimulateArgs) -> Result<(), CliError> {
     let mut config = a.config.resolve()?;
     if let Some(n) = a.strides {
-        if n == 0 {
-            return Err(CliError::input("--strides must be at least 1"));
+        if !(1..=MAX_STRIDES).contains(&n) {
+            return Err(CliError::input(format!("--strides {n}: must be at least 1 and at most {MAX_STRIDES}")));
         }
         config.protocol.strides = Some(n);
     }
     if let Some(t) = &a.trace {
+        check_path_text("--trace", t)?;
         check_output_path(t, "parquet")?;
     }
     let job = Job::new(config)?;
+    if a.trace.is_some() && job.strides > MAX_TRACE_ROWS {
+        return Err(CliError::input(format!(
+            "--trace of {} strides: a trace holds at most {MAX_TRACE_ROWS} rows (~1 GB); walk fewer strides",
+            job.strides
+        )));
+    }
     let mut metrics = PhaseMetrics::new(&job.phases);
     let mut recorder = a.trace.as_ref().map(|_| Recorder::every(1));
     let result = match recorder.as_mut() {

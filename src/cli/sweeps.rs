@@ -6,11 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
 use super::progress::Terminal;
+use super::slurm::sh_path;
 use crate::config::{Config, Recipe, RecipePart};
 use crate::protocol::Protocol;
 use crate::summary::BipedModel;
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
-use crate::sweep::run::{RunOptions, manifest, summary_schema};
+use crate::sweep::run::{RunOptions, summary_schema};
 use crate::sweep::store::Store;
 use crate::sweep::{Blame, LoadedSpec, Model, ModelError, Plan, Shard};
 
@@ -45,17 +46,17 @@ pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
     })
 }
 
-fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
+pub(super) fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
     let loaded = LoadedSpec::load(spec, set)?;
     let model = BipedModel::new(base_config(&loaded)?)?;
     Ok((loaded, model))
 }
 
 fn default_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    crate::sweep::run::cores()
 }
 
-fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
+pub(super) fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
     out.unwrap_or_else(|| PathBuf::from("results").join(&loaded.spec.name))
 }
 
@@ -83,7 +84,8 @@ fn human_seconds(s: f64) -> String {
 pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
     let (loaded, model) = load(spec, set)?;
     let plan = Plan::of_loaded(&loaded, &model, yes)?;
-    let threads = threads.unwrap_or_else(default_threads).max(1);
+    let threads = threads.unwrap_or_else(default_threads);
+    crate::sweep::run::check_threads(threads)?;
     // Calibrate on up to three jobs spread over the plan.
     let n = plan.jobs.len();
     let samples: Vec<usize> = if n <= 3 { (0..n).collect() } else { vec![0, n / 2, n - 1] };
@@ -160,6 +162,9 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
         None => Shard::ALL,
     };
     let max_jobs = c.max_jobs;
+    if let Some(out) = &c.out {
+        super::check_path_text("--out", out)?;
+    }
     let (loaded, model) = load(&c.spec.spec, &c.spec.set)?;
     let opts = RunOptions {
         out: out_dir(&loaded, c.out),
@@ -207,8 +212,9 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
             }
         );
     } else if !r.interrupted {
-        println!("shard done; when every shard is, run: gaitsweep merge {}", opts.out.display());
+        println!("shard done; when every shard is, run: gaitsweep merge {}", sh_path(&opts.out));
     }
+    warn_skipped(&r.skipped);
     if r.interrupted && max_jobs.is_some_and(|m| r.ran >= m) {
         println!("stopped after {} jobs as asked (--max-jobs); run the same command again to continue", r.ran);
         return Ok(());
@@ -233,6 +239,7 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
     let (r, _) = crate::sweep::run::merge_dir(dir, &model_for)?;
     let store = Store::new(dir);
     println!("wrote {} ({} rows, {} traces)", store.summary_path().display(), r.rows, r.traces);
+    warn_skipped(&r.skipped);
     if r.missing > 0 {
         eprintln!(
             "warning: {} jobs of the plan have no results yet (run the sweep or its shards again to finish them)",
@@ -242,80 +249,16 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Quotes a word for a POSIX shell.
-fn sh_quote(s: &str) -> String {
-    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', r"'\''"))
+/// Says how many journal lines were skipped as damaged, and the first few.
+fn warn_skipped(skipped: &[crate::sweep::store::SkippedLine]) {
+    if skipped.is_empty() {
+        return;
     }
-}
-
-fn absolute(p: &Path) -> Result<PathBuf, CliError> {
-    std::path::absolute(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))
-}
-
-pub(super) fn slurm(o: super::SlurmArgs) -> Result<(), CliError> {
-    if o.shards == 0 {
-        return Err(CliError::input("--shards must be at least 1"));
-    }
-    if o.cpus == 0 {
-        return Err(CliError::input("--cpus must be at least 1"));
-    }
-    let (loaded, model) = load(&o.spec.spec, &o.spec.set)?;
-    let plan = Plan::of_loaded(&loaded, &model, o.spec.yes)?;
-    let out = absolute(&out_dir(&loaded, o.out))?;
-    let spec = absolute(&o.spec.spec)?;
-    let exe =
-        std::env::current_exe().map_err(|e| CliError::failure(format!("cannot find the gaitsweep binary: {e}")))?;
-    // Prepare the folder so that the shards find it claimed by this sweep.
-    let store = Store::new(&out);
-    store.create()?;
-    {
-        let _lock = store.lock(Shard::ALL)?;
-        crate::sweep::run::claim(&store, &manifest(&loaded, &plan, &model), false, Shard::ALL)?;
-    }
-    std::fs::create_dir_all(out.join("slurm")).map_err(|e| CliError::failure(format!("{}: {e}", out.display())))?;
-    let mut args = vec![
-        sh_quote(&exe.display().to_string()),
-        "run".into(),
-        sh_quote(&spec.display().to_string()),
-        "--out".into(),
-        sh_quote(&out.display().to_string()),
-        "--shard".into(),
-        format!("\"${{SLURM_ARRAY_TASK_ID}}/{}\"", o.shards),
-        "--threads".into(),
-        format!("\"${{SLURM_CPUS_PER_TASK:-{}}}\"", o.cpus),
-    ];
-    for s in &o.spec.set {
-        args.push("--set".into());
-        args.push(sh_quote(s));
-    }
-    if o.spec.yes {
-        args.push("--yes".into());
-    }
-    let mut script = String::from("#!/bin/bash\n");
-    script += &format!("# gaitsweep sweep `{}`: {} jobs in {} shards.\n", plan.name, plan.jobs.len(), o.shards);
-    script += "# Each array task runs one shard into the same folder; any array scheduler works the same way.\n";
-    script += &format!("#SBATCH --job-name=gaitsweep-{}\n", plan.name);
-    script += &format!("#SBATCH --array=1-{}\n", o.shards);
-    script += &format!("#SBATCH --cpus-per-task={}\n", o.cpus);
-    script += "#SBATCH --ntasks=1\n";
-    if let Some(p) = &o.partition {
-        script += &format!("#SBATCH --partition={p}\n");
-    }
-    if let Some(t) = &o.time {
-        script += &format!("#SBATCH --time={t}\n");
-    }
-    script += &format!("#SBATCH --output={}/slurm/%A_%a.out\n", out.display());
-    script += "set -euo pipefail\n";
-    script += &format!("exec {}\n", args.join(" "));
-    let path = out.join(format!("{}.sbatch", plan.name));
-    crate::export::write_atomic(&path, |f| std::io::Write::write_all(f, script.as_bytes()))
-        .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
-    println!("wrote {}", path.display());
-    println!("submit:   sbatch {}", sh_quote(&path.display().to_string()));
-    println!("          (or sbatch --wait ... to block until every shard is done)");
-    println!("then:     {} merge {}", sh_quote(&exe.display().to_string()), sh_quote(&out.display().to_string()));
-    Ok(())
+    let shown: Vec<String> = skipped.iter().take(3).map(|s| s.to_string()).collect();
+    let more = if skipped.len() > 3 { format!("; and {} more", skipped.len() - 3) } else { String::new() };
+    eprintln!(
+        "warning: skipped {} damaged journal line(s) ({}{more}); their jobs count as not done and run again",
+        skipped.len(),
+        shown.join("; ")
+    );
 }

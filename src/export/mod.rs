@@ -103,6 +103,12 @@ impl Table {
 /// Writes `table` to `path` as Parquet (uncompressed, deterministic bytes)
 /// with `metadata` as key-value metadata, atomically.
 pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<()> {
+    stage_parquet(path, table, metadata)?.commit()
+}
+
+/// As [`write_parquet`], but left under its temporary name until committed
+/// (to write several files as one set).
+pub fn stage_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<Staged> {
     let batch = table.to_batch().map_err(std::io::Error::other)?;
     let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
     let props = WriterProperties::builder()
@@ -110,7 +116,7 @@ pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
         .set_key_value_metadata(Some(kv))
         .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
         .build();
-    write_atomic(path, |file| {
+    stage(path, |file| {
         let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(std::io::Error::other)?;
         w.write(&batch).map_err(std::io::Error::other)?;
         w.close().map_err(std::io::Error::other)?;
@@ -124,17 +130,47 @@ pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
 /// process crash (kill -9). There is no fsync: power-loss durability is not
 /// promised, and fsyncs cost more than short jobs here.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut File) -> std::io::Result<()>) -> std::io::Result<()> {
-    let tmp = temporary_name(path);
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        write(&mut f)?;
-        f.flush()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    stage(path, write)?.commit()
+}
+
+/// A complete file under its temporary name, waiting to be renamed into
+/// place by [`Staged::commit`]; dropped uncommitted, it is removed.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: PathBuf,
+    path: PathBuf,
+    committed: bool,
+}
+
+/// Writes a file beside `path` under its temporary name (see [`Staged`]).
+pub fn stage(path: &Path, write: impl FnOnce(&mut File) -> std::io::Result<()>) -> std::io::Result<Staged> {
+    let staged = Staged { tmp: temporary_name(path), path: path.to_path_buf(), committed: false };
+    let mut f = File::create(&staged.tmp)?;
+    write(&mut f)?;
+    f.flush()?;
+    Ok(staged)
+}
+
+impl Staged {
+    /// Renames the file into place.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        std::fs::rename(&self.tmp, &self.path)?;
+        self.committed = true;
+        Ok(())
     }
-    result
+
+    /// Where the file goes.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// The temporary name used while `path` is being written.
@@ -280,6 +316,14 @@ mod tests {
         write_parquet(&path, &t, &[("k".into(), "v".into())]).unwrap();
         assert_eq!(first, std::fs::read(&path).unwrap());
         assert!(!temporary_name(&path).exists());
+        // A staged file appears only when committed, and not at all if dropped.
+        let other = dir.join("u.parquet");
+        let staged = stage_parquet(&other, &t, &[]).unwrap();
+        assert!(!other.exists() && temporary_name(&other).exists());
+        drop(staged);
+        assert!(!other.exists() && !temporary_name(&other).exists());
+        stage_parquet(&other, &t, &[]).unwrap().commit().unwrap();
+        assert!(other.exists() && !temporary_name(&other).exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

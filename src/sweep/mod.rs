@@ -179,6 +179,12 @@ pub trait Model: Sync {
     fn base_description(&self) -> String;
     /// A quick estimate of one job's cost (from a short calibration run).
     fn estimate(&self, job: &JobSpec) -> Estimate;
+    /// Refuses a job the model could run but should not (e.g. a trace too
+    /// large to keep); checked at plan time on the first traced job, so that
+    /// a fixed setting is refused before anything runs.
+    fn check(&self, _job: &JobSpec, _trace_every: Option<usize>) -> Result<(), ModelError> {
+        Ok(())
+    }
 }
 
 /// What one job is expected to cost.

@@ -15,6 +15,9 @@ use super::{Blame, Located, Model, ModelError};
 
 /// Above this many jobs, `run` and `plan` want `--yes`.
 pub const MAX_JOBS_WITHOUT_YES: usize = 1_000_000;
+/// Most jobs of one sweep, even with `--yes` (the plan is held in memory,
+/// a few hundred bytes a job).
+pub const MAX_JOBS: usize = 20_000_000;
 
 /// Why a spec cannot be planned (or a shard not read): one variant per cause.
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +28,11 @@ pub enum PlanError {
     Uncountable,
     #[error("the sweep would produce {jobs} jobs, more than {limit}; pass --yes if you mean it")]
     NeedsYes { jobs: usize, limit: usize },
+    #[error("the sweep would produce {jobs} jobs, more than {MAX_JOBS}, the most one sweep may have; split it")]
+    TooManyJobs { jobs: usize },
+    /// The model refuses a job of the plan.
+    #[error("job {job}: {source}")]
+    JobRefused { job: String, source: ModelError },
     /// The model refuses a value of an axis.
     #[error("axis `{path}`: {source}")]
     Refused { path: String, source: ModelError },
@@ -140,6 +148,9 @@ pub fn job_count(spec: &SweepSpec) -> Result<usize, PlanError> {
 /// Refuses sweeps over a million jobs unless `yes`.
 pub fn check_job_count(spec: &SweepSpec, yes: bool) -> Result<usize, PlanError> {
     let jobs = job_count(spec)?;
+    if jobs > MAX_JOBS {
+        return Err(PlanError::TooManyJobs { jobs });
+    }
     if jobs > MAX_JOBS_WITHOUT_YES && !yes {
         return Err(PlanError::NeedsYes { jobs, limit: MAX_JOBS_WITHOUT_YES });
     }
@@ -261,9 +272,14 @@ fn check_unique(jobs: &[JobSpec]) -> Result<(), PlanError> {
     let Some(job) = jobs.iter().find(|j| !seen.insert(j.id.as_str())) else {
         return Ok(());
     };
+    Err(PlanError::DuplicateJobs { job: describe(job) })
+}
+
+/// A job's swept values and replicate, as a message names it.
+fn describe(job: &JobSpec) -> String {
     let mut parts: Vec<String> = job.assignments.iter().map(|(p, v)| format!("{p} = {}", canonical_text(v))).collect();
     parts.push(format!("replicate {}", job.replicate));
-    Err(PlanError::DuplicateJobs { job: parts.join(", ") })
+    parts.join(", ")
 }
 
 impl Plan {
@@ -272,7 +288,12 @@ impl Plan {
     pub fn of_loaded(loaded: &LoadedSpec, model: &dyn Model, yes: bool) -> Result<Plan, Located<PlanError>> {
         let at = |e| Located::new(loaded.path.display().to_string(), e);
         check_job_count(&loaded.spec, yes).map_err(at)?;
-        Plan::new(&loaded.spec, model).map_err(at)
+        let plan = Plan::new(&loaded.spec, model).map_err(at)?;
+        if let Some(job) = plan.jobs.iter().find(|j| j.traced) {
+            let refused = |source| at(PlanError::JobRefused { job: describe(job), source });
+            model.check(job, Some(plan.trace_every)).map_err(refused)?;
+        }
+        Ok(plan)
     }
 
     /// Expands `spec` into jobs, checking every axis value against the model.
@@ -462,6 +483,11 @@ mod tests {
         assert!(matches!(e, PlanError::Uncountable));
         assert_eq!(e.to_string(), "the sweep has more jobs than this machine can count");
         assert_eq!(Plan::new(&huge, &Toy).unwrap_err().to_string(), e.to_string());
+        let many = spec("replicates = 21\n[grid]\na = { linspace = [0, 1, 1000000] }\n");
+        assert_eq!(
+            check_job_count(&many, true).unwrap_err().to_string(),
+            "the sweep would produce 21000000 jobs, more than 20000000, the most one sweep may have; split it"
+        );
     }
 
     #[test]

@@ -10,7 +10,9 @@ use std::time::Instant;
 
 use super::plan::{Plan, PlanError, hex16};
 use super::spec::{LoadedSpec, SpecError, apply_overrides};
-use super::store::{Locks, Manifest, MergeReport, PartWriter, Store, StoreError, StoredRow, git_revision, merge};
+use super::store::{
+    Locks, Manifest, MergeReport, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision, merge,
+};
 use super::{
     Blame, Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Located, Model, ModelError, Shard, Status, cell_of,
     kind_of,
@@ -35,6 +37,13 @@ pub struct RunOptions {
 pub enum RunError {
     #[error("--threads must be at least 1")]
     ZeroThreads,
+    #[error(
+        "--threads {threads}: at most {max} ({MAX_THREADS_PER_CORE} per core of this machine's {cores}, and never \
+         more than {MAX_THREADS})"
+    )]
+    TooManyThreads { threads: usize, max: usize, cores: usize },
+    #[error("--max-jobs 0: must be at least 1 (leave it out to run every job)")]
+    ZeroMaxJobs,
     #[error("cannot start {threads} threads: {source}")]
     Threads { threads: usize, source: rayon::ThreadPoolBuildError },
     #[error("--fresh cannot be combined with --shard (other shards may be writing)")]
@@ -63,6 +72,8 @@ impl Blame for RunError {
         match self {
             RunError::Threads { .. } => false,
             RunError::ZeroThreads
+            | RunError::TooManyThreads { .. }
+            | RunError::ZeroMaxJobs
             | RunError::FreshWithShard
             | RunError::OtherSweep { .. }
             | RunError::NoManifest { .. }
@@ -71,6 +82,28 @@ impl Blame for RunError {
             RunError::Plan(e) => e.is_input(),
             RunError::Store(e) => e.is_input(),
         }
+    }
+}
+
+/// Most worker threads per core of the machine.
+pub const MAX_THREADS_PER_CORE: usize = 64;
+/// Most worker threads on any machine.
+pub const MAX_THREADS: usize = 4096;
+
+/// The cores of this machine (1 if unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Refuses 0 threads and thread counts far beyond the machine: at most
+/// [`MAX_THREADS_PER_CORE`] per core, and [`MAX_THREADS`] in all.
+pub fn check_threads(threads: usize) -> Result<(), RunError> {
+    let cores = cores();
+    let max = (MAX_THREADS_PER_CORE * cores).min(MAX_THREADS);
+    match threads {
+        0 => Err(RunError::ZeroThreads),
+        t if t > max => Err(RunError::TooManyThreads { threads: t, max, cores }),
+        _ => Ok(()),
     }
 }
 
@@ -86,6 +119,8 @@ pub struct RunReport {
     pub errors: usize,
     pub interrupted: bool,
     pub merged: Option<MergeReport>,
+    /// Journal lines skipped as damaged: their jobs were not done, and ran again.
+    pub skipped: Vec<SkippedLine>,
     pub wall_seconds: f64,
     pub work: u64,
 }
@@ -219,8 +254,9 @@ pub fn run(
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let plan = Plan::of_loaded(loaded, model, opts.yes)?;
-    if opts.threads == 0 {
-        return Err(RunError::ZeroThreads);
+    check_threads(opts.threads)?;
+    if opts.max_jobs == Some(0) {
+        return Err(RunError::ZeroMaxJobs);
     }
     let store = Store::new(&opts.out);
     let claimed = claim_jobs(loaded, &plan, model, &store, opts)?;
@@ -237,6 +273,7 @@ pub fn run(
         errors: 0,
         interrupted: false,
         merged: None,
+        skipped: claimed.skipped,
         wall_seconds: 0.0,
         work: 0,
     };
@@ -262,6 +299,7 @@ struct Claimed<'p> {
     manifest: Manifest,
     in_shard: usize,
     pending: Vec<&'p JobSpec>,
+    skipped: Vec<SkippedLine>,
 }
 
 /// Creates and locks the folder, claims it for this sweep and finds what is left to do.
@@ -272,14 +310,13 @@ fn claim_jobs<'p>(
     store: &Store,
     opts: &RunOptions,
 ) -> Result<Claimed<'p>, RunError> {
-    store.create()?;
-    let locks = store.lock(opts.shard)?;
     let manifest = manifest(loaded, plan, model);
-    claim(store, &manifest, opts.fresh, opts.shard)?;
-    let done: HashSet<String> = store.read_rows(&manifest.schema)?.into_iter().map(|r| r.id).collect();
+    let locks = claim_folder(store, &manifest, opts.fresh, opts.shard)?;
+    let stored = store.read_stored(&manifest.schema)?;
+    let done: HashSet<String> = stored.rows.into_iter().map(|r| r.id).collect();
     let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
     let pending = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
-    Ok(Claimed { _locks: locks, manifest, in_shard: in_shard.len(), pending })
+    Ok(Claimed { _locks: locks, manifest, in_shard: in_shard.len(), pending, skipped: stored.skipped })
 }
 
 /// The name of this run's journal and parts: shard, process and start time.
@@ -384,28 +421,45 @@ fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) 
 /// Makes the model of a sweep folder from its manifest's stored base.
 pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, ModelError>;
 
-/// Claims an output folder for the sweep of manifest `m` (the caller holds
-/// its locks): refuses a folder holding a different sweep's results unless
-/// `fresh` (which discards them; not with a shard), then writes `m`.
-pub fn claim(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<(), RunError> {
-    if let Some(old) = store.read_manifest()? {
-        if fresh {
-            if shard != Shard::ALL {
-                return Err(RunError::FreshWithShard);
-            }
-            store.clear()?;
-        } else if old.identity != m.identity {
-            return Err(RunError::OtherSweep {
-                dir: store.dir.display().to_string(),
-                old_name: old.name,
-                old_identity: old.identity,
-                name: m.name.clone(),
-                identity: m.identity.clone(),
-            });
-        }
+/// Claims an output folder for the sweep of manifest `m` and takes the
+/// run's locks: refuses a folder holding something else, or a different
+/// sweep's results unless `fresh` (which discards them; not with a shard),
+/// without writing anything; then creates the folder, takes the locks, and
+/// under the claim lock checks again and writes `m`, so that starters
+/// racing into one new folder agree (shards of one sweep all start, a
+/// different sweep is refused).
+pub fn claim_folder(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<Locks, RunError> {
+    if fresh && shard != Shard::ALL {
+        return Err(RunError::FreshWithShard);
+    }
+    if let Some(old) = store.precheck()? {
+        same_sweep(store, &old, m, fresh)?;
+    }
+    let claim = store.claim_lock()?;
+    let locks = store.lock(shard)?;
+    match store.precheck()? {
+        Some(_) if fresh => store.clear()?,
+        Some(old) => same_sweep(store, &old, m, fresh)?,
+        None => {}
     }
     store.write_manifest(m)?;
-    Ok(())
+    store.create_parts()?;
+    drop(claim);
+    Ok(locks)
+}
+
+/// Refuses a folder whose manifest `old` is of another sweep than `m`, unless `fresh`.
+fn same_sweep(store: &Store, old: &Manifest, m: &Manifest, fresh: bool) -> Result<(), RunError> {
+    if fresh || old.identity == m.identity {
+        return Ok(());
+    }
+    Err(RunError::OtherSweep {
+        dir: store.dir.display().to_string(),
+        old_name: old.name.clone(),
+        old_identity: old.identity.clone(),
+        name: m.name.clone(),
+        identity: m.identity.clone(),
+    })
 }
 
 /// `gaitsweep merge DIR`: rebuilds the plan from the folder's manifest and
@@ -468,6 +522,7 @@ mod tests {
         assert_eq!(summary("one"), summary("two"));
         // Again: nothing left to do.
         let again = run_toy(&l, &options(&d.join("one"), 2)).unwrap();
+        assert!(again.skipped.is_empty());
         assert_eq!((again.already_done, again.ran), (4, 0));
         // Two shards, then a merge.
         for i in 1..=2 {

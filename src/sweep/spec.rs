@@ -7,13 +7,16 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{Blame, Located};
-use crate::diagnostics::{did_you_mean, nearest, toml_message};
+use crate::diagnostics::{did_you_mean, nearest, printable, toml_message};
 
 /// Top-level keys of a sweep spec.
 pub const SPEC_KEYS: &[&str] = &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output"];
 
 /// Most values one range may produce.
 pub const MAX_RANGE_VALUES: i64 = 1_000_000;
+
+/// Longest sweep name (it names a folder, files and a Slurm job).
+pub const MAX_NAME_LEN: usize = 100;
 
 /// What is wrong with a sweep spec (or a `--set` of it): one variant per
 /// cause. `Display` is the line the user reads after the spec's origin (see
@@ -28,7 +31,8 @@ pub enum SpecError {
     #[error("unknown top-level key `{key}`{}; valid keys: {}", did_you_mean(*.nearest), SPEC_KEYS.join(", "))]
     UnknownKey { key: String, nearest: Option<&'static str> },
     #[error(
-        "`name` = {name:?}: must be a non-empty name without slashes or a leading dot (it names the output folder)"
+        "`name` = {name:?}: must be 1 to {MAX_NAME_LEN} letters, digits, `-`, `_` or `.`, starting with a letter or \
+         digit (it names the output folder, its files and the Slurm job)"
     )]
     BadName { name: String },
     #[error("`replicates` = 0: must be at least 1")]
@@ -49,6 +53,13 @@ pub enum SpecError {
     ValuesNotList { axis: String, value: toml::Value },
     #[error("{axis}: give a list, `linspace = [from, to, n]` or `logspace = [from, to, n]`")]
     NoValues { axis: String },
+    #[error("{axis}: both `{first}` and `{second}` are given; an axis has one of `values`, `linspace` or `logspace`")]
+    TwoForms { axis: String, first: String, second: String },
+    #[error(
+        "axis `{axis}`: `multiples_of = \"{of}\"`, but `{of}` is itself given as multiples of `{of_of}`; chains and cycles \
+         of multiples_of are not supported: give the values of `{of}` as plain values"
+    )]
+    MultiplesOfChain { axis: String, of: String, of_of: String },
     #[error("{axis} is empty: an axis needs at least one value")]
     EmptyAxis { axis: String },
     #[error("{axis}: value {value} is not a number or boolean")]
@@ -79,10 +90,17 @@ pub enum SpecError {
     SweptTwice { path: String },
     #[error("`{path}` is both swept and fixed in [set]; remove one")]
     SweptAndFixed { path: String },
+    #[error(
+        "`output.trace_where` names `{path}`, which is not swept{}; it keeps traces by swept values only (swept: {})",
+        did_you_mean(.nearest.as_deref()), if .swept.is_empty() { "none".to_string() } else { .swept.join(", ") }
+    )]
+    TraceWhereNotSwept { path: String, nearest: Option<String>, swept: Vec<String> },
 
     // `--set PATH=VALUE` of the spec.
     #[error("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")]
     OverrideForm,
+    #[error("contains the control character {}: not allowed in a --set (values reach file names and scripts)", .0.escape_unicode())]
+    ControlCharacter(char),
     #[error("`{text}` is not a TOML value (a number, true or false, a [list], or a \"quoted string\")")]
     OverrideValue { text: String },
     #[error("`{path}` = {value}: must be an integer")]
@@ -277,6 +295,13 @@ fn parse_text(text: &str) -> Result<SweepSpec, SpecError> {
         let nearest = nearest(key, SPEC_KEYS.iter().copied());
         return Err(SpecError::UnknownKey { key: key.clone(), nearest });
     }
+    // The counts, with the messages of their `--set` (serde's "expected u32" says less).
+    if let Some(toml::Value::Integer(n)) = table.get("replicates") {
+        replicates(*n)?;
+    }
+    if let Some(toml::Value::Integer(n)) = table.get("seed") {
+        u64::try_from(*n).map_err(|_| SpecError::NegativeSeed { value: *n })?;
+    }
     let spec: SweepSpec = toml::from_str(text).map_err(SpecError::Toml)?;
     validate_shape(&spec)?;
     Ok(spec)
@@ -285,13 +310,24 @@ fn parse_text(text: &str) -> Result<SweepSpec, SpecError> {
 /// Applies `--set` overrides in order; an error is located at the `--set` that caused it.
 pub fn apply_overrides(spec: &mut SweepSpec, overrides: &[String]) -> Result<(), Located<SpecError>> {
     for o in overrides {
-        apply_override(spec, o).map_err(|e| Located::new(format!("--set {o}"), e))?;
+        apply_override(spec, o).map_err(|e| Located::new(format!("--set {}", printable(o)), e))?;
     }
     Ok(())
 }
 
+/// Whether `name` is a safe sweep name: 1 to [`MAX_NAME_LEN`] ASCII letters,
+/// digits, `-`, `_` or `.`, starting with a letter or digit (no path
+/// separators, no `..` escape, no control characters, nothing a shell or
+/// `#SBATCH` line would read specially).
+pub fn is_safe_name(name: &str) -> bool {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_.".contains(c);
+    name.len() <= MAX_NAME_LEN
+        && name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+        && name.chars().all(safe)
+}
+
 fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
-    if spec.name.trim().is_empty() || spec.name.contains(['/', '\\']) || spec.name.starts_with('.') {
+    if !is_safe_name(&spec.name) {
         return Err(SpecError::BadName { name: spec.name.clone() });
     }
     if spec.replicates == 0 {
@@ -300,7 +336,14 @@ fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
     if spec.output.trace_every == 0 {
         return Err(SpecError::ZeroTraceEvery);
     }
-    factors(spec).map(|_| ())
+    let factors = factors(spec)?;
+    let swept: Vec<&str> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.as_str())).collect();
+    if let Some(path) = spec.output.trace_where.keys().find(|p| !swept.contains(&p.as_str())) {
+        let nearest = nearest(path, swept.iter().copied()).map(str::to_string);
+        let swept = swept.iter().map(|s| s.to_string()).collect();
+        return Err(SpecError::TraceWhereNotSwept { path: path.clone(), nearest, swept });
+    }
+    Ok(())
 }
 
 /// The factors of the product, in order: grid axes as written, then zip groups.
@@ -338,7 +381,22 @@ pub fn factors(spec: &SweepSpec) -> Result<Vec<Factor>, SpecError> {
         }
         out.push(Factor { axes });
     }
+    check_multiples(&out)?;
     Ok(out)
+}
+
+/// Refuses a `multiples_of` that names an axis which is itself given as
+/// multiples (a chain, or a cycle): the multiplier recorded would not be
+/// the factor between the values used.
+fn check_multiples(factors: &[Factor]) -> Result<(), SpecError> {
+    let axes: Vec<&Axis> = factors.iter().flat_map(|f| &f.axes).collect();
+    for a in &axes {
+        let Some(of) = &a.multiples_of else { continue };
+        if let Some(of_of) = axes.iter().find(|b| &b.path == of).and_then(|b| b.multiples_of.as_ref()) {
+            return Err(SpecError::MultiplesOfChain { axis: a.path.clone(), of: of.clone(), of_of: of_of.clone() });
+        }
+    }
+    Ok(())
 }
 
 fn number(v: &toml::Value) -> Option<f64> {
@@ -383,6 +441,11 @@ fn axis_table(location: &str, t: &toml::Table) -> Result<(Vec<toml::Value>, Opti
     let mut values = None;
     for (k, v) in t {
         match k.as_str() {
+            "linspace" | "logspace" | "values" if values.is_some() => {
+                let first = t.keys().find(|f| ["values", "linspace", "logspace"].contains(&f.as_str()));
+                let first = first.expect("a form was read").clone();
+                return Err(SpecError::TwoForms { axis: at(), first, second: k.clone() });
+            }
             "multiples_of" => {
                 let of = v.as_str().ok_or_else(|| SpecError::MultiplesOfNotText { axis: at(), value: v.clone() })?;
                 multiples_of = Some(of.to_string());
@@ -446,6 +509,9 @@ fn range(location: &str, kind: RangeKind, v: &toml::Value) -> Result<Vec<toml::V
 /// `replicates`, `seed`, `name`, `grid.<path>`, `zip.<i>.<path>`,
 /// `output.<key>`, `set.<path>`, or any other configuration path (a fixed override).
 pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), SpecError> {
+    if let Some(c) = assignment.chars().find(|c| c.is_control()) {
+        return Err(SpecError::ControlCharacter(c));
+    }
     let (path, text) = assignment
         .split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
@@ -455,14 +521,7 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Spec
     let int =
         |v: &toml::Value| v.as_integer().ok_or_else(|| SpecError::NotInteger { path: path.into(), value: v.clone() });
     match path {
-        "replicates" => {
-            let n = int(&value)?;
-            spec.replicates = match u32::try_from(n) {
-                Ok(0) => return Err(SpecError::ZeroReplicates),
-                Ok(r) => r,
-                Err(_) => return Err(SpecError::ReplicatesOutOfRange { value: n }),
-            };
-        }
+        "replicates" => spec.replicates = replicates(int(&value)?)?,
         "seed" => {
             let n = int(&value)?;
             spec.seed = u64::try_from(n).map_err(|_| SpecError::NegativeSeed { value: n })?;
@@ -489,6 +548,15 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Spec
         }
     }
     validate_shape(spec)
+}
+
+/// A replicate count: at least 1, at most `u32::MAX`.
+fn replicates(n: i64) -> Result<u32, SpecError> {
+    match u32::try_from(n) {
+        Ok(0) => Err(SpecError::ZeroReplicates),
+        Ok(r) => Ok(r),
+        Err(_) => Err(SpecError::ReplicatesOutOfRange { value: n }),
+    }
 }
 
 /// `zip.<group>.<axis path>` (`rest` is what follows `zip.`): replaces the
@@ -602,21 +670,37 @@ preset = "reference"
             ),
             (
                 "name = \"x/y\"\n".into(),
-                "s.toml: `name` = \"x/y\": must be a non-empty name without slashes or a leading dot (it names the \
-                 output folder)",
+                "s.toml: `name` = \"x/y\": must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)",
             ),
             (
                 "name = \".x\"\n".into(),
-                "s.toml: `name` = \".x\": must be a non-empty name without slashes or a leading dot (it names the output folder)",
+                "s.toml: `name` = \".x\": must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)",
             ),
             (named("replicates = 0\n"), "s.toml: `replicates` = 0: must be at least 1"),
+            (
+                named("replicates = 4294967296\n"),
+                "s.toml: `replicates` = 4294967296: must be at least 1 and at most 4294967295",
+            ),
+            (named("seed = -1\n"), "s.toml: `seed` = -1: must be >= 0"),
+            ("name = \"nl\\ntouch pwned #\"\n".into(), "s.toml: `name` = \"nl\\ntouch pwned #\": NAME"),
+            ("name = \"..\"\n".into(), "s.toml: `name` = \"..\": NAME"),
+            ("name = \"-x\"\n".into(), "s.toml: `name` = \"-x\": NAME"),
+            ("name = \"a b\"\n".into(), "s.toml: `name` = \"a b\": NAME"),
+            ("name = \"$(id)\"\n".into(), "s.toml: `name` = \"$(id)\": NAME"),
+            (format!("name = \"{}\"\n", "a".repeat(101)), "LONG"),
             (named("[output]\ntrace_every = 0\n"), "s.toml: `output.trace_every` = 0: must be at least 1"),
         ];
         assert_messages(&cases);
     }
 
     fn assert_messages(cases: &[(String, &str)]) {
-        let wrong: Vec<_> = cases.iter().map(|(t, want)| (message(t), want)).filter(|(m, want)| m != *want).collect();
+        let name_rule = "must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)";
+        let expected = |want: &str| {
+            let long = format!("s.toml: `name` = \"{}\": NAME", "a".repeat(101));
+            (if want == "LONG" { long } else { want.to_string() }).replace("NAME", name_rule)
+        };
+        let wrong: Vec<_> =
+            cases.iter().map(|(t, want)| (message(t), expected(want))).filter(|(m, want)| m != want).collect();
         assert!(wrong.is_empty(), "{wrong:#?}");
     }
 
@@ -696,6 +780,40 @@ preset = "reference"
                 named("[[zip]]\n\"a.b\" = [0]\n\"c.d\" = [[1]]\n"),
                 "s.toml: zip[0].\"c.d\": value [1] is not a number or boolean",
             ),
+            (
+                named("[grid]\n\"a.b\" = { linspace = [0, 1, 3], logspace = [1, 2, 3] }\n"),
+                "s.toml: grid.\"a.b\": both `linspace` and `logspace` are given; an axis has one of `values`, \
+                 `linspace` or `logspace`",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { values = [1], linspace = [1, 2, 3] }\n"),
+                "s.toml: grid.\"a.b\": both `values` and `linspace` are given; an axis has one of `values`, \
+                 `linspace` or `logspace`",
+            ),
+            (
+                named(
+                    "[grid]\na = { values = [1], multiples_of = \"b\" }\nb = { values = [2], multiples_of = \"a\" }\n",
+                ),
+                "s.toml: axis `a`: `multiples_of = \"b\"`, but `b` is itself given as multiples of `a`; chains and \
+                 cycles of multiples_of are not supported: give the values of `b` as plain values",
+            ),
+            (
+                named(
+                    "[grid]\na = { values = [1], multiples_of = \"b\" }\nb = { values = [2], multiples_of = \"c\" }\n",
+                ),
+                "s.toml: axis `a`: `multiples_of = \"b\"`, but `b` is itself given as multiples of `c`; chains and \
+                 cycles of multiples_of are not supported: give the values of `b` as plain values",
+            ),
+            (
+                named("[grid]\n\"a.b\" = [1]\n[output]\ntraces = \"subset\"\ntrace_where = { \"a.c\" = 1 }\n"),
+                "s.toml: `output.trace_where` names `a.c`, which is not swept (did you mean `a.b`?); it keeps traces \
+                 by swept values only (swept: a.b)",
+            ),
+            (
+                named("[output]\ntraces = \"subset\"\ntrace_where = { \"learner.learning_rate\" = 1 }\n"),
+                "s.toml: `output.trace_where` names `learner.learning_rate`, which is not swept; it keeps traces by \
+                 swept values only (swept: none)",
+            ),
         ];
         assert_messages(&cases);
     }
@@ -734,7 +852,7 @@ preset = "reference"
             ("name=3", "--set name=3: `name` = 3: must be a string"),
             (
                 "name=\"a/b\"",
-                "--set name=\"a/b\": `name` = \"a/b\": must be a non-empty name without slashes or a leading dot (it names the output folder)",
+                "--set name=\"a/b\": `name` = \"a/b\": must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)",
             ),
             ("zip.0=[1]", "--set zip.0=[1]: `zip.0`: use zip.<group>.<path>, e.g. zip.0.noise.state=[0,1e-5]"),
             (
@@ -769,6 +887,15 @@ preset = "reference"
                 "--set set.noise.state=1: `noise.state` is swept; override its values with zip.0.noise.state=[...]",
             ),
             ("grid.x.y=[]", "--set grid.x.y=[]: grid.\"x.y\" is empty: an axis needs at least one value"),
+            (
+                "name=\"x\ny\"",
+                "--set name=\"x\\ny\": contains the control character \\u{a}: not allowed in a --set (values reach \
+                 file names and scripts)",
+            ),
+            (
+                "replicates=4294967296",
+                "--set replicates=4294967296: `replicates` = 4294967296: must be at least 1 and at most 4294967295",
+            ),
         ];
         let wrong: Vec<_> =
             cases.iter().map(|(a, want)| (override_error(a), want)).filter(|(m, want)| m != *want).collect();

@@ -14,7 +14,7 @@
 
 use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -25,7 +25,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde::{Deserialize, Serialize};
 
 use super::{Cell, ColumnKind, ColumnSpec, Shard, rows_to_table};
-use crate::export::{Column, Table, write_atomic, write_parquet};
+use crate::export::{Column, Staged, Table, stage, stage_parquet, write_atomic, write_parquet};
 
 /// Version of the folder layout.
 pub const FORMAT: u32 = 1;
@@ -66,8 +66,18 @@ pub enum StoreError {
     OtherLayout { path: String, found: u32 },
     #[error("{path}: line {line} does not fit this sweep's columns")]
     JournalLine { path: String, line: usize },
-    #[error("{path}: unreadable part ({source})")]
+    #[error("{path}: unreadable part ({source}); delete it to run its jobs again")]
     UnreadablePart { path: String, source: parquet::errors::ParquetError },
+    #[error(
+        "{dir}/parts: missing or not a folder; it holds the finished jobs, so there is nothing to merge (the \
+         results beside it are left as they are)"
+    )]
+    NoParts { dir: String },
+    #[error(
+        "{path} holds {lost} of this sweep's jobs that parts/ does not (e.g. job {example}); merging would lose \
+         them, so it is left as it is. Restore parts/, or run the sweep again to redo them"
+    )]
+    WouldLose { path: String, lost: usize, example: String },
     #[error("{path}: column `{column}` does not fit this sweep's columns")]
     PartColumn { path: String, column: String },
     #[error("{path}: trace columns differ from the other jobs'")]
@@ -77,9 +87,60 @@ pub enum StoreError {
 }
 
 impl super::Blame for StoreError {
+    /// A folder in a state that a merge must not touch is a failure (exit
+    /// 1), as is an I/O error; the rest is the user's to fix.
     fn is_input(&self) -> bool {
-        !matches!(self, StoreError::Io { .. })
+        !matches!(self, StoreError::Io { .. } | StoreError::NoParts { .. } | StoreError::WouldLose { .. })
     }
+}
+
+/// Why a journal line was skipped: it does not hold a finished job that
+/// can be trusted, so the job counts as not done and runs again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SkipReason {
+    /// Not a JSON object (a line torn by a killed process, or damaged).
+    Unreadable,
+    /// No integrity check, or one that does not match the line's bytes.
+    Checksum,
+    /// The line's `id` is not its row's `job_id`.
+    IdMismatch,
+}
+
+impl std::fmt::Display for SkipReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SkipReason::Unreadable => "not a complete line",
+            SkipReason::Checksum => "checksum does not match",
+            SkipReason::IdMismatch => "id does not match its row's job_id",
+        })
+    }
+}
+
+/// A journal line skipped, where, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkippedLine {
+    pub path: String,
+    pub line: usize,
+    pub why: SkipReason,
+}
+
+impl std::fmt::Display for SkippedLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} line {}: {}", self.path, self.line, self.why)
+    }
+}
+
+/// Every stored row (first occurrence of each id) and the journal lines skipped.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StoredRows {
+    pub rows: Vec<StoredRow>,
+    pub skipped: Vec<SkippedLine>,
+}
+
+/// Names a run may leave in a folder before its manifest is there: the
+/// locks, `parts/`, and a manifest being written (see `export::temporary_name`).
+fn ours_before_the_manifest(name: &str) -> bool {
+    name.starts_with(".lock") || name == "parts" || name.starts_with(".manifest.json.tmp-")
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
@@ -146,22 +207,48 @@ impl Store {
         self.dir.join("traces").join("traces.parquet")
     }
 
-    /// Creates the folder (and `parts/`), refusing a folder that holds
-    /// something other than a gaitsweep sweep.
-    pub fn create(&self) -> Result<(), StoreError> {
+    /// What the folder holds, read without writing anything: its manifest,
+    /// or none (a new or empty folder); refuses a path that is not a folder,
+    /// a folder holding something other than a gaitsweep sweep, and a
+    /// manifest that cannot be read.
+    pub fn precheck(&self) -> Result<Option<Manifest>, StoreError> {
         if self.dir.exists() && !self.dir.is_dir() {
             return Err(StoreError::NotAFolder { dir: self.dir.display().to_string() });
         }
-        if self.dir.is_dir() && !self.manifest_path().exists() {
-            let foreign = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?.filter_map(Result::ok).any(|e| {
-                let n = e.file_name().to_string_lossy().into_owned();
-                !(n.starts_with(".lock") || n == "parts")
-            });
-            if foreign {
-                return Err(StoreError::Foreign { dir: self.dir.display().to_string() });
-            }
+        if !self.dir.is_dir() {
+            return Ok(None);
         }
+        if let Some(m) = self.read_manifest()? {
+            return Ok(Some(m));
+        }
+        let entries = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?;
+        if entries.filter_map(Result::ok).any(|e| !ours_before_the_manifest(&e.file_name().to_string_lossy())) {
+            return Err(StoreError::Foreign { dir: self.dir.display().to_string() });
+        }
+        Ok(None)
+    }
+
+    /// Creates the folder (and `parts/`), refusing a folder that holds
+    /// something other than a gaitsweep sweep (nothing is written then).
+    pub fn create(&self) -> Result<(), StoreError> {
+        self.precheck()?;
+        self.create_parts()
+    }
+
+    /// Creates the folder and `parts/traces/`.
+    pub fn create_parts(&self) -> Result<(), StoreError> {
         std::fs::create_dir_all(self.trace_parts()).map_err(io(&self.dir))
+    }
+
+    /// Waits for, and takes, the claim lock: held while a run checks and
+    /// writes the manifest, so that starters racing into one new folder see
+    /// each other's manifest (the folder must exist).
+    pub fn claim_lock(&self) -> Result<Locks, StoreError> {
+        std::fs::create_dir_all(&self.dir).map_err(io(&self.dir))?;
+        let p = self.dir.join(".lock-claim");
+        let f = OpenOptions::new().create(true).truncate(false).write(true).open(&p).map_err(io(&p))?;
+        f.lock().map_err(io(&p))?;
+        Ok(Locks { _files: vec![f] })
     }
 
     /// Takes the locks of a run: the sweep lock (exclusive for an unsharded
@@ -228,8 +315,14 @@ impl Store {
 
     /// Every stored row (parts and journals), first occurrence of each id.
     pub fn read_rows(&self, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
+        self.read_stored(schema).map(|r| r.rows)
+    }
+
+    /// Every stored row, first occurrence of each id, and the journal lines
+    /// skipped (their jobs are not done).
+    pub fn read_stored(&self, schema: &[ColumnSpec]) -> Result<StoredRows, StoreError> {
         let mut seen = HashSet::new();
-        let mut out = Vec::new();
+        let mut out = StoredRows::default();
         let dir = self.parts();
         if !dir.is_dir() {
             return Ok(out);
@@ -244,12 +337,12 @@ impl Store {
         for p in names {
             let rows = match p.extension().and_then(|e| e.to_str()) {
                 Some("parquet") => read_part(&p, schema)?,
-                Some("jsonl") => read_journal(&p, schema)?,
+                Some("jsonl") => read_journal(&p, schema, &mut out.skipped)?,
                 _ => continue,
             };
             for r in rows {
                 if seen.insert(r.id.clone()) {
-                    out.push(r);
+                    out.rows.push(r);
                 }
             }
         }
@@ -290,13 +383,7 @@ impl PartWriter {
             self.journal = Some((p, f));
         }
         let (p, f) = self.journal.as_mut().expect("opened");
-        let line = serde_json::json!({
-            "id": row.id,
-            "row": row.row.iter().map(Cell::to_json).collect::<Vec<_>>(),
-            "wall_seconds": row.wall_seconds,
-            "work": row.work,
-        });
-        writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io(p))?;
+        writeln!(f, "{}", journal_line(&row)).and_then(|_| f.flush()).map_err(io(p))?;
         self.pending.push(row);
         if self.pending.len() >= PART_ROWS {
             self.compact()?;
@@ -333,15 +420,47 @@ fn write_part(p: &Path, schema: &[ColumnSpec], rows: &[StoredRow]) -> Result<(),
     write_parquet(p, &part_table(schema, rows), &[]).map_err(io(p))
 }
 
-fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
-    let f = File::open(p).map_err(io(p))?;
+/// What ends a journal line before its check: `,"check":"` + 16 hex digits + `"}`.
+const CHECK_KEY: &str = ",\"check\":\"";
+
+/// One journal line: the job as a JSON object whose last member, `check`,
+/// is the first 16 hex digits of SHA-256 over the object's bytes without it.
+fn journal_line(row: &StoredRow) -> String {
+    let body = serde_json::json!({
+        "id": row.id,
+        "row": row.row.iter().map(Cell::to_json).collect::<Vec<_>>(),
+        "wall_seconds": row.wall_seconds,
+        "work": row.work,
+    })
+    .to_string();
+    let check = super::plan::hex16(&body);
+    format!("{}{CHECK_KEY}{check}\"}}", &body[..body.len() - 1])
+}
+
+/// The object of a journal line whose check matches its bytes.
+fn checked_body(line: &str) -> Option<String> {
+    let at = line.rfind(CHECK_KEY)?;
+    let check = line[at + CHECK_KEY.len()..].strip_suffix("\"}")?;
+    let body = format!("{}}}", &line[..at]);
+    (super::plan::hex16(&body) == check).then_some(body)
+}
+
+fn read_journal(p: &Path, schema: &[ColumnSpec], skipped: &mut Vec<SkippedLine>) -> Result<Vec<StoredRow>, StoreError> {
+    let bytes = std::fs::read(p).map_err(io(p))?;
     let mut out = Vec::new();
-    for (i, line) in BufReader::new(f).lines().enumerate() {
-        let line = line.map_err(io(p))?;
-        // A process killed while writing leaves at most a torn last line: skip it.
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
+    // Lines are split on bytes: a damaged line need not be UTF-8.
+    for (i, line) in bytes.split(|b| *b == b'\n').enumerate().filter(|(_, l)| !l.is_empty()) {
+        let mut skip = |why| skipped.push(SkippedLine { path: p.display().to_string(), line: i + 1, why });
+        let text = String::from_utf8_lossy(line);
+        if serde_json::from_str::<serde_json::Value>(&text).is_err() {
+            skip(SkipReason::Unreadable);
+            continue;
+        }
+        let Some(body) = checked_body(&text) else {
+            skip(SkipReason::Checksum);
             continue;
         };
+        let v: serde_json::Value = serde_json::from_str(&body).expect("checked JSON");
         let parsed = (|| {
             let id = v["id"].as_str()?.to_string();
             let cells = v["row"].as_array()?;
@@ -352,6 +471,9 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
             Some(StoredRow { id, row, wall_seconds: v["wall_seconds"].as_f64()?, work: v["work"].as_u64()? })
         })();
         match parsed {
+            Some(r) if schema.first().is_some_and(|c| c.name == "job_id") && r.row[0] != Cell::Str(r.id.clone()) => {
+                skip(SkipReason::IdMismatch)
+            }
             Some(r) => out.push(r),
             None => return Err(StoreError::JournalLine { path: p.display().to_string(), line: i + 1 }),
         }
@@ -427,21 +549,91 @@ pub struct MergeReport {
     pub rows: usize,
     pub missing: usize,
     pub traces: usize,
+    /// Journal lines skipped as damaged (their jobs count as missing).
+    pub skipped: Vec<SkippedLine>,
+}
+
+/// The job ids a merged table at `path` holds, if it is there and readable
+/// (an unreadable one holds nothing a merge could lose, and is rewritten).
+fn merged_ids(path: &Path) -> HashSet<String> {
+    let read = || -> Option<HashSet<String>> {
+        let f = File::open(path).ok()?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(f).ok()?;
+        let at = builder.schema().index_of("job_id").ok()?;
+        let mask = parquet::arrow::ProjectionMask::roots(builder.parquet_schema(), [at]);
+        let mut ids = HashSet::new();
+        for batch in builder.with_projection(mask).build().ok()? {
+            let batch = batch.ok()?;
+            let col = batch.column(0).as_any().downcast_ref::<StringArray>()?;
+            ids.extend(col.iter().flatten().map(str::to_string));
+        }
+        Some(ids)
+    };
+    read().unwrap_or_default()
+}
+
+/// Refuses to replace the merged table at `path` if it holds a job of
+/// `wanted` that the new one (`new`) would not.
+fn check_no_loss(path: &Path, wanted: &HashSet<&str>, new: &HashSet<&str>) -> Result<(), StoreError> {
+    let mut lost: Vec<String> =
+        merged_ids(path).into_iter().filter(|id| wanted.contains(id.as_str()) && !new.contains(id.as_str())).collect();
+    lost.sort();
+    match lost.first() {
+        None => Ok(()),
+        Some(example) => {
+            Err(StoreError::WouldLose { path: path.display().to_string(), lost: lost.len(), example: example.clone() })
+        }
+    }
 }
 
 /// Compacts the parts into `summary.parquet`, `timings.parquet` and
 /// `traces/traces.parquet`, keeping the jobs of `ids` (the current plan),
 /// sorted by job id: the bytes depend only on the finished jobs' results.
+///
+/// The three are written as one set: each under a temporary name, renamed
+/// into place only once all are complete. A merge never replaces a merged
+/// table with one that lacks a job of the plan it held (parts/ deleted or
+/// damaged): it refuses, and leaves every file as it was.
 pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<MergeReport, StoreError> {
+    if !store.parts().is_dir() {
+        return Err(StoreError::NoParts { dir: store.dir.display().to_string() });
+    }
     let wanted: HashSet<&str> = ids.iter().map(String::as_str).collect();
-    let mut rows: Vec<StoredRow> =
-        store.read_rows(&manifest.schema)?.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
+    let stored = store.read_stored(&manifest.schema)?;
+    let mut rows: Vec<StoredRow> = stored.rows.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
     rows.sort_by(|a, b| a.id.cmp(&b.id));
+    let new: HashSet<&str> = rows.iter().map(|r| r.id.as_str()).collect();
+    check_no_loss(&store.summary_path(), &wanted, &new)?;
+    let traced: Vec<(&str, PathBuf)> =
+        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
+    let new_traces: HashSet<&str> = traced.iter().map(|(id, _)| *id).collect();
+    check_no_loss(&store.traces_path(), &wanted, &new_traces)?;
+
     let meta = table_metadata(manifest);
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
-    let summary = rows_to_table(&manifest.schema, &cells);
     let sp = store.summary_path();
-    write_parquet(&sp, &summary, &meta).map_err(io(&sp))?;
+    let summary = stage_parquet(&sp, &rows_to_table(&manifest.schema, &cells), &meta).map_err(io(&sp))?;
+    let tp = store.timings_path();
+    let timings = stage_parquet(&tp, &timings_table(&rows), &meta).map_err(io(&tp))?;
+    let traces = stage_traces(store, &traced, &meta)?;
+    for staged in [Some(summary), Some(timings), traces].into_iter().flatten() {
+        let p = staged.path().to_path_buf();
+        staged.commit().map_err(io(&p))?;
+    }
+    let old_traces = store.traces_path();
+    if traced.is_empty() && old_traces.exists() {
+        // Its jobs are not in the plan any more (checked above): it would disagree with the summary.
+        std::fs::remove_file(&old_traces).map_err(io(&old_traces))?;
+    }
+    Ok(MergeReport {
+        rows: rows.len(),
+        missing: ids.len().saturating_sub(rows.len()),
+        traces: traced.len(),
+        skipped: stored.skipped,
+    })
+}
+
+fn timings_table(rows: &[StoredRow]) -> Table {
     let mut timings = Table::default();
     timings.push("job_id", Column::Str(rows.iter().map(|r| r.id.clone()).collect()));
     timings.push("wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
@@ -452,18 +644,18 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
             rows.iter().map(|r| if r.work > 0 { r.wall_seconds * 1e6 / r.work as f64 } else { f64::NAN }).collect(),
         ),
     );
-    let tp = store.timings_path();
-    write_parquet(&tp, &timings, &meta).map_err(io(&tp))?;
-    let traces = merge_traces(store, &rows, &meta)?;
-    Ok(MergeReport { rows: rows.len(), missing: ids.len().saturating_sub(rows.len()), traces })
+    timings
 }
 
-fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) -> Result<usize, StoreError> {
-    let parts: Vec<(&str, PathBuf)> =
-        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
+/// The merged traces of `parts` (job id and trace part), staged; none without traces.
+fn stage_traces(
+    store: &Store,
+    parts: &[(&str, PathBuf)],
+    meta: &[(String, String)],
+) -> Result<Option<Staged>, StoreError> {
     let out = store.traces_path();
     if parts.is_empty() {
-        return Ok(0);
+        return Ok(None);
     }
     std::fs::create_dir_all(out.parent().expect("has parent")).map_err(io(&out))?;
     let props = parquet::file::properties::WriterProperties::builder()
@@ -473,10 +665,10 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
         ))
         .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
         .build();
-    write_atomic(&out, |file| {
+    let staged = stage(&out, |file| {
         let mut writer: Option<ArrowWriter<File>> = None;
         let mut first: Option<Arc<Schema>> = None;
-        for (id, p) in &parts {
+        for (id, p) in parts {
             for batch in read_batches(p).map_err(std::io::Error::other)? {
                 // Prepend the job id; one row group per job.
                 let mut fields = vec![Arc::new(Field::new("job_id", DataType::Utf8, false))];
@@ -506,7 +698,7 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
         Ok(())
     })
     .map_err(|e| unwrap_store_error(e, &out))?;
-    Ok(parts.len())
+    Ok(Some(staged))
 }
 
 #[cfg(test)]
@@ -604,8 +796,8 @@ mod tests {
         let store = Store::new(&d);
         store.create().unwrap();
         let journal = store.parts().join("journal-a.jsonl");
-        let line = |cells: &str| format!("{{\"id\":\"j\",\"row\":[{cells}],\"wall_seconds\":1.0,\"work\":2}}\n");
-        std::fs::write(&journal, line("\"j\",1.0") + &line("\"j\"")).unwrap();
+        let short = StoredRow { row: vec![Cell::Str("j".into())], ..row("j", 1.0) };
+        std::fs::write(&journal, format!("{}\n{}\n", journal_line(&row("j", 1.0)), journal_line(&short))).unwrap();
         let e = store.read_rows(&schema()).unwrap_err();
         assert_eq!(said(e, &d), ("DIR/parts/journal-a.jsonl: line 2 does not fit this sweep's columns".into(), true));
         std::fs::remove_file(&journal).unwrap();
@@ -627,6 +819,7 @@ mod tests {
         assert!(matches!(e, StoreError::UnreadablePart { .. }), "{e:?}");
         let (message, input) = said(e, &d);
         assert!(message.starts_with("DIR/parts/rows-a.parquet: unreadable part (Parquet error: "), "{message}");
+        assert!(message.ends_with("); delete it to run its jobs again"), "{message}");
         assert!(input);
         std::fs::remove_dir_all(&d).unwrap();
     }
@@ -694,7 +887,130 @@ mod tests {
             .path();
         let mut f = OpenOptions::new().append(true).open(&journal).unwrap();
         write!(f, "{{\"id\":\"9\",\"row\":[\"9\",0.12").unwrap();
-        assert_eq!(store.read_rows(&schema).unwrap().len(), xs.len());
+        let stored = store.read_stored(&schema).unwrap();
+        assert_eq!(stored.rows.len(), xs.len());
+        let torn = SkippedLine { path: journal.display().to_string(), line: xs.len() + 1, why: SkipReason::Unreadable };
+        assert_eq!(stored.skipped, [torn]);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn journal_lines_that_fail_their_check_are_skipped_counted_and_not_done() {
+        let d = scratch("integrity");
+        let store = Store::new(&d);
+        store.create().unwrap();
+        let journal = store.parts().join("journal-a.jsonl");
+        let good = journal_line(&row("a", 1.0));
+        let edited = journal_line(&row("b", 2.0)).replace("2.0", "3.0");
+        // A fake job: the line's id is not its row's job_id (and its check is right).
+        let fake = journal_line(&StoredRow { id: "c".into(), ..row("d", 4.0) });
+        let unchecked = "{\"id\":\"e\",\"row\":[\"e\",5.0],\"wall_seconds\":0.5,\"work\":3}";
+        let binary = "\u{0}\u{1}garbage";
+        std::fs::write(&journal, [good.as_str(), &edited, &fake, unchecked, binary].join("\n") + "\n").unwrap();
+        let stored = store.read_stored(&schema()).unwrap();
+        assert_eq!(stored.rows, [row("a", 1.0)]);
+        let said: Vec<String> =
+            stored.skipped.iter().map(|s| s.to_string().replace(&d.display().to_string(), "DIR")).collect();
+        assert_eq!(
+            said,
+            [
+                "DIR/parts/journal-a.jsonl line 2: checksum does not match",
+                "DIR/parts/journal-a.jsonl line 3: id does not match its row's job_id",
+                "DIR/parts/journal-a.jsonl line 4: checksum does not match",
+                "DIR/parts/journal-a.jsonl line 5: not a complete line",
+            ]
+        );
+        // The merge reports them and counts their jobs as missing.
+        let m = manifest(schema());
+        let ids: Vec<String> = ["a", "b", "c", "d", "e"].map(String::from).to_vec();
+        let r = merge(&store, &m, &ids).unwrap();
+        assert_eq!((r.rows, r.missing, r.skipped.len()), (1, 4, 4));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_merge_never_replaces_results_with_fewer_jobs_and_writes_nothing_then() {
+        let d = scratch("no-loss");
+        let store = Store::new(&d);
+        store.create().unwrap();
+        let m = manifest(schema());
+        let ids: Vec<String> = ["a", "b"].map(String::from).to_vec();
+        let mut t = Table::default();
+        t.push("x", Column::F64(vec![1.0]));
+        write_parquet(&store.trace_part("a"), &t, &[]).unwrap();
+        let mut w = PartWriter::new(&store, "t".into(), schema());
+        w.push(row("a", 1.0)).unwrap();
+        w.push(row("b", 2.0)).unwrap();
+        w.compact().unwrap();
+        assert_eq!(merge(&store, &m, &ids).unwrap().rows, 2);
+        let files = [store.summary_path(), store.timings_path(), store.traces_path()];
+        let before: Vec<Vec<u8>> = files.iter().map(|p| std::fs::read(p).unwrap()).collect();
+        let unchanged = || files.iter().zip(&before).all(|(p, b)| std::fs::read(p).ok().as_ref() == Some(b));
+        let said = |e: StoreError| (e.is_input(), e.to_string().replace(&d.display().to_string(), "DIR"));
+
+        // The trace parts deleted: the merged traces would lose job a.
+        std::fs::rename(store.trace_parts(), d.join("kept-traces")).unwrap();
+        std::fs::create_dir(store.trace_parts()).unwrap();
+        let e = merge(&store, &m, &ids).unwrap_err();
+        let want = "DIR/traces/traces.parquet holds 1 of this sweep's jobs that parts/ does not (e.g. job a); merging \
+                    would lose them, so it is left as it is. Restore parts/, or run the sweep again to redo them";
+        assert_eq!(said(e), (false, want.to_string()));
+        assert!(unchanged());
+        std::fs::remove_dir(store.trace_parts()).unwrap();
+        std::fs::rename(d.join("kept-traces"), store.trace_parts()).unwrap();
+
+        // parts/ emptied, deleted, or a file.
+        std::fs::rename(store.parts(), d.join("kept")).unwrap();
+        std::fs::create_dir(store.parts()).unwrap();
+        let e = merge(&store, &m, &ids).unwrap_err();
+        let want = "DIR/summary.parquet holds 2 of this sweep's jobs that parts/ does not (e.g. job a); merging would \
+                    lose them, so it is left as it is. Restore parts/, or run the sweep again to redo them";
+        assert_eq!(said(e), (false, want.to_string()));
+        std::fs::remove_dir(store.parts()).unwrap();
+        let no_parts = "DIR/parts: missing or not a folder; it holds the finished jobs, so there is nothing to merge \
+                        (the results beside it are left as they are)";
+        assert_eq!(said(merge(&store, &m, &ids).unwrap_err()), (false, no_parts.to_string()));
+        std::fs::write(store.parts(), "").unwrap();
+        assert_eq!(said(merge(&store, &m, &ids).unwrap_err()), (false, no_parts.to_string()));
+        assert!(unchanged());
+        std::fs::remove_file(store.parts()).unwrap();
+        std::fs::rename(d.join("kept"), store.parts()).unwrap();
+
+        // A plan that no longer holds b may drop it; the traces then hold a only.
+        assert_eq!(merge(&store, &m, &ids[..1]).unwrap().rows, 1);
+        // A damaged summary is rewritten from the parts.
+        std::fs::write(store.summary_path(), "PAR1 truncated").unwrap();
+        assert_eq!(merge(&store, &m, &ids).unwrap().rows, 2);
+        assert_eq!(std::fs::read(store.summary_path()).unwrap(), before[0]);
+        let leftovers: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(Result::ok)
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_folder_is_checked_without_writing_anything() {
+        let d = scratch("precheck");
+        let store = Store::new(d.join("new"));
+        assert_eq!(store.precheck().unwrap(), None);
+        assert!(!store.dir.exists());
+        std::fs::create_dir_all(&store.dir).unwrap();
+        // What another starter leaves before its manifest is there is not foreign.
+        for name in [".lock", ".lock-claim", ".lock-shard-1-of-2", "parts", ".manifest.json.tmp-77"] {
+            std::fs::write(store.dir.join(name), "").unwrap();
+        }
+        assert_eq!(store.precheck().unwrap(), None);
+        std::fs::write(store.manifest_path(), "{").unwrap();
+        let before: Vec<_> =
+            std::fs::read_dir(&store.dir).unwrap().filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert!(matches!(store.precheck(), Err(StoreError::BadManifest { .. })));
+        assert!(matches!(store.create(), Err(StoreError::BadManifest { .. })));
+        let after: Vec<_> =
+            std::fs::read_dir(&store.dir).unwrap().filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert_eq!(before.len(), after.len());
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }
