@@ -442,7 +442,7 @@ mod tests {
         let e = c.set_str("protocol.phases.2.leg1_inertia", "0.5").unwrap_err();
         assert_eq!(e.to_string(), "`protocol.phases.2.leg1_inertia` = 0.5: must be a finite inertia ratio >= 1");
         let e = c.set_str("protocol.phases.4.ramp", "1").unwrap_err();
-        assert_eq!(e.to_string(), "unknown setting `protocol.phases.4.ramp` (did you mean `protocol.phases.0.ramp`?)");
+        assert_eq!(e.to_string(), "unknown setting `protocol.phases.4.ramp` (did you mean `protocol.phases.2.ramp`?)");
     }
 
     #[test]

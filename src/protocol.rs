@@ -418,8 +418,8 @@ mod tests {
             (&|p| p.strides = Some(MAX_STRIDES + 1), "`protocol.strides` = 10000001: must be at most 10000000"),
             (
                 &|p| p.phases[0].duration = 1e15,
-                "`protocol.phases` = 1000000000003600 s in all: the run-length rule (docs/model.md §1) gives \
-                 294117647058000 strides, more than 10000000 per job; shorten the phases or set protocol.strides",
+                "`protocol.phases` = 1000000000003660 s in all: the run-length rule (docs/model.md §1) gives \
+                 945134864763100 strides, more than 10000000 per job; shorten the phases or set protocol.strides",
             ),
             (
                 &|p| p.phases[1].label = Some("a\nb".into()),

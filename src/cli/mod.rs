@@ -251,12 +251,17 @@ pub fn check_path_text(what: &str, p: &Path) -> Result<(), CliError> {
     }
 }
 
-/// Splits `PATH=VALUE`.
-pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
+/// Splits `PATH=VALUE` (`--set`) or `COLUMN=VALUE` (`--curve`).
+pub fn split_assignment<'a>(option: &str, s: &'a str) -> Result<(&'a str, &'a str), CliError> {
+    let form = if option == "--curve" {
+        "COLUMN=VALUE, e.g. learner.learning_rate=1e-4"
+    } else {
+        "PATH=VALUE, e.g. learner.learning_rate=5e-4"
+    };
     s.split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
         .filter(|(p, v)| !p.is_empty() && !v.is_empty())
-        .ok_or_else(|| CliError::input(format!("--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4")))
+        .ok_or_else(|| CliError::input(format!("{option} `{s}`: expected {form}")))
 }
 
 impl From<OptimumError> for CliError {
@@ -276,7 +281,7 @@ impl ConfigArgs {
     pub fn resolve(&self) -> Result<Config, CliError> {
         let mut set = Vec::new();
         for s in &self.set {
-            let (path, text) = split_assignment(s)?;
+            let (path, text) = split_assignment("--set", s)?;
             let value = crate::paths::parse_value(text).map_err(|source| ConfigError::Type {
                 path: path.to_string(),
                 value: text.to_string(),
@@ -519,7 +524,7 @@ fn print_optimum(c: &Comparison) {
 fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {
     let mut parsed = Vec::new();
     for c in curves {
-        let (col, v) = split_assignment(c)?;
+        let (col, v) = split_assignment("--curve", c)?;
         let v: f64 = match v {
             "true" => 1.0,
             "false" => 0.0,

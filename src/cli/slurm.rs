@@ -218,7 +218,7 @@ pub(super) fn slurm(o: super::SlurmArgs) -> Result<(), CliError> {
     // Prepare the folder so that the shards find it claimed by this sweep.
     let store = Store::new(&out);
     let manifest = crate::sweep::run::manifest(&loaded, &plan, &model);
-    drop(crate::sweep::run::claim_folder(&store, &manifest, false, Shard::ALL)?);
+    drop(crate::sweep::run::claim_folder(&store, &manifest, false, Shard::ALL, || Ok(()))?);
     std::fs::create_dir_all(out.join("slurm")).map_err(|e| CliError::failure(format!("{}: {e}", out.display())))?;
     let path = out.join(format!("{}.sbatch", plan.name));
     let text = script.text();

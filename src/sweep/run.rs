@@ -311,8 +311,8 @@ fn claim_jobs<'p>(
     opts: &RunOptions,
 ) -> Result<Claimed<'p>, RunError> {
     let manifest = manifest(loaded, plan, model);
-    let locks = claim_folder(store, &manifest, opts.fresh, opts.shard)?;
-    let stored = store.read_stored(&manifest.schema)?;
+    let (locks, stored) =
+        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_stored(&manifest.schema))?;
     let done: HashSet<String> = stored.rows.into_iter().map(|r| r.id).collect();
     let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
     let pending = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
@@ -425,10 +425,17 @@ pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, Mode
 /// run's locks: refuses a folder holding something else, or a different
 /// sweep's results unless `fresh` (which discards them; not with a shard),
 /// without writing anything; then creates the folder, takes the locks, and
-/// under the claim lock checks again and writes `m`, so that starters
-/// racing into one new folder agree (shards of one sweep all start, a
-/// different sweep is refused).
-pub fn claim_folder(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> Result<Locks, RunError> {
+/// under the claim lock checks again, reads what the run needs (`read`,
+/// the stored rows: a refusal there writes nothing either) and writes `m`,
+/// so that starters racing into one new folder agree (shards of one sweep
+/// all start, a different sweep is refused).
+pub fn claim_folder<T>(
+    store: &Store,
+    m: &Manifest,
+    fresh: bool,
+    shard: Shard,
+    read: impl FnOnce() -> Result<T, StoreError>,
+) -> Result<(Locks, T), RunError> {
     if fresh && shard != Shard::ALL {
         return Err(RunError::FreshWithShard);
     }
@@ -442,10 +449,11 @@ pub fn claim_folder(store: &Store, m: &Manifest, fresh: bool, shard: Shard) -> R
         Some(old) => same_sweep(store, &old, m, fresh)?,
         None => {}
     }
+    let read = read()?;
     store.write_manifest(m)?;
     store.create_parts()?;
     drop(claim);
-    Ok(locks)
+    Ok((locks, read))
 }
 
 /// Refuses a folder whose manifest `old` is of another sweep than `m`, unless `fresh`.
