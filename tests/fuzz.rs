@@ -13,6 +13,8 @@ use gaitsweep::protocol::Protocol;
 use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::plan::{Plan, check_job_count};
 use gaitsweep::sweep::spec::{apply_overrides, factors, parse};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config as Budget, RngAlgorithm, TestRng, TestRunner};
 
@@ -192,6 +194,8 @@ fn readable(e: &dyn std::fmt::Display) -> Result<(), TestCaseError> {
 #[test]
 fn any_spec_text_and_overrides_parse_plan_or_fail_cleanly() {
     let model = BipedModel::new(Config::default()).unwrap();
+    // Inputs that got as far as a plan: the generators must reach the deep end of the parsers.
+    let planned = AtomicUsize::new(0);
     runner()
         .run(&(input(SPECS), overrides()), |(text, sets)| {
             let mut spec = match parse(&text, "fuzz.toml") {
@@ -206,7 +210,10 @@ fn any_spec_text_and_overrides_parse_plan_or_fail_cleanly() {
             }
             match check_job_count(&spec, true) {
                 Ok(n) if n <= MAX_PLANNED_JOBS => match Plan::new(&spec, &model) {
-                    Ok(plan) => prop_assert_eq!(plan.jobs.len(), n),
+                    Ok(plan) => {
+                        planned.fetch_add(1, Ordering::Relaxed);
+                        prop_assert_eq!(plan.jobs.len(), n)
+                    }
                     Err(e) => readable(&e)?,
                 },
                 Ok(_) => {}
@@ -215,6 +222,8 @@ fn any_spec_text_and_overrides_parse_plan_or_fail_cleanly() {
             Ok(())
         })
         .unwrap();
+    let planned = planned.into_inner();
+    assert!(planned > CASES as usize / 20, "only {planned} of {CASES} inputs were planned");
 }
 
 #[test]
@@ -237,6 +246,7 @@ fn any_configuration_text_overlays_or_fails_cleanly() {
 
 #[test]
 fn any_protocol_text_validates_or_fails_cleanly() {
+    let valid = AtomicUsize::new(0);
     runner()
         .run(&input(PROTOCOLS), |text| {
             let p: Protocol = match toml::from_str(&text) {
@@ -245,6 +255,7 @@ fn any_protocol_text_validates_or_fails_cleanly() {
             };
             match p.validate() {
                 Ok(()) => {
+                    valid.fetch_add(1, Ordering::Relaxed);
                     prop_assert!(p.schedule().is_ok());
                     let mut c = Config::default();
                     c.protocol = p;
@@ -257,6 +268,8 @@ fn any_protocol_text_validates_or_fails_cleanly() {
             Ok(())
         })
         .unwrap();
+    let valid = valid.into_inner();
+    assert!(valid > CASES as usize / 20, "only {valid} of {CASES} protocols were valid");
 }
 
 #[test]

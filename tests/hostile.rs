@@ -241,9 +241,15 @@ fn simulate_cases() -> Vec<Case> {
             none,
             &["simulate", "--strides", "1000000000000"],
             2,
-            &["--strides 1000000000000: must be at least 1 and at most 10000000"],
+            &["--strides must be at least 1 and at most 10000000 (got 1000000000000)"],
         ),
-        case("--strides 0", none, &["simulate", "--strides", "0"], 2, &["--strides 0: must be at least 1"]),
+        case(
+            "--strides 0",
+            none,
+            &["simulate", "--strides", "0"],
+            2,
+            &["--strides must be at least 1 and at most 10000000 (got 0)"],
+        ),
         case("--strides 1e12", none, &["simulate", "--strides", "1e12"], 2, &["invalid value '1e12'", "--strides"]),
         case(
             "unknown protocol",
@@ -400,7 +406,7 @@ fn spec_cases() -> Vec<Case> {
         case("missing spec", none, &["plan", "{d}/missing.toml"], 2, &["missing.toml: cannot read the spec"]),
         case(
             "unknown top-level key",
-            |d| write(d, "k.toml", &spec_with("replicate = 2\n")),
+            |d| write(d, "k.toml", &SPEC.replace("seed = 3", "seed = 3\nreplicate = 2")),
             &["plan", "{d}/k.toml"],
             2,
             &["k.toml: unknown top-level key `replicate` (did you mean `replicates`?); valid keys:"],
@@ -1400,7 +1406,7 @@ fn damaged_journal_lines_are_reported_and_their_jobs_rerun() {
     ok(&o);
     let (out, err) = (text(&o.stdout), text(&o.stderr));
     assert!(out.contains("ran 3 (3 ok"), "{out}");
-    let path = journal.display().to_string();
+    let path = "hurt/parts/journal-killed-00000.jsonl";
     for said in [
         "warning: skipped 3 damaged journal line(s) (".to_string(),
         format!("{path} line 1: checksum does not match"),

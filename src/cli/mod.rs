@@ -303,7 +303,7 @@ fn simulate(a: SimulateArgs) -> Result<(), CliError> {
     let mut config = a.config.resolve()?;
     if let Some(n) = a.strides {
         if !(1..=MAX_STRIDES).contains(&n) {
-            return Err(CliError::input(format!("--strides {n}: must be at least 1 and at most {MAX_STRIDES}")));
+            return Err(CliError::input(format!("--strides must be at least 1 and at most {MAX_STRIDES} (got {n})")));
         }
         config.protocol.strides = Some(n);
     }
