@@ -1034,12 +1034,11 @@ fn folder_cases() -> Vec<Case> {
 }
 
 fn slurm_cases() -> Vec<Case> {
-    let slurm = |extra: &'static [&'static str]| extra;
     vec![
         case(
             "a partition with a command",
             none,
-            slurm(&["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--partition", "x\ntouch pwned"]),
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--partition", "x\ntouch pwned"],
             2,
             &["--partition \"x\\ntouch pwned\": a partition name is letters, digits"],
         ),
