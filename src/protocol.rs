@@ -401,7 +401,8 @@ mod tests {
             change(&mut p);
             p.validate().unwrap_err().to_string()
         };
-        let cases: [(&dyn Fn(&mut Protocol), &str); 8] = [
+        type Change<'a> = &'a dyn Fn(&mut Protocol);
+        let cases: [(Change, &str); 8] = [
             (
                 &|p| p.phases[3].label = Some("split".into()),
                 "`protocol.phases.3.label` = \"split\": is also the label of phase 2; phase labels name summary \

@@ -164,7 +164,7 @@ pub const MAX_TRACE_ROWS: usize = 1_000_000;
 /// Rows of the trace of `strides` strides keeping every `every`-th (and the last).
 pub fn trace_rows(strides: usize, every: usize) -> usize {
     let every = every.max(1);
-    if strides == 0 { 0 } else { strides.div_ceil(every) + usize::from((strides - 1) % every != 0) }
+    if strides == 0 { 0 } else { strides.div_ceil(every) + usize::from(!(strides - 1).is_multiple_of(every)) }
 }
 
 /// A job's trace would be too large to keep.

@@ -257,9 +257,7 @@ fn any_protocol_text_validates_or_fails_cleanly() {
                 Ok(()) => {
                     valid.fetch_add(1, Ordering::Relaxed);
                     prop_assert!(p.schedule().is_ok());
-                    let mut c = Config::default();
-                    c.protocol = p;
-                    if let Err(e) = Job::new(c) {
+                    if let Err(e) = Job::new(Config { protocol: p, ..Config::default() }) {
                         readable(&e)?;
                     }
                 }
