@@ -46,18 +46,20 @@ fn spec_with(extra: &str) -> String {
     format!("{SPEC}{extra}")
 }
 
-/// A finished sweep folder of `SPEC`, made once and copied into each case.
+/// A finished sweep folder of `SPEC`, made once by [`make_finished`] and
+/// copied into each case that needs one.
+static FINISHED: OnceLock<PathBuf> = OnceLock::new();
+
 fn finished() -> &'static Path {
-    static DONE: OnceLock<(TempDir, PathBuf)> = OnceLock::new();
-    let (_, done) = DONE.get_or_init(|| {
-        let t = TempDir::new().unwrap();
-        std::fs::write(t.path().join("s.toml"), SPEC).unwrap();
-        let o = Command::new(bin()).args(["run", "s.toml", "--out", "done"]).current_dir(t.path()).output().unwrap();
-        assert!(o.status.success(), "{}", text(&o.stderr));
-        let done = t.path().join("done");
-        (t, done)
-    });
-    done
+    FINISHED.get().expect("made by the test first")
+}
+
+/// Runs `SPEC` into `dir/done` (the folder is the caller's, removed with it).
+fn make_finished(dir: &Path) {
+    std::fs::write(dir.join("s.toml"), SPEC).unwrap();
+    let o = Command::new(bin()).args(["run", "s.toml", "--out", "done"]).current_dir(dir).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    FINISHED.set(dir.join("done")).unwrap();
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -1186,7 +1188,8 @@ fn every_hostile_input_is_refused_clearly_and_writes_nothing() {
     let commands: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.args[0]).collect();
     let all = ["merge", "optimum", "plan", "report", "run", "simulate", "slurm", "verify-reference"];
     assert_eq!(commands.into_iter().collect::<Vec<_>>(), all);
-    finished();
+    let template = TempDir::new().unwrap();
+    make_finished(template.path());
     // Two at a time: the machine has two cores.
     let half = cases.len() / 2;
     let (a, b) = cases.split_at(half);

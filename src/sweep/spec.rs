@@ -602,22 +602,6 @@ fn parse_value(text: &str) -> Result<toml::Value, SpecError> {
 mod tests {
     use super::*;
 
-    const SPEC: &str = r#"
-name = "t"
-replicates = 2
-seed = 7
-[base]
-preset = "reference"
-[set]
-"protocol.strides" = 100
-[grid]
-"learner.learning_rate" = { logspace = [1e-5, 1e-3, 3] }
-"learner.exploration_std" = [1e-4, 2e-4]
-[[zip]]
-"noise.motor_unresolved" = { values = [0.0, 1.0], multiples_of = "learner.exploration_std" }
-"noise.state" = [0.0, 1e-5]
-"#;
-
     #[test]
     fn parses_axes_in_order() {
         let s = parse(SPEC, "t.toml").unwrap();
@@ -763,6 +747,13 @@ preset = "reference"
                 named("[grid]\n\"a.b\" = { logspace = [0, 1, 3] }\n"),
                 "s.toml: grid.\"a.b\".logspace: bounds must be > 0 (got 0 and 1); bounds are values, not exponents",
             ),
+        ];
+        assert_messages(&cases);
+    }
+
+    #[test]
+    fn every_error_of_axes_together_names_them_and_what_is_valid() {
+        let cases = [
             (named("[[zip]]\n"), "s.toml: zip group 0 is empty: a group needs at least one axis"),
             (
                 named("[[zip]]\n\"a.b\" = [1, 2]\n\"c.d\" = [1, 2, 3]\n"),
@@ -926,4 +917,21 @@ preset = "reference"
         assert_eq!(RangeKind::Linspace.to_string(), "linspace");
         assert_eq!(RangeKind::Logspace.to_string(), "logspace");
     }
+
+    // Last in the module: the line that ends it starts at column 0.
+    const SPEC: &str = r#"
+name = "t"
+replicates = 2
+seed = 7
+[base]
+preset = "reference"
+[set]
+"protocol.strides" = 100
+[grid]
+"learner.learning_rate" = { logspace = [1e-5, 1e-3, 3] }
+"learner.exploration_std" = [1e-4, 2e-4]
+[[zip]]
+"noise.motor_unresolved" = { values = [0.0, 1.0], multiples_of = "learner.exploration_std" }
+"noise.state" = [0.0, 1e-5]
+"#;
 }
