@@ -38,6 +38,11 @@ pub struct Analysis {
     /// Strides to settle and strides averaged for each steady-state cost.
     pub settle_strides: usize,
     pub average_strides: usize,
+    /// Locked to the periodic pulse: the phase-locking value of the pulse
+    /// phase over the last `lock_window` strides above `lock_threshold`
+    /// (the summary's `pulse_locking` and `pulse_locked_fraction`).
+    pub lock_threshold: f64,
+    pub lock_window: usize,
 }
 
 impl Default for Analysis {
@@ -48,6 +53,8 @@ impl Default for Analysis {
             gradient_check_step: 1e-5,
             settle_strides: how.settle,
             average_strides: how.average,
+            lock_threshold: 0.95,
+            lock_window: 50,
         }
     }
 }
@@ -63,6 +70,10 @@ impl Analysis {
         c.require(n <= MAX_SETTLE_STRIDES, "average_strides", n, Rule::AtMost { max });
         let n = self.settle_strides;
         c.require(n <= MAX_SETTLE_STRIDES, "settle_strides", n, Rule::AtMost { max });
+        let t = self.lock_threshold;
+        c.require(t > 0.0 && t < 1.0, "lock_threshold", t, Rule::OpenUnitInterval);
+        let w = self.lock_window;
+        c.require(w >= 2, "lock_window", w, Rule::AtLeast { min: 2 });
         c.result()
     }
 

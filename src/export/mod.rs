@@ -297,9 +297,8 @@ mod tests {
 
     #[test]
     fn writes_typed_columns_and_metadata() {
-        let dir = std::env::temp_dir().join(format!("gaitsweep-export-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("t.parquet");
+        let dir = tempfile::Builder::new().prefix("gaitsweep-export-").tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
         let mut t = Table::default();
         t.push("x", Column::F64(vec![1.0, f64::NAN]));
         t.push("n", Column::U32(vec![1, 2]));
@@ -317,13 +316,12 @@ mod tests {
         assert_eq!(first, std::fs::read(&path).unwrap());
         assert!(!temporary_name(&path).exists());
         // A staged file appears only when committed, and not at all if dropped.
-        let other = dir.join("u.parquet");
+        let other = dir.path().join("u.parquet");
         let staged = stage_parquet(&other, &t, &[]).unwrap();
         assert!(!other.exists() && temporary_name(&other).exists());
         drop(staged);
         assert!(!other.exists() && !temporary_name(&other).exists());
         stage_parquet(&other, &t, &[]).unwrap().commit().unwrap();
         assert!(other.exists() && !temporary_name(&other).exists());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
