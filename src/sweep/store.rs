@@ -976,7 +976,7 @@ mod tests {
         std::fs::write(store.summary_path(), "PAR1 truncated").unwrap();
         assert_eq!(merge(&store, &m, &ids).unwrap().rows, 2);
         assert_eq!(std::fs::read(store.summary_path()).unwrap(), before[0]);
-        let leftovers: Vec<_> = std::fs::read_dir(&d)
+        let leftovers: Vec<_> = std::fs::read_dir(d)
             .unwrap()
             .filter_map(Result::ok)
             .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
