@@ -11,8 +11,11 @@ use crate::export::write_parquet;
 use crate::job::{Job, JobResult, Observer, Recorder};
 use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
 use crate::optimum::{Comparison, OptimumError, OptimumRequest};
+use crate::protocol::MAX_STRIDES;
+use crate::summary::MAX_TRACE_ROWS;
 
 mod progress;
+mod slurm;
 mod sweeps;
 
 #[derive(Parser)]
@@ -221,31 +224,53 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
-        Command::Slurm(a) => sweeps::slurm(a),
+        Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
         Command::Optimum(a) => optimum(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.message);
+            // Whatever of the user's input a message echoes, it reaches the terminal escaped.
+            eprintln!("error: {}", crate::diagnostics::printable(&e.message));
             ExitCode::from(e.code)
         }
     }
 }
 
-/// Splits `PATH=VALUE`.
-pub fn split_assignment(s: &str) -> Result<(&str, &str), CliError> {
+/// Refuses a path the user gives for gaitsweep to write (a folder or file
+/// name) that is not UTF-8 or holds a control character: it would become a
+/// name no one can type, and the hints printed with it would be wrong.
+pub fn check_path_text(what: &str, p: &Path) -> Result<(), CliError> {
+    match p.to_str() {
+        Some(t) if !t.contains(char::is_control) => Ok(()),
+        _ => Err(CliError::input(format!(
+            "{what} {:?}: a path gaitsweep writes must be UTF-8 without control characters",
+            p.display().to_string()
+        ))),
+    }
+}
+
+/// Splits `PATH=VALUE` (`--set`) or `COLUMN=VALUE` (`--curve`).
+pub fn split_assignment<'a>(option: &str, s: &'a str) -> Result<(&'a str, &'a str), CliError> {
+    let form = if option == "--curve" {
+        "COLUMN=VALUE, e.g. learner.learning_rate=1e-4"
+    } else {
+        "PATH=VALUE, e.g. learner.learning_rate=5e-4"
+    };
     s.split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
         .filter(|(p, v)| !p.is_empty() && !v.is_empty())
-        .ok_or_else(|| CliError::input(format!("--set `{s}`: expected PATH=VALUE, e.g. learner.learning_rate=5e-4")))
+        .ok_or_else(|| CliError::input(format!("{option} `{s}`: expected {form}")))
 }
 
 impl From<OptimumError> for CliError {
     fn from(e: OptimumError) -> Self {
         match e {
-            OptimumError::BeltSpeed { .. } | OptimumError::Config(_) => CliError::input(e.to_string()),
+            OptimumError::BeltSpeed { .. }
+            | OptimumError::LearnStrides(_)
+            | OptimumError::MaxIters(_)
+            | OptimumError::Config(_) => CliError::input(e.to_string()),
             _ => CliError::failure(e.to_string()),
         }
     }
@@ -256,7 +281,7 @@ impl ConfigArgs {
     pub fn resolve(&self) -> Result<Config, CliError> {
         let mut set = Vec::new();
         for s in &self.set {
-            let (path, text) = split_assignment(s)?;
+            let (path, text) = split_assignment("--set", s)?;
             let value = crate::paths::parse_value(text).map_err(|source| ConfigError::Type {
                 path: path.to_string(),
                 value: text.to_string(),
@@ -277,15 +302,22 @@ impl ConfigArgs {
 fn simulate(a: SimulateArgs) -> Result<(), CliError> {
     let mut config = a.config.resolve()?;
     if let Some(n) = a.strides {
-        if n == 0 {
-            return Err(CliError::input("--strides must be at least 1"));
+        if !(1..=MAX_STRIDES).contains(&n) {
+            return Err(CliError::input(format!("--strides must be at least 1 and at most {MAX_STRIDES} (got {n})")));
         }
         config.protocol.strides = Some(n);
     }
     if let Some(t) = &a.trace {
+        check_path_text("--trace", t)?;
         check_output_path(t, "parquet")?;
     }
     let job = Job::new(config)?;
+    if a.trace.is_some() && job.strides > MAX_TRACE_ROWS {
+        return Err(CliError::input(format!(
+            "--trace of {} strides: a trace holds at most {MAX_TRACE_ROWS} rows (~1 GB); walk fewer strides",
+            job.strides
+        )));
+    }
     let mut metrics = PhaseMetrics::of(&job);
     let mut recorder = a.trace.as_ref().map(|_| Recorder::every(1));
     let result = match recorder.as_mut() {
@@ -492,7 +524,7 @@ fn print_optimum(c: &Comparison) {
 fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {
     let mut parsed = Vec::new();
     for c in curves {
-        let (col, v) = split_assignment(c)?;
+        let (col, v) = split_assignment("--curve", c)?;
         let v: f64 = match v {
             "true" => 1.0,
             "false" => 0.0,
