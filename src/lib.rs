@@ -16,6 +16,7 @@ pub mod paths;
 pub mod protocol;
 pub mod reference;
 pub mod report;
+pub mod search;
 pub mod summary;
 pub mod sweep;
 pub mod validate;

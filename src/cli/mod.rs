@@ -14,6 +14,7 @@ use crate::optimum::{Comparison, OptimumError, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
 use crate::summary::MAX_TRACE_ROWS;
 
+mod locate;
 mod progress;
 mod slurm;
 mod sweeps;
@@ -47,6 +48,8 @@ enum Command {
         /// The sweep's output folder.
         dir: PathBuf,
     },
+    /// Per cell of a sweep, the level of its [locate] axis where a measure crosses a target (a search in rounds of jobs).
+    Locate(LocateArgs),
     /// Write an sbatch script running a sweep as a Slurm job array of shards.
     Slurm(SlurmArgs),
     /// The set-points minimising the steady-state cost at constant belt speeds (docs/model.md §10), compared with where learning ends.
@@ -110,6 +113,24 @@ struct RunArgs {
     /// Stop cleanly after about this many jobs (the rest on the next run).
     #[arg(long, value_name = "N")]
     max_jobs: Option<usize>,
+}
+
+#[derive(Args)]
+struct LocateArgs {
+    /// The sweep spec (TOML) with a [locate] table.
+    spec: PathBuf,
+    /// Override the spec: replicates=2, locate.target=0.3, grid.PATH=[...], or a fixed setting PATH=VALUE (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Output folder (default: results/<sweep name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores); the answer does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Discard this folder's results and start over.
+    #[arg(long)]
+    fresh: bool,
 }
 
 #[derive(Args)]
@@ -224,6 +245,7 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
+        Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
         Command::Optimum(a) => optimum(a),
@@ -522,6 +544,9 @@ fn print_optimum(c: &Comparison) {
 }
 
 fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {
+    if dir.join("thresholds.parquet").exists() {
+        return locate::report(dir);
+    }
     let mut parsed = Vec::new();
     for c in curves {
         let (col, v) = split_assignment("--curve", c)?;

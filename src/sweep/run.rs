@@ -292,6 +292,42 @@ pub fn run(
     Ok(report)
 }
 
+/// Runs `jobs` (a list the caller built: a search's round) through the
+/// executor of [`run`]: `opts.threads` workers, each result journaled by
+/// `writer` as it finishes, rows laid out as [`summary_schema`] of `plan`
+/// (its swept paths; its `jobs` are not read). Stops cleanly when `stop` is
+/// set; returns the counts of what ran.
+pub fn execute(
+    plan: &Plan,
+    model: &dyn Model,
+    store: &Store,
+    opts: &RunOptions,
+    jobs: &[&JobSpec],
+    writer: &mut PartWriter,
+    stop: &AtomicBool,
+) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let mut report = RunReport {
+        jobs_in_plan: jobs.len(),
+        jobs_in_shard: jobs.len(),
+        already_done: 0,
+        ran: 0,
+        ok: 0,
+        fell: 0,
+        errors: 0,
+        interrupted: false,
+        merged: None,
+        skipped: Vec::new(),
+        wall_seconds: 0.0,
+        work: 0,
+    };
+    let shared = Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false) };
+    run_pending(&shared, jobs, writer, &mut report, &mut Silent)?;
+    report.interrupted = report.ran < jobs.len();
+    report.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(report)
+}
+
 /// An output folder claimed for a run: its locks, the manifest written, and
 /// the jobs of the shard that are not done yet.
 struct Claimed<'p> {

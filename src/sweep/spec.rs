@@ -10,7 +10,8 @@ use super::{Blame, Located};
 use crate::diagnostics::{did_you_mean, nearest, printable, toml_message};
 
 /// Top-level keys of a sweep spec.
-pub const SPEC_KEYS: &[&str] = &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output"];
+pub const SPEC_KEYS: &[&str] =
+    &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output", "locate"];
 
 /// Most values one range may produce.
 pub const MAX_RANGE_VALUES: i64 = 1_000_000;
@@ -221,6 +222,9 @@ pub struct SweepSpec {
     pub seed: u64,
     #[serde(default)]
     pub output: OutputSpec,
+    /// The searched axis of `gaitsweep locate` (read by `search::spec`; `run` ignores it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub locate: Option<toml::Table>,
 }
 
 fn one() -> u32 {
@@ -534,6 +538,9 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Spec
                 spec.grid.insert(axis_path.to_string(), value);
             } else if let Some(rest) = path.strip_prefix("zip.") {
                 override_zip(spec, path, rest, value)?;
+            } else if let Some(key) = path.strip_prefix("locate.") {
+                // Checked by `gaitsweep locate` (search::spec), which reads the table.
+                spec.locate.get_or_insert_with(toml::Table::new).insert(key.to_string(), value);
             } else if let Some(key) = path.strip_prefix("output.") {
                 let mut t = toml::Table::try_from(&spec.output).expect("output spec serializes");
                 t.insert(key.to_string(), value);

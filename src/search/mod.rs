@@ -1,0 +1,16 @@
+//! Searches on the sweep engine instead of dense grids: [`locate`] finds,
+//! per cell, the level of one axis where a measure crosses a target
+//! (docs/model.md §14), in rounds of probe jobs that are jobs of the sweep
+//! (seeded, journaled, resumable).
+//!
+//! By concern: [`spec`] reads the `[locate]` table, [`probe`] decides a
+//! cell's next probes from its results, [`locate`] runs the rounds and
+//! writes the tables, [`figure`] draws the boundary.
+
+pub mod figure;
+pub mod locate;
+pub mod probe;
+pub mod spec;
+
+pub use locate::{LocateError, LocateOptions, LocateReport, Threshold, locate};
+pub use spec::{LocateSpec, LocateSpecError};
