@@ -10,7 +10,9 @@ use gaitsweep::export::read_parquet;
 use gaitsweep::search::probe::Outcome;
 use gaitsweep::search::{LocateError, LocateOptions, LocateReport, locate};
 use gaitsweep::sweep::spec::parse;
-use gaitsweep::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, LoadedSpec, Model, ModelError, Status};
+use gaitsweep::sweep::{
+    Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, LoadedSpec, Model, ModelError, Status,
+};
 
 /// Where learning halves in the cell `g = 1`: `x = CROSSING * g`.
 const CROSSING: f64 = 3e-3;

@@ -154,8 +154,8 @@ pub fn locate(
     let store = Store::new(&opts.out);
     let mut m = manifest(loaded, &search.plan, model);
     m.jobs = 0;
-    let (_locks, stored) = claim_folder(&store, &m, opts.fresh, Shard::ALL, || store.read_stored(&m.schema))
-        .map_err(LocateError::Run)?;
+    let (_locks, stored) =
+        claim_folder(&store, &m, opts.fresh, Shard::ALL, || store.read_stored(&m.schema)).map_err(LocateError::Run)?;
     let mut rows: HashMap<String, Vec<Cell>> = stored.rows.into_iter().map(|r| (r.id, r.row)).collect();
     let stem = format!("locate-p{}-{}", std::process::id(), nanos());
     let mut writer = PartWriter::new(&store, stem, m.schema.clone());
@@ -244,8 +244,14 @@ impl<'a> Search<'a> {
         let offset = summary_schema(&plan, model).len() - columns.len();
         let reading = reading(&origin, &locate.measure, &columns, offset)?;
         let mut search = Search { origin, locate, model, plan, reading, status_at: offset - 3 };
+        // Every cell's values at level 0 and both bounds are checked before anything is written.
+        for c in &cells {
+            for level in [search.locate.low, search.locate.high] {
+                search.job(c, level, 0)?;
+            }
+        }
         // One job of the plan types the summary's swept columns.
-        let template = search.job(&cells[0], search.locate.low, 0)?;
+        let template = search.job(&cells[0], 0.0, 0)?;
         search.plan.jobs = vec![template];
         Ok((search, cells))
     }

@@ -143,6 +143,10 @@ pub fn assess(spec: &LocateSpec, reference: &Probe, probes: &[Probe], jobs: usiz
         .filter(|p| p.level >= spec.low && p.level <= spec.high)
         .map(|p| measured(spec, reference, p))
         .collect();
+    if spec.low <= 0.0 {
+        // A linear range from 0: level 0 is the range's first point.
+        pts.push(measured(spec, reference, reference));
+    }
     pts.sort_by(|a, b| a.level.total_cmp(&b.level));
     let y = |p: &Probe| sign * (p.stats().mean - spec.target);
     let Some(e) = pts.iter().position(|p| !p.usable() || y(p) <= 0.0) else {
@@ -173,7 +177,8 @@ pub fn assess(spec: &LocateSpec, reference: &Probe, probes: &[Probe], jobs: usiz
         }
         (Estimate::NONE, window(spec.per_round, ua, ub, 0.5 * (ua + ub)))
     };
-    let levels: Vec<f64> = us.into_iter().map(|u| spec.scale.from_u(u)).filter(|l| *l > a.level && *l < b.level).collect();
+    let levels: Vec<f64> =
+        us.into_iter().map(|u| spec.scale.from_u(u)).filter(|l| *l > a.level && *l < b.level).collect();
     if levels.is_empty() {
         return (estimate, Next::Done(Outcome::Found));
     }

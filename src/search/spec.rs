@@ -38,7 +38,9 @@ pub const MAX_PER_ROUND: i64 = 64;
 /// is the line the user reads after the spec's origin.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LocateSpecError {
-    #[error("the spec has no [locate] table: `gaitsweep locate` searches the axis it names (use `gaitsweep run` for a grid)")]
+    #[error(
+        "the spec has no [locate] table: `gaitsweep locate` searches the axis it names (use `gaitsweep run` for a grid)"
+    )]
     NoTable,
     #[error("locate: unknown key `{key}`{}; valid keys: {}", did_you_mean(*.nearest), LOCATE_KEYS.join(", "))]
     UnknownKey { key: String, nearest: Option<&'static str> },
@@ -62,7 +64,9 @@ pub enum LocateSpecError {
     BadScale { value: String },
     #[error("locate.precision = {value}: must be > 0 and < 1 (the half-width of the level's range, 0.15 for +-15 %)")]
     BadPrecision { value: f64 },
-    #[error("locate.replicates = {value}: must be at least 2 and at most {MAX_REPLICATES} (the range comes from the replicates)")]
+    #[error(
+        "locate.replicates = {value}: must be at least 2 and at most {MAX_REPLICATES} (the range comes from the replicates)"
+    )]
     BadReplicates { value: i64 },
     #[error("locate.per_round = {value}: must be at least 1 and at most {MAX_PER_ROUND}")]
     BadPerRound { value: i64 },
@@ -131,7 +135,10 @@ impl LocateSpec {
     pub fn of(spec: &SweepSpec) -> Result<LocateSpec, LocateSpecError> {
         let t = spec.locate.as_ref().ok_or(LocateSpecError::NoTable)?;
         if let Some(key) = t.keys().find(|k| !LOCATE_KEYS.contains(&k.as_str())) {
-            return Err(LocateSpecError::UnknownKey { key: key.clone(), nearest: nearest(key, LOCATE_KEYS.iter().copied()) });
+            return Err(LocateSpecError::UnknownKey {
+                key: key.clone(),
+                nearest: nearest(key, LOCATE_KEYS.iter().copied()),
+            });
         }
         let axis = text(t, "axis")?.ok_or(LocateSpecError::NoAxis)?;
         let multiples_of = text(t, "multiples_of")?;
@@ -303,8 +310,13 @@ mod tests {
         ];
         let wrong: Vec<_> = cases.iter().map(|(t, want)| (error(t), want)).filter(|(m, w)| m != *w).collect();
         assert!(wrong.is_empty(), "{wrong:#?}");
-        let spec = crate::sweep::spec::parse("name = \"t\"\n[set]\nn = 1\n[locate]\naxis = \"n\"\nrange = [1, 2]\n", "t.toml").unwrap();
-        assert_eq!(LocateSpec::of(&spec).unwrap_err().to_string(), "locate.axis `n` is also fixed in [set]; remove it there");
+        let spec =
+            crate::sweep::spec::parse("name = \"t\"\n[set]\nn = 1\n[locate]\naxis = \"n\"\nrange = [1, 2]\n", "t.toml")
+                .unwrap();
+        assert_eq!(
+            LocateSpec::of(&spec).unwrap_err().to_string(),
+            "locate.axis `n` is also fixed in [set]; remove it there"
+        );
         let spec = crate::sweep::spec::parse("name = \"t\"\n", "t.toml").unwrap();
         assert_eq!(LocateSpec::of(&spec).unwrap_err(), LocateSpecError::NoTable);
     }
