@@ -147,7 +147,7 @@ fn bad_locate_tables_and_measures_get_exact_messages() {
         (format!("axis = \"x\"\n{r}\nmeasure = \"split.energy_reduce\""), "t.toml: locate.measure = \"split.energy_reduce\": not a numeric summary column (did you mean `split.energy_reduction`?); use \"learning\" or a column such as split.energy_reduction".into()),
         (format!("axis = \"y\"\n{r}"), "t.toml: locate.axis `y` = 0: unknown setting `y`".into()),
         (format!("axis = \"x\"\nmultiples_of = \"z\"\n{r}"), "t.toml: locate.multiples_of `z` is not a numeric setting or swept axis".into()),
-        ("axis = \"x\"\nrange = [1e-5]".into(), "t.toml: locate.range = [1e-5]: must be [low, high], two numbers".into()),
+        ("axis = \"x\"\nrange = [1]".into(), "t.toml: locate.range = [1]: must be [low, high], two numbers".into()),
     ];
     let wrong: Vec<_> = cases.iter().map(|(t, want)| (message(t), want)).filter(|(m, w)| m != *w).collect();
     assert!(wrong.is_empty(), "{wrong:#?}");

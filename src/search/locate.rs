@@ -246,7 +246,7 @@ impl<'a> Search<'a> {
         let mut search = Search { origin, locate, model, plan, reading, status_at: offset - 3 };
         // Every cell's values at level 0 and both bounds are checked before anything is written.
         for c in &cells {
-            for level in [search.locate.low, search.locate.high] {
+            for level in [0.0, search.locate.low, search.locate.high] {
                 search.job(c, level, 0)?;
             }
         }
