@@ -6,6 +6,7 @@ pub mod config;
 pub mod diagnostics;
 pub mod export;
 pub mod job;
+pub mod landscape;
 pub mod learner;
 pub mod metrics;
 pub mod model;

@@ -21,18 +21,18 @@ const APPROACH_STRIDES: usize = 30;
 const APPROACH_RAMP: f64 = 30.0;
 
 /// Cost of set-points whose steady gait falls: far above any walking cost.
-const FALL_COST: f64 = 1e3;
+pub(crate) const FALL_COST: f64 = 1e3;
 
 /// Initial simplex steps per parameter (odd theta_end, ydot, push-off; even
 /// theta_end, ydot, push-off, y_nom, sumy_nom).
-const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05];
+pub(crate) const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05];
 
 /// Weight of the pull towards the starting set-points. The set-points are
 /// redundant through the feedback (shifting `theta_end_nom` and `ydot_nom`
 /// together can leave the gait unchanged), so `J_inf` has nearly flat
 /// directions along which the simplex would drift; this tiny penalty picks
 /// the optimum nearest the start without moving the cost measurably.
-const ANCHOR: f64 = 1e-6;
+pub(crate) const ANCHOR: f64 = 1e-6;
 
 /// Most Nelder–Mead iterations (each settles a gait: ~0.2 ms).
 pub const MAX_ITERS: u64 = 1_000_000;
@@ -152,6 +152,11 @@ pub fn approach_state(params: &WalkerParams, speeds: [f64; 2], p: &SetPoints) ->
     Ok(s)
 }
 
+/// The faster belt (belt 1 when tied).
+pub fn fast_belt(speeds: [f64; 2]) -> Belt {
+    if speeds[1].abs() > speeds[0].abs() { Belt::Two } else { Belt::One }
+}
+
 /// Belt speeds are finite and negative (the belts move backwards).
 fn check_speeds(speeds: [f64; 2]) -> Result<(), OptimumError> {
     for (belt, speed) in [(1, speeds[0]), (2, speeds[1])] {
@@ -228,7 +233,7 @@ pub fn compare(config: &Config, req: &OptimumRequest) -> Result<Comparison, Opti
         return Err(OptimumError::MaxIters(req.max_iters));
     }
     let speeds = req.speeds;
-    let fast = if speeds[1].abs() > speeds[0].abs() { Belt::Two } else { Belt::One };
+    let fast = fast_belt(speeds);
     let how = config.analysis.settling();
     let start = config.learner.initial_set_points;
     let params = config.walker_params();

@@ -12,7 +12,8 @@ const MAX_FUNCTION_LINES: usize = 100;
 const MAX_FILE_LINES: usize = 800;
 
 /// Modules the model and the learner must not import.
-const ABOVE_MODEL_AND_LEARNER: [&str; 8] = ["job", "config", "sweep", "report", "export", "cli", "summary", "optimum"];
+const ABOVE_MODEL_AND_LEARNER: [&str; 9] =
+    ["job", "config", "sweep", "report", "export", "cli", "summary", "optimum", "landscape"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {

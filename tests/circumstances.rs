@@ -205,3 +205,22 @@ fn the_split_belt_optimum_has_positive_asymmetries_and_learning_ends_near_it() {
     let late = phase(&s, "split").late;
     assert!((late.step_length_asymmetry - o.gait.step_length_asymmetry).abs() < 0.01, "{late:?} vs {:?}", o.gait);
 }
+
+#[test]
+fn the_seed_objectives_landscape_is_more_curved_along_step_time_and_the_fast_legs_work_falls_along_step_length() {
+    use gaitsweep::config::Config;
+    use gaitsweep::landscape::{Axis, LandscapeRequest, through};
+    use gaitsweep::optimum::{OptimumRequest, compare};
+    // The seed paper's pure energy objective (lambda = 1), classic split speeds (docs/model.md §10.1).
+    let config = Config::preset("seed2021").unwrap();
+    let req = OptimumRequest { speeds: [-0.5, -0.25], learn_strides: 0, seed: 1, max_iters: 4000 };
+    let c = compare(&config, &req).unwrap();
+    let l = through(&config, &c, &LandscapeRequest { points: 3, step: 0.02, max_iters: 4000 }).unwrap();
+    let g = &l.optimum.gait;
+    assert!(g.step_length_asymmetry > 0.1 && g.step_time_asymmetry > 0.1, "{g:?}");
+    let [along_sla, along_sta] = l.curvature.map(Option::unwrap);
+    assert!(along_sta > 3.0 * along_sla, "curvatures: step length {along_sla}, step time {along_sta}");
+    let fast: Vec<f64> =
+        l.points.iter().filter(|q| q.axis == Axis::StepLength).map(|q| q.gait.components.positive_fast).collect();
+    assert!(fast.windows(2).all(|w| w[1] < w[0]), "fast leg's positive work along step length asymmetry: {fast:?}");
+}

@@ -1026,6 +1026,27 @@ fn folder_cases() -> Vec<Case> {
         ),
         case("optimum a nan belt", none, &["optimum", "--belt2", "nan"], 2, &["belt 2 speed NaN"]),
         case(
+            "optimum a landscape without points",
+            none,
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/ls", "--landscape-points", "0"],
+            2,
+            &["--landscape-points 0: at least 1 and at most 100 per side"],
+        ),
+        case(
+            "optimum a landscape step of nan",
+            none,
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/ls", "--landscape-step", "nan"],
+            2,
+            &["--landscape-step NaN: a positive asymmetry spacing of at most 0.2"],
+        ),
+        case(
+            "optimum a landscape into a file",
+            |d| write(d, "taken", "x"),
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/taken"],
+            2,
+            &["/taken: exists and is not a folder"],
+        ),
+        case(
             "optimum a bad setting",
             none,
             &["optimum", "--set", "noise.state=-1"],

@@ -9,6 +9,7 @@ use crate::config::{Config, ConfigError, Recipe};
 use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::export::write_parquet;
 use crate::job::{Job, JobResult, Observer, Recorder};
+use crate::landscape::{LandscapeError, LandscapeRequest};
 use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
 use crate::optimum::{Comparison, OptimumError, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
@@ -173,6 +174,16 @@ struct OptimumArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// Also walk the cost landscape through the optimum (docs/model.md §10.1) and
+    /// write DIR/landscape.parquet and its two charts (SVG + PNG).
+    #[arg(long, value_name = "DIR")]
+    landscape: Option<std::path::PathBuf>,
+    /// Landscape points on each side of the optimum, per asymmetry.
+    #[arg(long, default_value_t = 10)]
+    landscape_points: usize,
+    /// Spacing of the landscape's asymmetry targets.
+    #[arg(long, default_value_t = 0.02)]
+    landscape_step: f64,
 }
 
 #[derive(Args)]
@@ -446,13 +457,55 @@ fn optimum(a: OptimumArgs) -> Result<(), CliError> {
         seed: a.seed,
         max_iters: a.max_iters,
     };
+    let walk = LandscapeRequest { points: a.landscape_points, step: a.landscape_step, max_iters: a.max_iters };
+    if let Some(dir) = &a.landscape {
+        walk.validate_for(dir)?;
+    }
     let c = crate::optimum::compare(&config, &req)?;
+    let landscape = match &a.landscape {
+        Some(dir) => {
+            let l = crate::landscape::through(&config, &c, &walk)?;
+            Some((l.write(dir)?, l))
+        }
+        None => None,
+    };
     if a.json {
-        println!("{}", optimum_json(&c));
+        let mut v = optimum_json(&c);
+        if let Some((files, l)) = &landscape {
+            v["landscape"] = serde_json::json!({
+                "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
+                "points": l.points.len(), "files": files,
+            });
+        }
+        println!("{v}");
     } else {
         print_optimum(&c);
+        if let Some((files, l)) = &landscape {
+            print_landscape(l, files);
+        }
     }
     Ok(())
+}
+
+fn print_landscape(l: &crate::landscape::Landscape, files: &[std::path::PathBuf]) {
+    let k = |c: Option<f64>| c.map_or("-".into(), |v| format!("{v:.4}"));
+    println!("landscape: {} points; curvature d2J/da2 at the optimum:", l.points.len());
+    println!("  along step length asymmetry {}, along step time asymmetry {}", k(l.curvature[0]), k(l.curvature[1]));
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+}
+
+impl From<LandscapeError> for CliError {
+    fn from(e: LandscapeError) -> Self {
+        match e {
+            LandscapeError::Points(_) | LandscapeError::Step(_) | LandscapeError::NotAFolder(_) => {
+                CliError::input(e.to_string())
+            }
+            LandscapeError::Optimum(o) => o.into(),
+            _ => CliError::failure(e.to_string()),
+        }
+    }
 }
 
 fn gait_json(g: &crate::model::steady::SteadyGait, p: &crate::model::SetPoints) -> serde_json::Value {

@@ -7,7 +7,7 @@ use super::gait::StrideGait;
 use super::params::WalkerParams;
 use super::schedule::{Belt, Schedule};
 use super::setpoints::{SetPoints, StrideSetPoints};
-use super::step::{MidstanceState, StrideFall, Walker};
+use super::step::{MidstanceState, StepOutcome, StrideFall, StrideOutcome, Walker};
 
 /// How a steady gait is reached: strides to settle, then strides averaged.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,6 +38,53 @@ pub struct SteadyGait {
     /// The state after the last stride, and its time.
     pub state: MidstanceState,
     pub t: f64,
+    /// What the cost is made of, averaged like `objective`.
+    pub components: CostComponents,
+}
+
+/// The parts of a stride's cost (docs/model.md §3.6, §4), as rates (energy
+/// per unit time, the stride's energy divided by its duration): positive work
+/// of each leg's push-off, negative work of both heel strikes, the swing
+/// cost, and the symmetry term. `objective = energy_weight * (positive_fast
+/// + positive_slow + negative + swing) + symmetry`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CostComponents {
+    /// `|ΔE_push| / 0.25` of the leg on the fast belt (its stance ends in that push-off).
+    pub positive_fast: f64,
+    /// The same of the leg on the slow belt.
+    pub positive_slow: f64,
+    /// `|ΔE_heel| / 1.2` of both heel strikes.
+    pub negative: f64,
+    /// `C1 + C3` of both steps.
+    pub swing: f64,
+    /// `(1 - λ) 10 (θ_end,odd - θ_end,even)²`.
+    pub symmetry: f64,
+}
+
+impl CostComponents {
+    /// The components of one stride on belts whose fast one is `fast`.
+    pub fn of(params: &WalkerParams, out: &StrideOutcome, fast: Belt) -> CostComponents {
+        let o = &params.objective;
+        let duration = out.odd.duration() + out.even.duration();
+        let push = |s: &StepOutcome| s.de_push.abs() / o.positive_work_efficiency / duration;
+        // The odd step stands on belt 1 (docs/model.md §4).
+        let (fast_step, slow_step) = if fast == Belt::Two { (&out.even, &out.odd) } else { (&out.odd, &out.even) };
+        CostComponents {
+            positive_fast: push(fast_step),
+            positive_slow: push(slow_step),
+            negative: (out.odd.de_heel.abs() + out.even.de_heel.abs()) / o.negative_work_efficiency / duration,
+            swing: (out.odd.swing_cost1 + out.odd.swing_cost3 + out.even.swing_cost1 + out.even.swing_cost3) / duration,
+            symmetry: out.objective - o.energy_weight * out.energy_rate,
+        }
+    }
+
+    fn add(&mut self, other: &CostComponents, scale: f64) {
+        self.positive_fast += scale * other.positive_fast;
+        self.positive_slow += scale * other.positive_slow;
+        self.negative += scale * other.negative;
+        self.swing += scale * other.swing;
+        self.symmetry += scale * other.symmetry;
+    }
 }
 
 /// Walks `p` from `state` at time `t` with the belts held at `speeds`,
@@ -59,6 +106,8 @@ pub fn steady_gait(
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut last = None;
     let mut last_pushoff = f64::NAN;
+    let mut components = CostComponents::default();
+    let n = how.average.max(1) as f64;
     for i in 0..how.settle + how.average {
         let out = walker.stride(&s, time, &sp, [0.0, 0.0])?;
         if i >= how.settle {
@@ -66,13 +115,13 @@ pub fn steady_gait(
             sum_e += out.energy_rate;
             lo = lo.min(out.objective);
             hi = hi.max(out.objective);
+            components.add(&CostComponents::of(params, &out, fast), 1.0 / n);
             last = Some((out, StrideGait::of(&out, last_pushoff, fast)));
         }
         last_pushoff = out.even.t_pushoff;
         s = out.state();
         time = out.t_end();
     }
-    let n = how.average.max(1) as f64;
     let (out, gait) = last.expect("average >= 1 stride");
     Ok(SteadyGait {
         objective: sum_j / n,
@@ -83,6 +132,7 @@ pub fn steady_gait(
         spread: hi - lo,
         state: s,
         t: time,
+        components,
     })
 }
 
@@ -131,6 +181,21 @@ mod tests {
         assert!(g.step_length_asymmetry.abs() < 1e-5 && g.step_time_asymmetry.abs() < 1e-5, "{g:?}");
         // At lambda = 0.75 and no asymmetry, J = 0.75 E_rate.
         assert!((g.objective - 0.75 * g.energy_rate).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_cost_components_add_up_to_the_objective() {
+        let params = WalkerParams::default();
+        let how = Settling::default();
+        let from = MidstanceState::INITIAL;
+        for (speeds, fast) in [([-0.38, -0.32], Belt::One), ([-0.32, -0.38], Belt::Two)] {
+            let g = steady_gait(&params, speeds, fast, &INITIAL_SET_POINTS, &from, 0.0, how).unwrap();
+            let c = g.components;
+            let energy = c.positive_fast + c.positive_slow + c.negative + c.swing;
+            assert!((energy - g.energy_rate).abs() < 1e-12, "{c:?} vs {}", g.energy_rate);
+            assert!((0.75 * energy + c.symmetry - g.objective).abs() < 1e-12, "{c:?} vs {}", g.objective);
+            assert!(c.positive_fast > 0.0 && c.positive_slow > 0.0 && c.negative > 0.0 && c.symmetry >= 0.0);
+        }
     }
 
     #[test]
