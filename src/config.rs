@@ -111,6 +111,9 @@ pub enum ConfigError {
     Parse { origin: String, message: String },
     #[error("unknown setting `{path}`{}", did_you_mean(.nearest.as_deref()))]
     UnknownPath { path: String, nearest: Option<String> },
+    /// A path into a list, with an index past its end.
+    #[error("unknown setting `{path}`: `{list}` has {len} entries, numbered 0 to {last}", last = .len - 1)]
+    IndexOutOfRange { path: String, list: String, len: usize },
     /// A value of the wrong type for its setting.
     #[error("`{path}` = {value}: {source}")]
     Type { path: String, value: String, source: Box<crate::paths::PathError> },
@@ -251,6 +254,9 @@ impl Config {
 
     fn unknown(&self, path: &str) -> ConfigError {
         let known = self.paths();
+        if let Some((list, len)) = list_past_its_end(path, &known) {
+            return ConfigError::IndexOutOfRange { path: path.to_string(), list, len };
+        }
         let nearest = crate::diagnostics::nearest(path, known.iter().map(String::as_str)).map(str::to_string);
         ConfigError::UnknownPath { path: path.to_string(), nearest }
     }
@@ -383,6 +389,24 @@ fn merge(base: &mut toml::Table, overlay: toml::Table) {
     }
 }
 
+/// If `path` indexes a list of settings past its end (`protocol.phases.9.ramp`
+/// of four phases), the list's path and length: a suggestion of another
+/// index would name an unrelated entry.
+fn list_past_its_end(path: &str, known: &[String]) -> Option<(String, usize)> {
+    let parts: Vec<&str> = path.split('.').collect();
+    parts.iter().enumerate().skip(1).find_map(|(i, part)| {
+        let index: usize = part.parse().ok()?;
+        let list = parts[..i].join(".");
+        let head = format!("{list}.");
+        let entry = |k: &String| -> Option<usize> {
+            let rest = k.strip_prefix(&head)?;
+            rest.split('.').next()?.parse().ok()
+        };
+        let len = known.iter().filter_map(entry).max()? + 1;
+        (index >= len).then_some((list, len))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -453,7 +477,17 @@ mod tests {
         let e = c.set_str("protocol.phases.2.leg1_inertia", "0.5").unwrap_err();
         assert_eq!(e.to_string(), "`protocol.phases.2.leg1_inertia` = 0.5: must be a finite inertia ratio >= 1");
         let e = c.set_str("protocol.phases.4.ramp", "1").unwrap_err();
-        assert_eq!(e.to_string(), "unknown setting `protocol.phases.4.ramp` (did you mean `protocol.phases.2.ramp`?)");
+        assert_eq!(
+            e.to_string(),
+            "unknown setting `protocol.phases.4.ramp`: `protocol.phases` has 4 entries, numbered 0 to 3"
+        );
+        let e = c.set_str("learner.initial_set_points.8", "0").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "unknown setting `learner.initial_set_points.8`: `learner.initial_set_points` has 8 entries, numbered 0 to 7"
+        );
+        let e = c.set_str("protocol.phases.2.rmp", "1").unwrap_err();
+        assert_eq!(e.to_string(), "unknown setting `protocol.phases.2.rmp` (did you mean `protocol.phases.2.ramp`?)");
     }
 
     #[test]

@@ -107,7 +107,7 @@ struct RunArgs {
     /// Discard this folder's results and start over.
     #[arg(long)]
     fresh: bool,
-    /// Stop cleanly after about this many jobs (the rest on the next run).
+    /// Stop cleanly after this many jobs (the rest on the next run).
     #[arg(long, value_name = "N")]
     max_jobs: Option<usize>,
 }
@@ -217,6 +217,7 @@ impl From<ConfigError> for CliError {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    die_on_closed_stdout();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate(a),
@@ -236,6 +237,27 @@ pub fn main() -> ExitCode {
             ExitCode::from(e.code)
         }
     }
+}
+
+/// The exit code of a process that wrote into a closed pipe (128 + SIGPIPE).
+const CLOSED_STDOUT: i32 = 141;
+
+/// Ends gaitsweep quietly when its output is piped into a reader that stops
+/// early (`gaitsweep plan s.toml | head`), as SIGPIPE ends any Unix tool,
+/// instead of a panic and a backtrace at the next `println!` (the Rust
+/// runtime ignores SIGPIPE, and unsafe code, which restoring it would take,
+/// is forbidden here). std's message is the only way to tell that panic
+/// apart; every other panic reaches the default hook. A run ended so
+/// resumes as after any interruption.
+fn die_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info.payload().downcast_ref::<String>().map_or("", String::as_str);
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(CLOSED_STDOUT);
+        }
+        default(info);
+    }));
 }
 
 /// Refuses a path the user gives for gaitsweep to write (a folder or file

@@ -353,10 +353,7 @@ fn matches_where(filter: &toml::Table, assignments: &[(String, toml::Value)]) ->
         let Some((_, have)) = assignments.iter().find(|(p, _)| p == path) else {
             return false;
         };
-        let eq = |w: &toml::Value| match (as_f64(w), as_f64(have)) {
-            (Some(a), Some(b)) => a == b || (a - b).abs() <= 1e-12 * a.abs().max(b.abs()),
-            _ => w == have,
-        };
+        let eq = |w: &toml::Value| super::spec::same_value(w, have);
         match want {
             toml::Value::Array(options) => options.iter().any(eq),
             w => eq(w),

@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
 
@@ -241,6 +241,8 @@ struct Shared<'a> {
     stop: &'a AtomicBool,
     /// Set by the writer when it cannot record a job.
     failed: AtomicBool,
+    /// Jobs the workers have started: at most `max_jobs`.
+    started: AtomicUsize,
 }
 
 /// Runs (or resumes) a sweep into `opts.out`. `stop` set by a signal
@@ -277,7 +279,15 @@ pub fn run(
         wall_seconds: 0.0,
         work: 0,
     };
-    let shared = Shared { plan: &plan, model, store: &store, opts, stop, failed: AtomicBool::new(false) };
+    let shared = Shared {
+        plan: &plan,
+        model,
+        store: &store,
+        opts,
+        stop,
+        failed: AtomicBool::new(false),
+        started: AtomicUsize::new(0),
+    };
     let written = run_pending(&shared, &claimed.pending, &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
@@ -396,12 +406,16 @@ fn record(
 }
 
 /// The workers (on the current rayon pool): run each job, write its trace
-/// part, and send the result to the writer; none starts once stopped.
+/// part, and send the result to the writer; none starts once stopped, nor
+/// beyond `max_jobs`.
 fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) {
     use rayon::prelude::*;
     let columns = shared.model.columns().len();
     pending.par_iter().for_each_with(tx, |tx, job| {
         if shared.stop.load(Ordering::SeqCst) || shared.failed.load(Ordering::SeqCst) {
+            return;
+        }
+        if shared.opts.max_jobs.is_some_and(|m| shared.started.fetch_add(1, Ordering::SeqCst) >= m) {
             return;
         }
         let mut out = run_one(shared.model, job, shared.plan.trace_every, columns);
@@ -541,6 +555,22 @@ mod tests {
         let (merged, _) = merge_dir(&d.join("shards"), &toy_model).unwrap();
         assert_eq!(merged.rows, 4);
         assert_eq!(summary("shards"), summary("one"));
+    }
+
+    #[test]
+    fn max_jobs_runs_that_many_jobs_and_no_more_on_any_number_of_threads() {
+        let tmp = scratch("max-jobs");
+        let out = tmp.path().join("out");
+        let l = loaded(SPEC);
+        for (max, ran, done) in [(1, 1, 0), (2, 2, 1), (5, 1, 3)] {
+            let o = RunOptions { max_jobs: Some(max), ..options(&out, 4) };
+            let r = run_toy(&l, &o).unwrap();
+            assert_eq!((r.already_done, r.ran), (done, ran), "--max-jobs {max}");
+        }
+        let whole = tmp.path().join("whole");
+        run_toy(&l, &options(&whole, 1)).unwrap();
+        let summary = |d: &Path| std::fs::read(d.join("summary.parquet")).unwrap();
+        assert_eq!(summary(&out), summary(&whole));
     }
 
     #[test]

@@ -95,6 +95,21 @@ pub enum SpecError {
         did_you_mean(.nearest.as_deref()), if .swept.is_empty() { "none".to_string() } else { .swept.join(", ") }
     )]
     TraceWhereNotSwept { path: String, nearest: Option<String>, swept: Vec<String> },
+    #[error(
+        "`output.trace_where` `{path}` = {value}: matches no value of the axis, so no job would keep a trace \
+         (its values: {})", .values.join(", ")
+    )]
+    TraceWhereNoMatch { path: String, value: toml::Value, values: Vec<String> },
+    #[error(
+        "`output.trace_replicates` = {value}: replicates are 0 to {last} (`replicates` = {replicates}), and at least \
+         one must be listed", last = .replicates.saturating_sub(1)
+    )]
+    TraceReplicates { value: String, replicates: u32 },
+    #[error(
+        "`output.{key}` is given but `output.traces` = \"{traces}\": it chooses traces only with traces = \"subset\" \
+         (remove it, or set traces = \"subset\")"
+    )]
+    TraceFilterNotSubset { key: &'static str, traces: &'static str },
 
     // `--set PATH=VALUE` of the spec.
     #[error("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")]
@@ -342,6 +357,62 @@ fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
         let nearest = nearest(path, swept.iter().copied()).map(str::to_string);
         let swept = swept.iter().map(|s| s.to_string()).collect();
         return Err(SpecError::TraceWhereNotSwept { path: path.clone(), nearest, swept });
+    }
+    check_trace_subset(spec, &factors)
+}
+
+/// Two swept values are the same value: equal numbers (integer or float,
+/// to 1e-12 relative) or equal otherwise.
+pub(crate) fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match (num(a), num(b)) {
+        (Some(x), Some(y)) => x == y || (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+        _ => a == b,
+    }
+}
+
+/// The trace filters of `output`: given only with `traces = "subset"`,
+/// replicates that exist, and `trace_where` values that the axis has (a
+/// filter that keeps nothing is a mistake, not a way to keep no trace).
+/// A `multiples_of` axis is filtered by the product, known only at plan
+/// time, so its values are not checked here.
+fn check_trace_subset(spec: &SweepSpec, factors: &[Factor]) -> Result<(), SpecError> {
+    let o = &spec.output;
+    if o.traces != TraceMode::Subset {
+        let traces = if o.traces == TraceMode::All { "all" } else { "none" };
+        if !o.trace_where.is_empty() {
+            return Err(SpecError::TraceFilterNotSubset { key: "trace_where", traces });
+        }
+        if o.trace_replicates.is_some() {
+            return Err(SpecError::TraceFilterNotSubset { key: "trace_replicates", traces });
+        }
+        return Ok(());
+    }
+    if let Some(rs) = &o.trace_replicates
+        && (rs.is_empty() || rs.iter().any(|r| *r >= spec.replicates))
+    {
+        let value = format!("[{}]", rs.iter().map(u32::to_string).collect::<Vec<_>>().join(", "));
+        return Err(SpecError::TraceReplicates { value, replicates: spec.replicates });
+    }
+    for (path, want) in &o.trace_where {
+        let Some(axis) = factors.iter().flat_map(|f| &f.axes).find(|a| &a.path == path) else { continue };
+        if axis.multiples_of.is_some() {
+            continue;
+        }
+        let wanted = match want {
+            toml::Value::Array(options) => options.as_slice(),
+            w => std::slice::from_ref(w),
+        };
+        let unmatched = wanted.iter().find(|w| !axis.values.iter().any(|v| same_value(w, v)));
+        if wanted.is_empty() || unmatched.is_some() {
+            let values = axis.values.iter().map(super::plan::canonical_text).collect();
+            let value = unmatched.cloned().unwrap_or_else(|| want.clone());
+            return Err(SpecError::TraceWhereNoMatch { path: path.clone(), value, values });
+        }
     }
     Ok(())
 }
@@ -807,6 +878,52 @@ mod tests {
             ),
         ];
         assert_messages(&cases);
+    }
+
+    #[test]
+    fn trace_filters_that_keep_nothing_or_do_nothing_are_refused() {
+        let out = |o: &str| named(&format!("replicates = 2\n[grid]\n\"a.b\" = [1, 2.5]\n[output]\n{o}\n"));
+        let cases = [
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = 3 }"),
+                "s.toml: `output.trace_where` `a.b` = 3: matches no value of the axis, so no job would keep a trace \
+                 (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = [1, \"x\"] }"),
+                "s.toml: `output.trace_where` `a.b` = \"x\": matches no value of the axis, so no job would keep a \
+                 trace (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = [] }"),
+                "s.toml: `output.trace_where` `a.b` = []: matches no value of the axis, so no job would keep a trace \
+                 (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_replicates = [0, 2]"),
+                "s.toml: `output.trace_replicates` = [0, 2]: replicates are 0 to 1 (`replicates` = 2), and at least \
+                 one must be listed",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_replicates = []"),
+                "s.toml: `output.trace_replicates` = []: replicates are 0 to 1 (`replicates` = 2), and at least one \
+                 must be listed",
+            ),
+            (
+                out("traces = \"all\"\ntrace_where = { \"a.b\" = 1 }"),
+                "s.toml: `output.trace_where` is given but `output.traces` = \"all\": it chooses traces only with \
+                 traces = \"subset\" (remove it, or set traces = \"subset\")",
+            ),
+            (
+                out("trace_replicates = [0]"),
+                "s.toml: `output.trace_replicates` is given but `output.traces` = \"none\": it chooses traces only \
+                 with traces = \"subset\" (remove it, or set traces = \"subset\")",
+            ),
+        ];
+        assert_messages(&cases);
+        // What the axis has, written either way, is kept (1 = 1.0; a list of them).
+        let ok = out("traces = \"subset\"\ntrace_where = { \"a.b\" = [1.0, 2.5] }\ntrace_replicates = [1]");
+        assert!(parse(&ok, "s.toml").is_ok());
     }
 
     #[test]

@@ -604,6 +604,7 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
     rows.sort_by(|a, b| a.id.cmp(&b.id));
     let new: HashSet<&str> = rows.iter().map(|r| r.id.as_str()).collect();
     check_no_loss(&store.summary_path(), &wanted, &new)?;
+    check_no_loss(&store.timings_path(), &wanted, &new)?;
     let traced: Vec<(&str, PathBuf)> =
         rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
     let new_traces: HashSet<&str> = traced.iter().map(|(id, _)| *id).collect();
@@ -968,6 +969,18 @@ mod tests {
         assert_eq!(said(merge(&store, &m, &ids).unwrap_err()), (false, no_parts.to_string()));
         assert!(unchanged());
         std::fs::remove_file(store.parts()).unwrap();
+
+        // The summary deleted (to be remade) and parts/ emptied: the timings still hold the jobs.
+        std::fs::rename(store.summary_path(), d.join("kept-summary")).unwrap();
+        std::fs::create_dir(store.parts()).unwrap();
+        let e = merge(&store, &m, &ids).unwrap_err();
+        let want = "DIR/timings.parquet holds 2 of this sweep's jobs that parts/ does not (e.g. job a); merging would \
+                    lose them, so it is left as it is. Restore parts/, or run the sweep again to redo them";
+        assert_eq!(said(e), (false, want.to_string()));
+        assert!(!store.summary_path().exists());
+        std::fs::remove_dir(store.parts()).unwrap();
+        std::fs::rename(d.join("kept-summary"), store.summary_path()).unwrap();
+        assert!(unchanged());
         std::fs::rename(d.join("kept"), store.parts()).unwrap();
 
         // A plan that no longer holds b may drop it; the traces then hold a only.
