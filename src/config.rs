@@ -277,7 +277,7 @@ impl Config {
             crate::paths::set_many(self, assignments, &self.optional_leaves()).map_err(|(path, e)| match e {
                 crate::paths::PathError::Unknown => self.unknown(&path),
                 source => ConfigError::Type {
-                    value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| v.to_string()),
+                    value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| value_text(v)),
                     path,
                     source: Box::new(source),
                 },
@@ -386,6 +386,15 @@ fn merge(base: &mut toml::Table, overlay: toml::Table) {
                 base.insert(k, v);
             }
         }
+    }
+}
+
+/// A value as a message echoes it: a huge float in exponent form (`1e300`,
+/// not its 301 digits).
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) if f.is_finite() && f.abs() >= 1e16 => format!("{f:e}"),
+        v => v.to_string(),
     }
 }
 
@@ -499,6 +508,11 @@ mod tests {
         assert_eq!(e.to_string(), "`noise.energy_additive` = -0.1: must be a finite number >= 0");
         let e = c.set_str("learner.memory_length", "12").unwrap_err();
         assert_eq!(e.to_string(), "`learner.memory_length` = 12: must be at least 13: the regression has 13 columns");
+        let e = c.set_many(&[("protocol.strides".into(), toml::Value::Float(1e300))]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`protocol.strides` = 1e300: must be an integer of magnitude below 9e15 (no setting needs more)"
+        );
         let e = c.set_str("learner.memory_length", "30.5").unwrap_err();
         assert!(e.to_string().contains("must be an integer"), "{e}");
         let e = c.set_str("learner.internal_model", "1").unwrap_err();

@@ -19,6 +19,10 @@ pub enum PathError {
     /// An integer setting given a fraction (or a number too large to be exact).
     #[error("must be an integer")]
     NotInteger,
+    /// An integer setting given a whole number beyond 9e15, past which a
+    /// float no longer holds every integer exactly.
+    #[error("must be an integer of magnitude below 9e15 (no setting needs more)")]
+    IntegerTooLarge,
     /// A boolean setting given something else.
     #[error("must be true or false")]
     NotBoolean,
@@ -160,6 +164,8 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[Op
         (toml::Value::Integer(_), toml::Value::Float(f)) => {
             if f.fract() == 0.0 && f.abs() < 9.0e15 {
                 toml::Value::Integer(*f as i64)
+            } else if f.fract() == 0.0 {
+                return Err(PathError::IntegerTooLarge);
             } else {
                 return Err(PathError::NotInteger);
             }
@@ -206,6 +212,7 @@ mod tests {
         let cases = [
             (PathError::Unknown, "unknown setting".to_string()),
             (PathError::NotInteger, "must be an integer".into()),
+            (PathError::IntegerTooLarge, "must be an integer of magnitude below 9e15 (no setting needs more)".into()),
             (PathError::NotBoolean, "must be true or false".into()),
             (PathError::NotNumber, "must be a number".into()),
             (PathError::NotNumberOrBooleanSetting, "not a number or boolean setting".into()),
@@ -223,6 +230,8 @@ mod tests {
         assert_eq!(error("rate.x", toml::Value::Float(1.0)), PathError::Unknown);
         assert_eq!(error("count", toml::Value::Float(1.5)), PathError::NotInteger);
         assert_eq!(error("strides", toml::Value::Float(1.5)), PathError::NotInteger);
+        assert_eq!(error("count", toml::Value::Float(1e300)), PathError::IntegerTooLarge);
+        assert_eq!(error("count", toml::Value::Float(f64::INFINITY)), PathError::NotInteger);
         assert_eq!(error("on", toml::Value::Integer(1)), PathError::NotBoolean);
         assert_eq!(error("rate", toml::Value::Boolean(true)), PathError::NotNumber);
         assert_eq!(error("name", toml::Value::Float(1.0)), PathError::NotNumberOrBooleanSetting);

@@ -168,6 +168,26 @@ fn simulate_cases() -> Vec<Case> {
                 &["unknown setting `learner.x`"],
             )
         },
+        Case {
+            not: &["did you mean"],
+            ..case(
+                "a phase past the last",
+                none,
+                &["simulate", "--set", "protocol.phases.9.ramp=1"],
+                2,
+                &["unknown setting `protocol.phases.9.ramp`: `protocol.phases` has 4 entries, numbered 0 to 3"],
+            )
+        },
+        Case {
+            not: &["did you mean"],
+            ..case(
+                "a set-point past the last",
+                none,
+                &["simulate", "--set", "learner.initial_set_points.8=0"],
+                2,
+                &["`learner.initial_set_points` has 8 entries, numbered 0 to 7"],
+            )
+        },
         case(
             "typo of a setting",
             none,
@@ -719,6 +739,57 @@ fn spec_cases() -> Vec<Case> {
             &["plan", "{d}/mo.toml"],
             2,
             &["axis `noise.state`: multiples_of `noise.nope` is not a setting"],
+        ),
+        case(
+            "trace_where of a value the axis does not have",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_where = { \"learner.learning_rate\" = 3e-4 }";
+                write(d, "tw.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["run", "{d}/tw.toml", "--out", "{d}/out"],
+            2,
+            &["tw.toml: `output.trace_where` `learner.learning_rate` = 0.0003: matches no value", "0.0001, 0.0002"],
+        ),
+        case(
+            "trace_where of the wrong type",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_where = { \"learner.learning_rate\" = \"1e-4\" }";
+                write(d, "tt.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["plan", "{d}/tt.toml"],
+            2,
+            &["`learner.learning_rate` = \"1e-4\": matches no value of the axis"],
+        ),
+        case(
+            "trace_replicates past the last replicate",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_replicates = [1]";
+                write(d, "tr.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["run", "{d}/tr.toml", "--out", "{d}/out"],
+            2,
+            &["tr.toml: `output.trace_replicates` = [1]: replicates are 0 to 0 (`replicates` = 1)"],
+        ),
+        case(
+            "trace_where with traces = all",
+            |d| write(d, "ta.toml", &spec_with("trace_where = { \"learner.learning_rate\" = 1e-4 }\n")),
+            &["slurm", "{d}/ta.toml", "--shards", "1", "--out", "{d}/out"],
+            2,
+            &["ta.toml: `output.trace_where` is given but `output.traces` = \"all\"", "traces = \"subset\""],
+        ),
+        case(
+            "replicates a fraction",
+            |d| write(d, "rf.toml", &SPEC.replace("seed = 3", "seed = 3\nreplicates = 2.5")),
+            &["plan", "{d}/rf.toml"],
+            2,
+            &["rf.toml: `replicates` = 2.5: must be an integer"],
+        ),
+        case(
+            "strides beyond any integer setting",
+            none,
+            &["plan", "{d}/s.toml", "--set", "protocol.strides=1e300"],
+            2,
+            &["`protocol.strides` = 1e300: must be an integer of magnitude below 9e15"],
         ),
     ]
 }

@@ -311,11 +311,21 @@ fn parse_text(text: &str) -> Result<SweepSpec, SpecError> {
         return Err(SpecError::UnknownKey { key: key.clone(), nearest });
     }
     // The counts, with the messages of their `--set` (serde's "expected u32" says less).
-    if let Some(toml::Value::Integer(n)) = table.get("replicates") {
-        replicates(*n)?;
+    match table.get("replicates") {
+        Some(toml::Value::Integer(n)) => {
+            replicates(*n)?;
+        }
+        Some(v @ toml::Value::Float(_)) => {
+            return Err(SpecError::NotInteger { path: "replicates".into(), value: v.clone() });
+        }
+        _ => {}
     }
-    if let Some(toml::Value::Integer(n)) = table.get("seed") {
-        u64::try_from(*n).map_err(|_| SpecError::NegativeSeed { value: *n })?;
+    match table.get("seed") {
+        Some(toml::Value::Integer(n)) => {
+            u64::try_from(*n).map_err(|_| SpecError::NegativeSeed { value: *n })?;
+        }
+        Some(v @ toml::Value::Float(_)) => return Err(SpecError::NotInteger { path: "seed".into(), value: v.clone() }),
+        _ => {}
     }
     let spec: SweepSpec = toml::from_str(text).map_err(SpecError::Toml)?;
     validate_shape(&spec)?;
@@ -732,6 +742,8 @@ mod tests {
                 "s.toml: `name` = \".x\": must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)",
             ),
             (named("replicates = 0\n"), "s.toml: `replicates` = 0: must be at least 1"),
+            (named("replicates = 1.5\n"), "s.toml: `replicates` = 1.5: must be an integer"),
+            (named("seed = 1e3\n"), "s.toml: `seed` = 1000.0: must be an integer"),
             (
                 named("replicates = 4294967296\n"),
                 "s.toml: `replicates` = 4294967296: must be at least 1 and at most 4294967295",
