@@ -1292,6 +1292,24 @@ fn files_named(dir: &Path, name: &str) -> Vec<PathBuf> {
 /// be exactly the shard's command, and no `pwned` file appears; then the
 /// real binary runs the shard from it.
 #[test]
+fn output_into_a_closed_pipe_ends_quietly_not_in_a_panic() {
+    let t = TempDir::new().unwrap();
+    std::fs::write(t.path().join("s.toml"), SPEC).unwrap();
+    for args in [&["plan", "s.toml"][..], &["simulate", "--strides", "20"], &["run", "s.toml", "--out", "out"]] {
+        // The reader is gone before gaitsweep writes its first line (`... | head -0`).
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(bin()).args(args).current_dir(t.path()).stdout(writer).output().unwrap();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A run that could not print its report has recorded its jobs: the same command finishes the sweep.
+    ok(&gaitsweep_in(t.path(), &["run", "s.toml", "--out", "out"]));
+    assert!(t.path().join("out/summary.parquet").is_file());
+}
+
+#[test]
 fn the_sbatch_script_runs_gaitsweep_and_nothing_else() {
     let t = tempfile::Builder::new().prefix("sbatch").tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
     let d = t.path();
