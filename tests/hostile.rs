@@ -272,7 +272,27 @@ fn simulate_cases() -> Vec<Case> {
             2,
             &["--strides must be at least 1 and at most 10000000 (got 0)"],
         ),
-        case("--strides 1e12", none, &["simulate", "--strides", "1e12"], 2, &["invalid value '1e12'", "--strides"]),
+        case(
+            "--strides 1e12",
+            none,
+            &["simulate", "--strides", "1e12"],
+            2,
+            &["--strides must be at least 1 and at most 10000000 (got 1000000000000)"],
+        ),
+        case(
+            "--strides not a number",
+            none,
+            &["simulate", "--strides", "lots"],
+            2,
+            &["invalid value 'lots' for '--strides <STRIDES>': a whole number is needed, like 3950 or 4e3"],
+        ),
+        case(
+            "--learn-strides 1e12",
+            none,
+            &["optimum", "--learn-strides", "1e12"],
+            2,
+            &["--learn-strides 1000000000000: at most 10000000 (0: no learning run)"],
+        ),
         case(
             "unknown protocol",
             none,
@@ -769,13 +789,6 @@ fn spec_cases() -> Vec<Case> {
             &["run", "{d}/tr.toml", "--out", "{d}/out"],
             2,
             &["tr.toml: `output.trace_replicates` = [1]: replicates are 0 to 0 (`replicates` = 1)"],
-        ),
-        case(
-            "trace_where with traces = all",
-            |d| write(d, "ta.toml", &spec_with("trace_where = { \"learner.learning_rate\" = 1e-4 }\n")),
-            &["slurm", "{d}/ta.toml", "--shards", "1", "--out", "{d}/out"],
-            2,
-            &["ta.toml: `output.trace_where` is given but `output.traces` = \"all\"", "traces = \"subset\""],
         ),
         case(
             "replicates a fraction",

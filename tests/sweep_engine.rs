@@ -246,6 +246,27 @@ name = "error"
     let bad = rows.iter().find(|r| r["status"] == "error").unwrap();
     assert!(bad["status_reason"].as_str().unwrap().contains("longer than the transition"), "{bad:?}");
     assert!(bad["strides"].is_null() && bad["split.sla_late"].is_null());
+
+    // So is a combination that asks for more strides than a job may walk
+    // (each duration alone is within the bound, both together are not):
+    // the rest of the sweep runs.
+    let spec = write(
+        &d,
+        "long.toml",
+        r#"
+name = "long"
+[[zip]]
+"protocol.phases.2.duration" = [20.0, 6e6]
+"protocol.phases.3.duration" = [20.0, 6e6]
+"#,
+    );
+    let out = d.join("long-out");
+    let o = run_sweep(&spec, &out, &[]);
+    ok(&o);
+    assert!(stdout(&o).contains("1 ok, 0 fell, 1 error"), "{}", stdout(&o));
+    let rows = read_summary(&out);
+    let bad = rows.iter().find(|r| r["status"] == "error").unwrap();
+    assert!(bad["status_reason"].as_str().unwrap().contains("more than 10000000 per job"), "{bad:?}");
 }
 
 /// The summary as JSON rows, read back through the parquet crate.

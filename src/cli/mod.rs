@@ -162,7 +162,7 @@ struct OptimumArgs {
     #[arg(long, default_value_t = -0.35, allow_hyphen_values = true)]
     belt2: f64,
     /// Strides of the comparison learning run at these speeds (0: none).
-    #[arg(long, default_value_t = 20000)]
+    #[arg(long, default_value_t = 20000, value_parser = whole_number)]
     learn_strides: usize,
     /// Seed of the comparison learning run.
     #[arg(long, default_value_t = 1)]
@@ -183,7 +183,7 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Strides to walk (default: the protocol's run-length rule).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_number)]
     strides: Option<usize>,
     /// Write the per-stride records as Parquet.
     #[arg(long, value_name = "OUT.parquet")]
@@ -236,6 +236,19 @@ pub fn main() -> ExitCode {
             eprintln!("error: {}", crate::diagnostics::printable(&e.message));
             ExitCode::from(e.code)
         }
+    }
+}
+
+/// A count given on the command line as a TOML file would write it: `3950`
+/// or `4e3` (a whole float below 9e15, as a dotted-path setting takes); the
+/// command checks its range and names the limit.
+fn whole_number(text: &str) -> Result<usize, String> {
+    if let Ok(n) = text.parse::<usize>() {
+        return Ok(n);
+    }
+    match text.parse::<f64>() {
+        Ok(f) if f.fract() == 0.0 && (0.0..9.0e15).contains(&f) => Ok(f as usize),
+        _ => Err("a whole number is needed, like 3950 or 4e3".into()),
     }
 }
 

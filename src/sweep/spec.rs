@@ -105,11 +105,6 @@ pub enum SpecError {
          one must be listed", last = .replicates.saturating_sub(1)
     )]
     TraceReplicates { value: String, replicates: u32 },
-    #[error(
-        "`output.{key}` is given but `output.traces` = \"{traces}\": it chooses traces only with traces = \"subset\" \
-         (remove it, or set traces = \"subset\")"
-    )]
-    TraceFilterNotSubset { key: &'static str, traces: &'static str },
 
     // `--set PATH=VALUE` of the spec.
     #[error("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")]
@@ -385,21 +380,16 @@ pub(crate) fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
     }
 }
 
-/// The trace filters of `output`: given only with `traces = "subset"`,
-/// replicates that exist, and `trace_where` values that the axis has (a
-/// filter that keeps nothing is a mistake, not a way to keep no trace).
+/// The trace filters of `output = "subset"`: replicates that exist, and
+/// `trace_where` values that the axis has (a filter that keeps nothing is a
+/// mistake, not a way to keep no trace).
 /// A `multiples_of` axis is filtered by the product, known only at plan
 /// time, so its values are not checked here.
 fn check_trace_subset(spec: &SweepSpec, factors: &[Factor]) -> Result<(), SpecError> {
     let o = &spec.output;
     if o.traces != TraceMode::Subset {
-        let traces = if o.traces == TraceMode::All { "all" } else { "none" };
-        if !o.trace_where.is_empty() {
-            return Err(SpecError::TraceFilterNotSubset { key: "trace_where", traces });
-        }
-        if o.trace_replicates.is_some() {
-            return Err(SpecError::TraceFilterNotSubset { key: "trace_replicates", traces });
-        }
+        // `none` and `all` say what is kept; `--set output.traces=none` on a spec with filters is how traces are
+        // turned off for one run.
         return Ok(());
     }
     if let Some(rs) = &o.trace_replicates
@@ -893,7 +883,7 @@ mod tests {
     }
 
     #[test]
-    fn trace_filters_that_keep_nothing_or_do_nothing_are_refused() {
+    fn trace_filters_that_keep_nothing_are_refused() {
         let out = |o: &str| named(&format!("replicates = 2\n[grid]\n\"a.b\" = [1, 2.5]\n[output]\n{o}\n"));
         let cases = [
             (
@@ -921,21 +911,16 @@ mod tests {
                 "s.toml: `output.trace_replicates` = []: replicates are 0 to 1 (`replicates` = 2), and at least one \
                  must be listed",
             ),
-            (
-                out("traces = \"all\"\ntrace_where = { \"a.b\" = 1 }"),
-                "s.toml: `output.trace_where` is given but `output.traces` = \"all\": it chooses traces only with \
-                 traces = \"subset\" (remove it, or set traces = \"subset\")",
-            ),
-            (
-                out("trace_replicates = [0]"),
-                "s.toml: `output.trace_replicates` is given but `output.traces` = \"none\": it chooses traces only \
-                 with traces = \"subset\" (remove it, or set traces = \"subset\")",
-            ),
         ];
         assert_messages(&cases);
         // What the axis has, written either way, is kept (1 = 1.0; a list of them).
         let ok = out("traces = \"subset\"\ntrace_where = { \"a.b\" = [1.0, 2.5] }\ntrace_replicates = [1]");
         assert!(parse(&ok, "s.toml").is_ok());
+        // Filters beside `none` or `all` are left as they are (`--set output.traces=none` turns traces off).
+        for mode in ["none", "all"] {
+            let text = out(&format!("traces = \"{mode}\"\ntrace_where = {{ \"a.b\" = 3 }}\ntrace_replicates = [7]"));
+            assert!(parse(&text, "s.toml").is_ok(), "{mode}");
+        }
     }
 
     #[test]
