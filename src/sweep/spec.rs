@@ -99,7 +99,7 @@ pub enum SpecError {
         "`output.trace_where` `{path}` = {value}: matches no value of the axis, so no job would keep a trace \
          (its values: {})", .values.join(", ")
     )]
-    TraceWhereNoMatch { path: String, value: toml::Value, values: Vec<String> },
+    TraceWhereNoMatch { path: String, value: String, values: Vec<String> },
     #[error(
         "`output.trace_replicates` = {value}: replicates are 0 to {last} (`replicates` = {replicates}), and at least \
          one must be listed", last = .replicates.saturating_sub(1)
@@ -410,7 +410,7 @@ fn check_trace_subset(spec: &SweepSpec, factors: &[Factor]) -> Result<(), SpecEr
         let unmatched = wanted.iter().find(|w| !axis.values.iter().any(|v| same_value(w, v)));
         if wanted.is_empty() || unmatched.is_some() {
             let values = axis.values.iter().map(super::plan::canonical_text).collect();
-            let value = unmatched.cloned().unwrap_or_else(|| want.clone());
+            let value = super::plan::canonical_text(unmatched.unwrap_or(want));
             return Err(SpecError::TraceWhereNoMatch { path: path.clone(), value, values });
         }
     }
