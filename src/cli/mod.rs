@@ -108,7 +108,7 @@ struct RunArgs {
     /// Discard this folder's results and start over.
     #[arg(long)]
     fresh: bool,
-    /// Stop cleanly after about this many jobs (the rest on the next run).
+    /// Stop cleanly after this many jobs (the rest on the next run).
     #[arg(long, value_name = "N")]
     max_jobs: Option<usize>,
 }
@@ -163,7 +163,7 @@ struct OptimumArgs {
     #[arg(long, default_value_t = -0.35, allow_hyphen_values = true)]
     belt2: f64,
     /// Strides of the comparison learning run at these speeds (0: none).
-    #[arg(long, default_value_t = 20000)]
+    #[arg(long, default_value_t = 20000, value_parser = whole_number)]
     learn_strides: usize,
     /// Seed of the comparison learning run.
     #[arg(long, default_value_t = 1)]
@@ -194,7 +194,7 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Strides to walk (default: the protocol's run-length rule).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_number)]
     strides: Option<usize>,
     /// Write the per-stride records as Parquet.
     #[arg(long, value_name = "OUT.parquet")]
@@ -228,6 +228,7 @@ impl From<ConfigError> for CliError {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    die_on_closed_stdout();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate(a),
@@ -247,6 +248,40 @@ pub fn main() -> ExitCode {
             ExitCode::from(e.code)
         }
     }
+}
+
+/// A count given on the command line as a TOML file would write it: `3950`
+/// or `4e3` (a whole float below 9e15, as a dotted-path setting takes); the
+/// command checks its range and names the limit.
+fn whole_number(text: &str) -> Result<usize, String> {
+    if let Ok(n) = text.parse::<usize>() {
+        return Ok(n);
+    }
+    match text.parse::<f64>() {
+        Ok(f) if f.fract() == 0.0 && (0.0..9.0e15).contains(&f) => Ok(f as usize),
+        _ => Err("a whole number is needed, like 3950 or 4e3".into()),
+    }
+}
+
+/// The exit code of a process that wrote into a closed pipe (128 + SIGPIPE).
+const CLOSED_STDOUT: i32 = 141;
+
+/// Ends gaitsweep quietly when its output is piped into a reader that stops
+/// early (`gaitsweep plan s.toml | head`), as SIGPIPE ends any Unix tool,
+/// instead of a panic and a backtrace at the next `println!` (the Rust
+/// runtime ignores SIGPIPE, and unsafe code, which restoring it would take,
+/// is forbidden here). std's message is the only way to tell that panic
+/// apart; every other panic reaches the default hook. A run ended so
+/// resumes as after any interruption.
+fn die_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info.payload().downcast_ref::<String>().map_or("", String::as_str);
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(CLOSED_STDOUT);
+        }
+        default(info);
+    }));
 }
 
 /// Refuses a path the user gives for gaitsweep to write (a folder or file
