@@ -331,7 +331,8 @@ pub fn execute(
         wall_seconds: 0.0,
         work: 0,
     };
-    let shared = Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false) };
+    let shared =
+        Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false), started: AtomicUsize::new(0) };
     run_pending(&shared, jobs, writer, &mut report, &mut Silent)?;
     report.interrupted = report.ran < jobs.len();
     report.wall_seconds = started.elapsed().as_secs_f64();
