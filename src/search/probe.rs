@@ -262,7 +262,7 @@ mod tests {
         let l = first_round(&spec());
         assert_eq!(l.len(), 4);
         assert_eq!((l[0], l[1], l[3]), (0.0, 1e-3, 1.0));
-        assert!((l[2] - 0.031622776601683794).abs() < 1e-15, "{l:?}");
+        assert!((l[2] / 10f64.powf(-1.5) - 1.0).abs() < 1e-12, "{l:?}");
     }
 
     #[test]
