@@ -258,6 +258,13 @@ pub struct ExponentialFit {
 /// best `(a, b)` is linear, so the fit is a one-dimensional search over
 /// `ln tau` (a grid from 0.5 to 20 n strides, then golden-section
 /// refinement). Non-finite points are skipped; `None` with fewer than 10.
+///
+/// Written by hand because it runs for every phase of every job (twice:
+/// step length and step time asymmetry): `exp(-x / tau)` over the points is
+/// one `exp` and then a product per point (x are stride numbers, so
+/// `e(x + d) = e(x) r^d` with `r = exp(-1 / tau)`; relative error below
+/// 1e-12 over 10^4 strides), and the golden section reuses one of its two
+/// inner points per step.
 pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let pts: Vec<(f64, f64)> =
         y.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| (i as f64, *v)).collect();
@@ -267,17 +274,16 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
-    // exp(-x / tau) of every point, computed once per tau.
     let mut e = vec![0.0; n];
     let mut solve = |tau: f64| -> (f64, f64, f64) {
+        decays(&pts, tau, &mut e);
         // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
         let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
-        for (ek, &(x, v)) in e.iter_mut().zip(&pts) {
-            *ek = (-x / tau).exp();
-            se += *ek;
-            see += *ek * *ek;
+        for (&ek, &(_, v)) in e.iter().zip(&pts) {
+            se += ek;
+            see += ek * ek;
             sy += v;
-            sey += *ek * v;
+            sey += ek * v;
         }
         let nn = n as f64;
         let det = nn * see - se * se;
@@ -296,13 +302,17 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let best = (0..=grid).min_by(|&i, &j| sse[i].total_cmp(&sse[j])).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (solve(c.exp()).2, solve(d.exp()).2);
     for _ in 0..60 {
-        let c = b - g * (b - a);
-        let d = a + g * (b - a);
-        if solve(c.exp()).2 < solve(d.exp()).2 {
-            b = d;
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - g * (b - a);
+            fc = solve(c.exp()).2;
         } else {
-            a = c;
+            (a, c, fc) = (c, d, fd);
+            d = a + g * (b - a);
+            fd = solve(d.exp()).2;
         }
     }
     let tau = (0.5 * (a + b)).exp();
@@ -311,9 +321,48 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     Some(ExponentialFit { asymptote, amplitude, tau, r2 })
 }
 
+/// `e_k = exp(-x_k / tau)` for increasing integer `x_k`, by products of
+/// `r = exp(-1 / tau)`; values below 1e-250 are set to 0 (no subnormals).
+fn decays(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) {
+    let r = (-1.0 / tau).exp();
+    let mut last_x = pts[0].0;
+    let mut v = (-last_x / tau).exp();
+    for (ek, &(x, _)) in e.iter_mut().zip(pts) {
+        let gap = x - last_x;
+        if gap == 1.0 {
+            v *= r;
+        } else if gap != 0.0 {
+            v *= r.powi(gap as i32);
+        }
+        if v < 1e-250 {
+            v = 0.0;
+        }
+        *ek = v;
+        last_x = x;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decays_by_products_match_exp_over_ten_thousand_strides_with_gaps() {
+        // Integer strides with gaps (skipped non-finite strides) of 1 to 4.
+        let pts: Vec<(f64, f64)> = (0..10_000).filter(|i| i % 7 != 3 && i % 11 != 5).map(|i| (i as f64, 0.0)).collect();
+        let mut e = vec![0.0; pts.len()];
+        for tau in [0.5, 3.0, 80.0, 2000.0, 2e5] {
+            decays(&pts, tau, &mut e);
+            for (&ek, &(x, _)) in e.iter().zip(&pts) {
+                let exact = (-x / tau).exp();
+                if exact < 1e-250 {
+                    assert_eq!(ek, 0.0);
+                } else {
+                    assert!((ek - exact).abs() <= 1e-12 * exact, "tau {tau}, x {x}: {ek} vs {exact}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn exponential_fit_recovers_a_known_time_constant() {
