@@ -1,12 +1,14 @@
-//! Speed of the core model: one stride, and the whole `classic-split` job
-//! (3950 strides with learning). Figures go in the README as medians.
+//! Speed of the core model: one stride, the whole `classic-split` job
+//! (3950 strides with learning) with each least-squares solver, and one
+//! window slide and fit alone with each. Figures go in the README as
+//! medians; compare the solvers within one run.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gaitsweep::config::Config;
 use gaitsweep::job::Job;
-use gaitsweep::learner::INITIAL_SET_POINTS;
+use gaitsweep::learner::{INITIAL_SET_POINTS, LeastSquares, Window};
 use gaitsweep::model::{MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
 
 fn one_stride(c: &mut Criterion) {
@@ -33,14 +35,51 @@ fn one_stride(c: &mut Criterion) {
     });
 }
 
-fn classic_job(c: &mut Criterion) {
-    let job = Job::new(Config::default()).unwrap();
+/// `classic-split` with the least squares solved by `solver`.
+fn classic_split(solver: LeastSquares) -> Job {
+    let mut c = Config::default();
+    c.learner.direct_least_squares = solver == LeastSquares::Direct;
+    let job = Job::new(c).unwrap();
     assert_eq!(job.strides, 3950);
+    job
+}
+
+fn classic_job(c: &mut Criterion) {
     let mut g = c.benchmark_group("job");
     g.sample_size(30);
-    g.bench_function("classic-split", |b| b.iter(|| black_box(job.run(black_box(1)))));
+    for (name, solver) in [("direct", LeastSquares::Direct), ("updating", LeastSquares::Updating)] {
+        let job = classic_split(solver);
+        g.bench_function(format!("classic-split/{name}"), |b| b.iter(|| black_box(job.run(black_box(1)))));
+    }
     g.finish();
 }
 
-criterion_group!(benches, one_stride, classic_job);
+/// One stride of the learner's least squares: push a stride into a full
+/// window of 30 and fit, over the strides of a `classic-split` run.
+fn least_squares(c: &mut Criterion) {
+    let run = classic_split(LeastSquares::Direct).run(1);
+    let rows: Vec<_> = run
+        .records
+        .iter()
+        .map(|r| {
+            let s = |x: &[f64; 5]| [x[1], x[2], x[3], x[4]];
+            (s(&r.state_before), r.p_tried, s(&r.state_after), r.objective_measured)
+        })
+        .collect();
+    let mut g = c.benchmark_group("lsq");
+    for (name, solver) in [("direct", LeastSquares::Direct), ("updating", LeastSquares::Updating)] {
+        let mut w = Window::with_solver(30, 0, solver);
+        let mut next = rows.iter().cycle();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let (before, p, after, j_hat) = next.next().unwrap();
+                w.push(before, p, after, *j_hat);
+                black_box(w.fit())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, one_stride, classic_job, least_squares);
 criterion_main!(benches);

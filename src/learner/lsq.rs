@@ -1,21 +1,41 @@
 //! The learner's windowed least squares (MODEL.md §5 items 8–10): a linear
 //! model of the body's stride-to-stride dynamics and of the measured cost,
 //! over the last `N` strides, and the steady-state gradient derived from it.
+//!
+//! Two solvers give the same model: the direct QR of the whole window every
+//! stride (the reference path) and a factor updated as the window slides
+//! ([`super::updating`], the default); [`LeastSquares`] chooses.
 
 use std::collections::VecDeque;
 
 use nalgebra::{Matrix4, SMatrix, Vector4};
+
+use super::updating::UpdatingFactor;
 
 /// Number of regressors besides the intercept: `s[2..5]` (4) and `p` (8).
 pub const REGRESSORS: usize = 12;
 /// Optional extra inputs of the internal model (the pulse phase features of
 /// the time-periodic exoskeleton), at most this many.
 pub const MAX_EXTRA: usize = 2;
-const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
+pub(crate) const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
 /// Columns of the full regression, intercept included (MODEL.md §5 item 9).
 pub const COLUMNS: usize = REGRESSORS + 1;
 /// Outputs: `s_{i+1}[2..5]` (4) and `J_hat` (1).
-const OUTPUTS: usize = 5;
+pub(crate) const OUTPUTS: usize = 5;
+
+/// One stride in the window: regressors `(s_i[2..5], p_i, extra)` and
+/// outputs `(s_{i+1}[2..5], J_hat_i)`.
+pub(crate) type Row = ([f64; MAX_COLS], [f64; OUTPUTS]);
+
+/// How the window's least squares is solved (MODEL.md §5 item 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeastSquares {
+    /// A Householder QR of the whole window every fit: the reference path.
+    Direct,
+    /// A factor updated and downdated as the window slides, rebuilt now and
+    /// then, with the direct QR wherever the window is near rank deficiency.
+    Updating,
+}
 
 /// Relative size below which a column's distance from the span of the
 /// others (its scaled `|R_kk|`) counts as rank deficiency.
@@ -65,10 +85,12 @@ pub struct Window {
     capacity: usize,
     /// Regressors besides `(s, p)`: 0, or [`MAX_EXTRA`] with the phase input.
     extra: usize,
-    rows: VecDeque<([f64; MAX_COLS], [f64; OUTPUTS])>,
+    rows: VecDeque<Row>,
     /// Column-major `N x 12` regressors and `N x 5` outputs, reused every fit.
     x: Vec<f64>,
     y: Vec<f64>,
+    /// The sliding factor, with [`LeastSquares::Updating`].
+    updating: Option<Box<UpdatingFactor>>,
 }
 
 impl Window {
@@ -80,6 +102,11 @@ impl Window {
     /// A window whose model also takes `extra` exogenous inputs (at most
     /// [`MAX_EXTRA`]; `N` must exceed `13 + extra`).
     pub fn with_extra(capacity: usize, extra: usize) -> Self {
+        Window::with_solver(capacity, extra, LeastSquares::Updating)
+    }
+
+    /// [`Window::with_extra`] solved by `solver`.
+    pub fn with_solver(capacity: usize, extra: usize, solver: LeastSquares) -> Self {
         assert!(extra <= MAX_EXTRA);
         Window {
             capacity,
@@ -87,6 +114,10 @@ impl Window {
             rows: VecDeque::with_capacity(capacity + 1),
             x: vec![0.0; capacity * MAX_COLS],
             y: vec![0.0; capacity * OUTPUTS],
+            updating: match solver {
+                LeastSquares::Direct => None,
+                LeastSquares::Updating => Some(Box::new(UpdatingFactor::new(REGRESSORS + extra))),
+            },
         }
     }
 
@@ -106,8 +137,9 @@ impl Window {
         }
         let y = [after[0], after[1], after[2], after[3], j_hat];
         self.rows.push_back((x, y));
-        if self.rows.len() > self.capacity {
-            self.rows.pop_front();
+        let leaving = if self.rows.len() > self.capacity { self.rows.pop_front() } else { None };
+        if let Some(f) = self.updating.as_mut() {
+            f.slide(&(x, y), leaving.as_ref());
         }
     }
 
@@ -123,7 +155,18 @@ impl Window {
         self.rows.is_empty()
     }
 
-    /// Least squares over the window with an intercept (MODEL.md §5 item 9).
+    /// Least squares over the window with an intercept (MODEL.md §5 item 9),
+    /// by the window's [`LeastSquares`] solver.
+    pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
+        if let Some(f) = self.updating.as_mut() {
+            if let Some(s) = f.solve(&self.rows) {
+                return Ok(LinearModel::from_solution(&s.beta, &s.ss, self.rows.len()));
+            }
+        }
+        self.fit_direct()
+    }
+
+    /// [`Window::fit`] by the direct QR.
     ///
     /// Householder QR on the mean-centred regressors with unit-norm columns:
     /// the same solution as the reference's QR on the raw 13-column matrix
@@ -133,7 +176,7 @@ impl Window {
     /// nalgebra's dynamic QR because it runs every stride: it works in place
     /// in buffers allocated once, with no heap traffic (the test checks it
     /// against nalgebra's QR).
-    pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
+    fn fit_direct(&mut self) -> Result<LinearModel, FitFailure> {
         let n = self.rows.len();
         let cols = REGRESSORS + self.extra;
         let mut xm = [0.0; MAX_COLS];
@@ -206,20 +249,26 @@ impl Window {
             row.iter_mut().for_each(|b| *b /= scale[j]);
         }
         // The rows of Q^T y below R hold the residuals.
+        let ss: [f64; OUTPUTS] = std::array::from_fn(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum());
+        Ok(LinearModel::from_solution(&beta, &ss, n))
+    }
+}
+
+impl LinearModel {
+    /// The model from the coefficients `beta[regressor][output]` and the
+    /// outputs' residual sums of squares over `n` strides.
+    fn from_solution(beta: &[[f64; OUTPUTS]; MAX_COLS], ss: &[f64; OUTPUTS], n: usize) -> Self {
         let rms = |outputs: std::ops::Range<usize>| {
             let width = outputs.len();
-            let ss: f64 = outputs.map(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum::<f64>()).sum();
-            (ss / (n * width) as f64).sqrt()
+            (ss[outputs].iter().sum::<f64>() / (n * width) as f64).sqrt()
         };
         let a = Matrix4::from_fn(|i, j| beta[j][i]);
         let b = SMatrix::<f64, 4, 8>::from_fn(|i, k| beta[4 + k][i]);
         let f = SMatrix::<f64, 1, 4>::from_fn(|_, j| beta[j][4]);
         let h = SMatrix::<f64, 1, 8>::from_fn(|_, k| beta[4 + k][4]);
-        Ok(LinearModel { a, b, f, h, cost_residual: rms(4..5), dynamics_residual: rms(0..4) })
+        LinearModel { a, b, f, h, cost_residual: rms(4..5), dynamics_residual: rms(0..4) }
     }
-}
 
-impl LinearModel {
     /// The steady-state cost gradient `g = (F (I - A)^-1 B + H)^T`
     /// (MODEL.md §5 item 10); without the internal model, `g = H^T`.
     pub fn gradient(&self, internal_model: bool) -> Result<[f64; 8], FitFailure> {

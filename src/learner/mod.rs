@@ -10,10 +10,11 @@
 
 pub mod lsq;
 pub mod memory;
+pub mod updating;
 
 use serde::{Deserialize, Serialize};
 
-pub use lsq::{FitFailure, LinearModel, Window};
+pub use lsq::{FitFailure, LeastSquares, LinearModel, Window};
 pub use memory::{Memory, cosine_to_descent, memory_weight};
 
 /// The learner's settings (MODEL.md §5), defaults the reference's.
@@ -52,6 +53,11 @@ pub struct LearnerParams {
     /// phase at the stride's first midstance as an input (its cosine and
     /// sine, two more regression columns; MODEL.md §7).
     pub phase_input: bool,
+    /// Solve the least squares of item 9 by a QR of the whole window every
+    /// stride (the reference path) instead of updating a factor as the
+    /// window slides (the default, several times faster; the two agree to
+    /// about 1e-10 per fit, see `learner::updating`).
+    pub direct_least_squares: bool,
 }
 
 /// Initial `p` of MODEL.md §2.
@@ -84,6 +90,7 @@ impl Default for LearnerParams {
             memory_context: [-0.35, -0.35],
             initial_set_points: INITIAL_SET_POINTS,
             phase_input: false,
+            direct_least_squares: false,
         }
     }
 }
@@ -143,7 +150,11 @@ impl Learner {
         let p0 = params.initial_set_points;
         Learner {
             memory: Memory::new(p0, params.memory_context, params.memory_energy),
-            window: Window::with_extra(params.memory_length, if params.phase_input { lsq::MAX_EXTRA } else { 0 }),
+            window: Window::with_solver(
+                params.memory_length,
+                if params.phase_input { lsq::MAX_EXTRA } else { 0 },
+                if params.direct_least_squares { LeastSquares::Direct } else { LeastSquares::Updating },
+            ),
             p_bar: p0,
             g: [0.0; 8],
             q: [0.0; 8],
