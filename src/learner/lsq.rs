@@ -90,7 +90,7 @@ pub struct Window {
     x: Vec<f64>,
     y: Vec<f64>,
     /// The sliding factor, with [`LeastSquares::Updating`].
-    updating: Option<Box<UpdatingFactor>>,
+    updating: Option<UpdatingFactor>,
 }
 
 impl Window {
@@ -116,7 +116,7 @@ impl Window {
             y: vec![0.0; capacity * OUTPUTS],
             updating: match solver {
                 LeastSquares::Direct => None,
-                LeastSquares::Updating => Some(Box::new(UpdatingFactor::new(REGRESSORS + extra))),
+                LeastSquares::Updating => Some(UpdatingFactor::new(extra)),
             },
         }
     }
@@ -139,7 +139,7 @@ impl Window {
         self.rows.push_back((x, y));
         let leaving = if self.rows.len() > self.capacity { self.rows.pop_front() } else { None };
         if let Some(f) = self.updating.as_mut() {
-            f.slide(&(x, y), leaving.as_ref());
+            f.slide(&(x, y), leaving.as_ref(), self.rows.len());
         }
     }
 
