@@ -91,6 +91,8 @@ pub struct Window {
     y: Vec<f64>,
     /// The sliding factor, with [`LeastSquares::Updating`].
     updating: Option<UpdatingFactor>,
+    /// Which solver gave the last fit.
+    solved_by: Option<LeastSquares>,
 }
 
 impl Window {
@@ -118,6 +120,7 @@ impl Window {
                 LeastSquares::Direct => None,
                 LeastSquares::Updating => Some(UpdatingFactor::new(extra)),
             },
+            solved_by: None,
         }
     }
 
@@ -160,10 +163,18 @@ impl Window {
     pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
         if let Some(f) = self.updating.as_mut() {
             if let Some(s) = f.solve(&self.rows) {
+                self.solved_by = Some(LeastSquares::Updating);
                 return Ok(LinearModel::from_solution(&s.beta, &s.ss, self.rows.len()));
             }
         }
+        self.solved_by = Some(LeastSquares::Direct);
         self.fit_direct()
+    }
+
+    /// Which solver gave the last fit: with [`LeastSquares::Updating`], the
+    /// direct QR wherever the window is near rank deficiency.
+    pub fn solved_by(&self) -> Option<LeastSquares> {
+        self.solved_by
     }
 
     /// [`Window::fit`] by the direct QR.

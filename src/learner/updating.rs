@@ -291,26 +291,33 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
                 *o = rotated;
             }
         }
-        // Z: [Z_new; y^T] = U [Z; zeta^T], solved row by row.
-        let mut zeta = [0.0; OUTPUTS];
-        zeta.copy_from_slice(&v[K..]);
+        // Z: [Z_new; y^T] = U [Z; zeta^T], solved row by row. dchdd's
+        // recurrence for zeta, unrolled: zeta_i = (y - sum_{j<i} a_j Z_j) / h_i
+        // (a running sum, not a chain of rotations).
+        let mut xi = [0.0; OUTPUTS];
+        xi.copy_from_slice(&v[K..]);
         for i in 0..K {
-            let (ci, si, inv_c) = (c[i], s[i], h[i] / below(i));
-            for (z, e) in self.t[i][K..].iter_mut().zip(&mut zeta) {
-                *z = (*z - si * *e) * inv_c;
-                *e = ci * *e - si * *z;
+            let (si, inv_h, inv_c, ai) = (s[i], inv_h[i], h[i] / below(i), a[i]);
+            for (z, x) in self.t[i][K..].iter_mut().zip(&mut xi) {
+                let zeta = *x * inv_h;
+                *x -= ai * *z;
+                *z = (*z - si * zeta) * inv_c;
             }
         }
+        // The last zeta is the leaving row's residual over alpha: its share
+        // of the residual sum of squares.
+        let inv_alpha2 = 1.0 / alpha2;
         let mut ok = true;
-        for (ss, e) in self.ss.iter_mut().zip(&zeta) {
-            *ss -= e * e;
+        for (ss, x) in self.ss.iter_mut().zip(&xi) {
+            *ss -= x * x * inv_alpha2;
             ok &= *ss >= 0.0;
         }
         ok
     }
 
     /// The solution, when every regressor is at least `trust` (relative to
-    /// its centred norm) away from the span of those before it.
+    /// its centred norm) away from the span of those before it and every
+    /// number is finite.
     fn solution(&self, trust: f64) -> Option<Solution> {
         let t = &self.t;
         for j in 1..K {
@@ -324,7 +331,8 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
         for i in (1..K).rev() {
             let mut b = [0.0; OUTPUTS];
             b.copy_from_slice(&t[i][K..]);
-            for j in i + 1..K {
+            // beta_{i+1}, the last found, last: the rest waits for it less.
+            for j in (i + 1..K).rev() {
                 let r = t[i][j];
                 b.iter_mut().zip(&beta[j - 1]).for_each(|(b, x)| *b -= r * x);
             }
@@ -332,7 +340,9 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
             b.iter_mut().for_each(|b| *b *= inv);
             beta[i - 1] = b;
         }
-        Some(Solution { beta, ss: self.ss })
+        // Outputs that are not finite (the regressors were tested above).
+        let finite = beta.iter().flatten().chain(&self.ss).all(|v| v.is_finite());
+        finite.then_some(Solution { beta, ss: self.ss })
     }
 }
 
@@ -352,5 +362,276 @@ fn rotate_in<const W: usize>(r: &mut [f64; W], v: &mut [f64; W], i: usize) {
         let rotated = c * *r + s * *x;
         *x = c * *x - s * *r;
         *r = rotated;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    use super::super::lsq::{FitFailure, LeastSquares, LinearModel, Window};
+
+    /// Strides like the learner's: `p` drifts by steps up to the trust
+    /// region (1.4e-4) and explores by 2e-4 around it, the states follow a
+    /// stable linear map with a little curvature, `J_hat` a quadratic cost
+    /// with 1e-4 multiplicative noise. `extra` phase inputs turn with a
+    /// period of 7.3 strides.
+    struct Strides {
+        rng: ChaCha8Rng,
+        s: [f64; 4],
+        p_bar: [f64; 8],
+        i: usize,
+        extra: usize,
+    }
+
+    /// One stride: `(before, p, extra, after, j_hat)`.
+    type Stride = ([f64; 4], [f64; 8], Vec<f64>, [f64; 4], f64);
+
+    impl Strides {
+        fn new(seed: u64, extra: usize) -> Self {
+            let p_bar = super::super::INITIAL_SET_POINTS;
+            Strides { rng: ChaCha8Rng::seed_from_u64(seed), s: [0.33, 0.0, -0.1, 0.37], p_bar, i: 0, extra }
+        }
+
+        fn z(&mut self) -> f64 {
+            StandardNormal.sample(&mut self.rng)
+        }
+
+        fn next(&mut self, exploration: f64) -> Stride {
+            self.i += 1;
+            let dir: [f64; 8] = std::array::from_fn(|_| self.z());
+            let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+            let step = 1.4e-4 * self.z().abs().min(1.0) / norm;
+            for (p, d) in self.p_bar.iter_mut().zip(dir) {
+                *p += step * d;
+            }
+            let p: [f64; 8] = std::array::from_fn(|k| self.p_bar[k] + exploration * self.z());
+            let phase = std::f64::consts::TAU * self.i as f64 / 7.3;
+            let extra = [phase.cos(), phase.sin()][..self.extra].to_vec();
+            let before = self.s;
+            let dp: [f64; 8] = std::array::from_fn(|k| p[k] - 0.3);
+            let after: [f64; 4] = std::array::from_fn(|r| {
+                let linear: f64 = (0..8).map(|k| 0.1 * ((r + 2 * k) % 5) as f64 * dp[k]).sum();
+                let curvature = 3.0 * dp[r] * dp[r + 4];
+                let pulse = extra.iter().map(|e| 1e-3 * e).sum::<f64>();
+                0.3 + 0.5 * (before[r] - 0.3)
+                    + 0.05 * before[(r + 1) % 4]
+                    + linear
+                    + curvature
+                    + pulse
+                    + 1e-6 * self.z()
+            });
+            let cost =
+                0.05 + dp.iter().enumerate().map(|(k, d)| (0.1 + 0.02 * k as f64) * d + 2.0 * d * d).sum::<f64>();
+            let j_hat = cost * (1.0 + 1e-4 * self.z()) + 0.01 * before[0];
+            self.s = after;
+            (before, p, extra, after, j_hat)
+        }
+    }
+
+    /// The model as rows of coefficients, one per output.
+    fn coefficients(m: &LinearModel) -> [[f64; 12]; 5] {
+        std::array::from_fn(|o| {
+            std::array::from_fn(|j| match (o, j) {
+                (0..4, 0..4) => m.a[(o, j)],
+                (0..4, _) => m.b[(o, j - 4)],
+                (_, 0..4) => m.f[j],
+                _ => m.h[j - 4],
+            })
+        })
+    }
+
+    /// Largest difference of the two models' coefficients, relative to the
+    /// largest coefficient of each output in `direct`, and of their
+    /// residuals, relative.
+    fn difference(direct: &LinearModel, updating: &LinearModel) -> (f64, f64) {
+        let (d, u) = (coefficients(direct), coefficients(updating));
+        let mut coefficient: f64 = 0.0;
+        for (d, u) in d.iter().zip(&u) {
+            let scale = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            for (a, b) in d.iter().zip(u) {
+                coefficient = coefficient.max((a - b).abs() / scale);
+            }
+        }
+        let rel = |a: f64, b: f64| (a - b).abs() / a;
+        let residual = rel(direct.cost_residual, updating.cost_residual)
+            .max(rel(direct.dynamics_residual, updating.dynamics_residual));
+        (coefficient, residual)
+    }
+
+    /// Both windows, fed the same strides.
+    struct Pair {
+        direct: Window,
+        updating: Window,
+    }
+
+    impl Pair {
+        fn new(n: usize, extra: usize) -> Self {
+            Pair {
+                direct: Window::with_solver(n, extra, LeastSquares::Direct),
+                updating: Window::with_solver(n, extra, LeastSquares::Updating),
+            }
+        }
+
+        fn push(&mut self, (before, p, extra, after, j_hat): &Stride) {
+            self.direct.push_with(before, p, extra, after, *j_hat);
+            self.updating.push_with(before, p, extra, after, *j_hat);
+        }
+
+        /// Both fits, and which solver gave the updating window's.
+        fn fit(&mut self) -> (Result<LinearModel, FitFailure>, Result<LinearModel, FitFailure>, LeastSquares) {
+            let (d, u) = (self.direct.fit(), self.updating.fit());
+            (d, u, self.updating.solved_by().unwrap())
+        }
+    }
+
+    /// Slides `rows` windows over the strides of `seed` and returns the
+    /// worst coefficient and residual differences, and how many fits the
+    /// updating path served itself.
+    fn slide_and_compare(seed: u64, n: usize, extra: usize, rows: usize) -> (f64, f64, usize) {
+        let mut strides = Strides::new(seed, extra);
+        let mut pair = Pair::new(n, extra);
+        let (mut worst, mut served) = ((0.0f64, 0.0f64), 0);
+        for i in 0..rows {
+            pair.push(&strides.next(2e-4));
+            if i + 1 < n {
+                continue;
+            }
+            let (d, u, by) = pair.fit();
+            let (c, r) = difference(&d.unwrap(), &u.unwrap());
+            worst = (worst.0.max(c), worst.1.max(r));
+            served += (by == LeastSquares::Updating) as usize;
+        }
+        (worst.0, worst.1, served)
+    }
+
+    #[test]
+    fn follows_the_direct_qr_over_thousands_of_strides() {
+        for seed in 1..=3 {
+            let (coefficient, residual, served) = slide_and_compare(seed, 30, 0, 4000);
+            assert!(coefficient < 1e-10, "seed {seed}: coefficients differ by {coefficient:e}");
+            assert!(residual < 1e-8, "seed {seed}: residuals differ by {residual:e}");
+            assert!(served > 3900, "seed {seed}: the updating path served only {served} of 3971 fits");
+        }
+    }
+
+    #[test]
+    fn follows_the_direct_qr_with_the_phase_inputs_and_other_lengths() {
+        for (n, extra) in [(30, 2), (15, 0), (17, 2), (200, 0)] {
+            let (coefficient, residual, served) = slide_and_compare(7, n, extra, 2000);
+            assert!(coefficient < 1e-10, "N {n}, extra {extra}: coefficients differ by {coefficient:e}");
+            assert!(residual < 1e-8, "N {n}, extra {extra}: residuals differ by {residual:e}");
+            assert!(served > 1900 - n, "N {n}, extra {extra}: the updating path served only {served} fits");
+        }
+    }
+
+    #[test]
+    fn rank_deficiency_is_decided_by_the_direct_qr() {
+        // Without exploration p only drifts: p[3] is held constant, so the
+        // first dependent regressor is p[3] (column 7) in both paths.
+        let mut strides = Strides::new(11, 0);
+        let mut pair = Pair::new(30, 0);
+        for i in 0..200 {
+            let (before, mut p, extra, after, j_hat) = strides.next(2e-4);
+            p[3] = 0.3;
+            pair.push(&(before, p, extra, after, j_hat));
+            if i >= 29 {
+                let (d, u, by) = pair.fit();
+                assert_eq!(d, Err(FitFailure::RankDeficient { column: 7 }), "stride {i}");
+                assert_eq!(u, d, "stride {i}");
+                assert_eq!(by, LeastSquares::Direct);
+            }
+        }
+    }
+
+    #[test]
+    fn a_window_that_becomes_full_rank_again_is_updated_again() {
+        // 100 strides without exploration (p drifts along one line: rank
+        // deficient), then exploration again.
+        let mut strides = Strides::new(5, 0);
+        let mut pair = Pair::new(30, 0);
+        let (mut last_failure, mut first_served) = (None, None);
+        for i in 0..400 {
+            let mut stride = strides.next(if i < 100 { 0.0 } else { 2e-4 });
+            if i < 100 {
+                stride.1 = std::array::from_fn(|k| 0.3 + 1e-3 * k as f64 + 1e-5 * i as f64);
+            }
+            pair.push(&stride);
+            if i < 29 {
+                continue;
+            }
+            let (d, u, by) = pair.fit();
+            match (d, u) {
+                (Ok(d), Ok(u)) => {
+                    let (c, r) = difference(&d, &u);
+                    assert!(c < 1e-10 && r < 1e-8, "stride {i}: {c:e} {r:e}");
+                }
+                (d, u) => {
+                    assert!(matches!(d, Err(FitFailure::RankDeficient { .. })), "stride {i}: {d:?}");
+                    assert_eq!(u, d, "stride {i}");
+                    assert!(i < 129, "stride {i}: a full window of exploration is full rank");
+                    last_failure = Some(i);
+                }
+            }
+            if by == LeastSquares::Updating {
+                first_served.get_or_insert(i);
+            } else {
+                assert!(first_served.is_none(), "stride {i}: back to the direct QR once updated");
+            }
+        }
+        // With the first fresh factor of a window of full rank: at most
+        // two swaps (2 N slides) after the last failure.
+        let (last, first) = (last_failure.expect("rank deficient at first"), first_served.expect("resumes"));
+        assert!(last > 100 && first > last && first <= last + 60, "failed until {last}, resumed at {first}");
+    }
+
+    #[test]
+    fn a_row_of_high_leverage_leaves_by_a_rebuild() {
+        // One stride far off the others holds the fit's weight in its
+        // direction: downdating it would lose digits, so it is refused and
+        // the factor rebuilt; the fits still follow the direct QR.
+        let mut strides = Strides::new(3, 0);
+        let mut pair = Pair::new(30, 0);
+        for i in 0..120 {
+            let mut stride = strides.next(2e-4);
+            if i == 40 {
+                stride.1[2] += 0.05;
+            }
+            pair.push(&stride);
+            if i >= 29 {
+                let (d, u, by) = pair.fit();
+                let (c, r) = difference(&d.unwrap(), &u.unwrap());
+                assert!(c < 1e-10 && r < 1e-8, "stride {i}: {c:e} {r:e}");
+                assert_eq!(by, LeastSquares::Updating, "stride {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_stride_that_is_not_finite_is_left_to_the_direct_qr() {
+        let mut strides = Strides::new(9, 0);
+        let mut pair = Pair::new(30, 0);
+        for i in 0..150 {
+            let mut stride = strides.next(2e-4);
+            if i == 50 {
+                stride.4 = f64::NAN;
+            }
+            pair.push(&stride);
+            if i < 29 {
+                continue;
+            }
+            let (d, u, by) = pair.fit();
+            if (50..80).contains(&i) {
+                // The direct QR finds the non-finite column (the outputs are
+                // not tested: NaN coefficients, as the reference would give).
+                assert!(d.is_err() || coefficients(d.as_ref().unwrap())[4][0].is_nan(), "stride {i}");
+                assert_eq!(by, LeastSquares::Direct, "stride {i}");
+            } else {
+                let (c, r) = difference(&d.unwrap(), &u.unwrap());
+                assert!(c < 1e-10 && r < 1e-8, "stride {i}: {c:e} {r:e}");
+            }
+        }
     }
 }
