@@ -281,11 +281,14 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
         let below = |i: usize| if i + 1 < K { h[i + 1] } else { alpha2.sqrt() };
         let c: [f64; K] = std::array::from_fn(|i| below(i) * inv_h[i]);
         let s: [f64; K] = std::array::from_fn(|i| a[i] * inv_h[i]);
-        // Applied to [R; 0], last first, they give [R_new; x^T].
+        // Applied to [R; 0], last first, they give [R_new; x^T]. Over whole
+        // rows: left of the diagonal both R and the row coming out are still
+        // 0 (rotation i' touches columns from i' on), and the loops of fixed
+        // length vectorize.
         let mut out = [0.0; K];
         for i in (0..K).rev() {
             let (ci, si) = (c[i], s[i]);
-            for (o, r) in out[i..].iter_mut().zip(&mut self.t[i][i..K]) {
+            for (o, r) in out.iter_mut().zip(&mut self.t[i][..K]) {
                 let rotated = ci * *o + si * *r;
                 *r = ci * *r - si * *o;
                 *o = rotated;
@@ -332,16 +335,17 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
             let mut b = [0.0; OUTPUTS];
             b.copy_from_slice(&t[i][K..]);
             // beta_{i+1}, the last found, last: the rest waits for it less.
-            for j in (i + 1..K).rev() {
-                let r = t[i][j];
-                b.iter_mut().zip(&beta[j - 1]).for_each(|(b, x)| *b -= r * x);
+            for (r, x) in t[i][i + 1..K].iter().zip(&beta[i..K - 1]).rev() {
+                b.iter_mut().zip(x).for_each(|(b, x)| *b -= r * x);
             }
             let inv = 1.0 / t[i][i];
             b.iter_mut().for_each(|b| *b *= inv);
             beta[i - 1] = b;
         }
-        // Outputs that are not finite (the regressors were tested above).
-        let finite = beta.iter().flatten().chain(&self.ss).all(|v| v.is_finite());
+        // Outputs that are not finite (the regressors were tested above): a
+        // NaN or infinity anywhere in an output's column of `Z` reaches its
+        // first coefficient, the last one solved.
+        let finite = beta[0].iter().chain(&self.ss).all(|v| v.is_finite());
         finite.then_some(Solution { beta, ss: self.ss })
     }
 }
