@@ -54,7 +54,9 @@ fn main() {
     let spec = parse(SPEC, "b").unwrap();
     let loaded = LoadedSpec { spec: spec.clone(), path: "b".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
-    let dir = std::env::temp_dir().join(format!("gaitsweep-phases-{}", std::process::id()));
+    // The engine's output folder, inside a TempDir removed at the end of main.
+    let scratch = tempfile::Builder::new().prefix("gaitsweep-phases-").tempdir().unwrap();
+    let dir = scratch.path().join("out");
     match mode.as_str() {
         "direct" => direct(&plan, &model),
         "ab" => {
@@ -68,12 +70,20 @@ fn main() {
         }
         "scale" => {
             let job = Job::new(Config::default()).unwrap();
-            let one = seconds(|| (0..8).for_each(|s| drop(std::hint::black_box(job.run(s)))));
+            let one = seconds(|| {
+                (0..8).for_each(|s| {
+                    std::hint::black_box(job.run(s, &mut []));
+                })
+            });
             let two = seconds(|| {
                 std::thread::scope(|sc| {
                     for k in 0..2u64 {
                         let job = &job;
-                        sc.spawn(move || (0..8).for_each(|s| drop(std::hint::black_box(job.run(s + 8 * k)))));
+                        sc.spawn(move || {
+                            (0..8).for_each(|s| {
+                                std::hint::black_box(job.run(s + 8 * k, &mut []));
+                            })
+                        });
                     }
                 })
             });
@@ -86,5 +96,4 @@ fn main() {
         }
         _ => engine(&loaded, &model, &dir),
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -8,12 +8,12 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use gaitsweep::config::Config;
 use gaitsweep::job::Job;
-use gaitsweep::learner::{INITIAL_SET_POINTS, LeastSquares, Window};
-use gaitsweep::model::{MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
+use gaitsweep::learner::{LeastSquares, Window};
+use gaitsweep::model::{INITIAL_SET_POINTS, MidstanceState, Schedule, StrideSetPoints, Walker, WalkerParams};
 
 fn one_stride(c: &mut Criterion) {
     let params = WalkerParams::default();
-    let sp = StrideSetPoints::from_learned(&INITIAL_SET_POINTS);
+    let sp = StrideSetPoints::from(&INITIAL_SET_POINTS);
     let tied = Schedule::constant(-0.35, -0.35);
     let walker = Walker { schedule: &tied, params: &params };
     c.bench_function("stride/tied", |b| {
@@ -49,7 +49,7 @@ fn classic_job(c: &mut Criterion) {
     g.sample_size(30);
     for (name, solver) in [("direct", LeastSquares::Direct), ("updating", LeastSquares::Updating)] {
         let job = classic_split(solver);
-        g.bench_function(format!("classic-split/{name}"), |b| b.iter(|| black_box(job.run(black_box(1)))));
+        g.bench_function(format!("classic-split/{name}"), |b| b.iter(|| black_box(job.run(black_box(1), &mut []))));
     }
     g.finish();
 }
@@ -57,13 +57,12 @@ fn classic_job(c: &mut Criterion) {
 /// One stride of the learner's least squares: push a stride into a full
 /// window of 30 and fit, over the strides of a `classic-split` run.
 fn least_squares(c: &mut Criterion) {
-    let run = classic_split(LeastSquares::Direct).run(1);
-    let rows: Vec<_> = run
-        .records
+    let (_, records) = classic_split(LeastSquares::Direct).run_recorded(1);
+    let rows: Vec<_> = records
         .iter()
         .map(|r| {
             let s = |x: &[f64; 5]| [x[1], x[2], x[3], x[4]];
-            (s(&r.state_before), r.p_tried, s(&r.state_after), r.objective_measured)
+            (s(&r.state_before), r.p_tried.0, s(&r.state_after), r.objective_measured)
         })
         .collect();
     let mut g = c.benchmark_group("lsq");

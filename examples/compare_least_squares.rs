@@ -1,7 +1,7 @@
 //! Runs every job of a sweep spec twice, under two variants of its base
 //! configuration, and compares the summary rows column by column: by
 //! default the direct QR (`learner.direct_least_squares = true`) against
-//! the updating least squares (MODEL.md §5 item 9).
+//! the updating least squares (docs/model.md §5 item 9).
 //!
 //! ```text
 //! cargo run --release --example compare_least_squares -- SPEC [options]
@@ -126,7 +126,7 @@ fn main() -> Result<(), String> {
     }
     let (a, b) =
         (BipedModel::new(config_a).map_err(|e| e.to_string())?, BipedModel::new(config_b).map_err(|e| e.to_string())?);
-    let plan = Plan::new(&loaded.spec, &a)?;
+    let plan = Plan::new(&loaded.spec, &a).map_err(|e| e.to_string())?;
     let outputs: Vec<(JobOutput, JobOutput)> = plan.jobs.par_iter().map(|j| (a.run(j, None), b.run(j, None))).collect();
     let seconds = |pick: fn(&(JobOutput, JobOutput)) -> f64| outputs.iter().map(pick).sum::<f64>();
     println!(

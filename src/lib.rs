@@ -1,8 +1,5 @@
 //! gaitsweep: reproducible parameter sweeps of an exploration-based model of
-//! human locomotor adaptation (see MODEL.md).
-
-// `!(x > 0.0)` is how this crate says "not positive, or NaN": deliberate.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
+//! human locomotor adaptation (see docs/model.md).
 
 pub mod cli;
 pub mod config;
@@ -21,3 +18,4 @@ pub mod reference;
 pub mod report;
 pub mod summary;
 pub mod sweep;
+pub mod validate;

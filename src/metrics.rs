@@ -1,9 +1,15 @@
-//! Gait metrics summarised per protocol phase (MODEL.md §8): energy rate,
-//! step length and step time asymmetry early and late in each phase.
+//! Gait metrics summarised per protocol phase (docs/model.md §8): energy
+//! rate, step length and step time asymmetry early and late in each phase,
+//! the gradient checks' cosine, the pulse's phase locking, and the split
+//! phases' adaptation time course, accumulated stride by stride
+//! ([`PhaseMetrics`], an observer of the job) so that no job keeps its
+//! whole record for them.
+
+use std::collections::VecDeque;
 
 use serde::Serialize;
 
-use crate::job::StrideRecord;
+use crate::job::{Observer, Probe, StrideRecord};
 use crate::protocol::PhaseSpan;
 
 /// Strides averaged for "early in a phase" (the first strides after its ramp).
@@ -20,11 +26,29 @@ pub struct WindowMeans {
 }
 
 impl WindowMeans {
-    fn of(records: &[StrideRecord]) -> Self {
+    fn of<'a>(window: impl Iterator<Item = &'a Gait> + Clone) -> Self {
         WindowMeans {
-            energy_rate: nan_mean(records.iter().map(|r| r.energy_rate)),
-            step_length_asymmetry: nan_mean(records.iter().map(|r| r.step_length_asymmetry)),
-            step_time_asymmetry: nan_mean(records.iter().map(|r| r.step_time_asymmetry)),
+            energy_rate: nan_mean(window.clone().map(|g| g.energy_rate)),
+            step_length_asymmetry: nan_mean(window.clone().map(|g| g.step_length_asymmetry)),
+            step_time_asymmetry: nan_mean(window.map(|g| g.step_time_asymmetry)),
+        }
+    }
+}
+
+/// What the phase windows keep of a stride.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Gait {
+    energy_rate: f64,
+    step_length_asymmetry: f64,
+    step_time_asymmetry: f64,
+}
+
+impl Gait {
+    fn of(r: &StrideRecord) -> Self {
+        Gait {
+            energy_rate: r.energy_rate,
+            step_length_asymmetry: r.step_length_asymmetry,
+            step_time_asymmetry: r.step_time_asymmetry,
         }
     }
 }
@@ -50,31 +74,173 @@ pub fn nan_mean(xs: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { f64::NAN } else { s / n as f64 }
 }
 
-/// The records of strides that started in `[from, to)`.
-fn within(records: &[StrideRecord], from: f64, to: f64) -> &[StrideRecord] {
-    let a = records.partition_point(|r| r.t_start < from);
-    let b = records.partition_point(|r| r.t_start < to);
-    &records[a..b.max(a)]
+/// Everything summarised of one phase.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseStats {
+    pub summary: PhaseSummary,
+    /// Mean cosine of the gradient checks in the phase (NaN without checks).
+    pub gradient_cosine: f64,
+    /// Phase locking of the pulse over the phase's last `window` strides
+    /// ([`Locking`]; NaN without the pulse).
+    pub pulse_locking: f64,
+    /// The fraction of the phase's strides at which the locking over the
+    /// `window` strides up to them exceeds the threshold ([`Locking`]):
+    /// intermittent locking shows as a fraction between 0 and 1 (NaN
+    /// without the pulse or with fewer strides than the window).
+    pub pulse_locked_fraction: f64,
+    /// Step length asymmetry of every stride after the phase's ramp.
+    pub settled_sla: Vec<f64>,
+    /// Step time asymmetry of every stride after the phase's ramp.
+    pub settled_sta: Vec<f64>,
 }
 
-/// Summaries of every phase, from a job's records.
-pub fn phase_summaries(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<PhaseSummary> {
-    phases
-        .iter()
-        .map(|p| {
-            let all = within(records, p.start, p.end);
-            let settled = within(all, p.ramp_end, p.end);
-            let early = &settled[..settled.len().min(EARLY_STRIDES)];
-            let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
-            PhaseSummary {
-                label: p.label.clone(),
-                first_stride: all.first().map_or(0, |r| r.stride),
-                last_stride: all.last().map_or(0, |r| r.stride),
-                early: WindowMeans::of(early),
-                late: WindowMeans::of(late),
+/// One phase's running windows.
+#[derive(Debug, Clone, Default)]
+struct Accumulator {
+    first_stride: u32,
+    last_stride: u32,
+    /// The first [`EARLY_STRIDES`] strides after the ramp.
+    early: Vec<Gait>,
+    /// The last [`LATE_STRIDES`] strides.
+    late: VecDeque<Gait>,
+    cosine_sum: f64,
+    cosines: usize,
+    settled_sla: Vec<f64>,
+    settled_sta: Vec<f64>,
+    pulse: SlidingLock,
+}
+
+/// The phase locking over a sliding window of strides, and how often it
+/// was above the threshold.
+#[derive(Debug, Clone, Default)]
+struct SlidingLock {
+    /// The pulse phases of the last `window` strides.
+    phases: VecDeque<f64>,
+    /// Strides with a full window and a defined locking, and of those the locked ones.
+    tested: usize,
+    locked: usize,
+}
+
+impl SlidingLock {
+    /// Adds a stride's pulse phase (NaN where the pulse does not act).
+    fn push(&mut self, phase: f64, lock: Locking) {
+        if self.phases.len() == lock.window {
+            self.phases.pop_front();
+        }
+        self.phases.push_back(phase);
+        if self.phases.len() == lock.window && phase.is_finite() {
+            let plv = self.locking();
+            if plv.is_finite() {
+                self.tested += 1;
+                self.locked += usize::from(plv > lock.threshold);
             }
-        })
-        .collect()
+        }
+    }
+
+    /// The locking over the current window.
+    fn locking(&self) -> f64 {
+        phase_locking(self.phases.iter().copied())
+    }
+
+    /// The fraction of tested strides that were locked (NaN if none was tested).
+    fn locked_fraction(&self) -> f64 {
+        if self.tested == 0 { f64::NAN } else { self.locked as f64 / self.tested as f64 }
+    }
+}
+
+/// What "locked to the pulse" means (docs/model.md §8.3): the phase-locking
+/// value of the pulse phase over the last `window` strides exceeds
+/// `threshold` (`analysis.lock_threshold`, `analysis.lock_window`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Locking {
+    pub threshold: f64,
+    pub window: usize,
+}
+
+impl Locking {
+    /// The definition of the job's configuration.
+    pub fn of(a: &crate::config::Analysis) -> Self {
+        Locking { threshold: a.lock_threshold, window: a.lock_window }
+    }
+}
+
+/// Accumulates the phase metrics of a job as it walks: a stride belongs to
+/// the phases whose `[start, end)` holds its start time; "early" are the
+/// first strides that start after the phase's ramp, "late" its last strides.
+#[derive(Debug, Clone)]
+pub struct PhaseMetrics {
+    phases: Vec<PhaseSpan>,
+    acc: Vec<Accumulator>,
+    locking: Locking,
+}
+
+impl PhaseMetrics {
+    pub fn new(phases: &[PhaseSpan], locking: Locking) -> Self {
+        PhaseMetrics { phases: phases.to_vec(), acc: vec![Accumulator::default(); phases.len()], locking }
+    }
+
+    /// The metrics of a job's phases, with its definition of locking.
+    pub fn of(job: &crate::job::Job) -> Self {
+        PhaseMetrics::new(&job.phases, Locking::of(&job.config.analysis))
+    }
+
+    /// The statistics of every phase, in protocol order.
+    pub fn stats(&self) -> Vec<PhaseStats> {
+        self.phases
+            .iter()
+            .zip(&self.acc)
+            .map(|(p, a)| PhaseStats {
+                summary: PhaseSummary {
+                    label: p.label.clone(),
+                    first_stride: a.first_stride,
+                    last_stride: a.last_stride,
+                    early: WindowMeans::of(a.early.iter()),
+                    late: WindowMeans::of(a.late.iter()),
+                },
+                gradient_cosine: if a.cosines == 0 { f64::NAN } else { a.cosine_sum / a.cosines as f64 },
+                pulse_locking: a.pulse.locking(),
+                pulse_locked_fraction: a.pulse.locked_fraction(),
+                settled_sla: a.settled_sla.clone(),
+                settled_sta: a.settled_sta.clone(),
+            })
+            .collect()
+    }
+
+    /// The summaries of every phase.
+    pub fn summaries(&self) -> Vec<PhaseSummary> {
+        self.stats().into_iter().map(|s| s.summary).collect()
+    }
+}
+
+impl Observer for PhaseMetrics {
+    fn observe(&mut self, r: &mut StrideRecord, _: &Probe) {
+        let g = Gait::of(r);
+        for (p, a) in self.phases.iter().zip(self.acc.iter_mut()) {
+            if !(r.t_start >= p.start && r.t_start < p.end) {
+                continue;
+            }
+            if a.first_stride == 0 {
+                a.first_stride = r.stride;
+            }
+            a.last_stride = r.stride;
+            if r.t_start >= p.ramp_end {
+                if a.early.len() < EARLY_STRIDES {
+                    a.early.push(g);
+                }
+                a.settled_sla.push(r.step_length_asymmetry);
+                a.settled_sta.push(r.step_time_asymmetry);
+            }
+            if a.late.len() == LATE_STRIDES {
+                a.late.pop_front();
+            }
+            a.late.push_back(g);
+            if r.gradient_cosine.is_finite() {
+                a.cosine_sum += r.gradient_cosine;
+                a.cosines += 1;
+            }
+            a.pulse.push(r.pulse_phase, self.locking);
+        }
+    }
 }
 
 /// A single-exponential fit `y = a + b exp(-x / tau)` (x in strides).
@@ -101,15 +267,17 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
-    let solve = |tau: f64| -> (f64, f64, f64) {
+    // exp(-x / tau) of every point, computed once per tau.
+    let mut e = vec![0.0; n];
+    let mut solve = |tau: f64| -> (f64, f64, f64) {
         // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
         let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
-        for &(x, v) in &pts {
-            let e = (-x / tau).exp();
-            se += e;
-            see += e * e;
+        for (ek, &(x, v)) in e.iter_mut().zip(&pts) {
+            *ek = (-x / tau).exp();
+            se += *ek;
+            see += *ek * *ek;
             sy += v;
-            sey += e * v;
+            sey += *ek * v;
         }
         let nn = n as f64;
         let det = nn * see - se * se;
@@ -118,13 +286,14 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
         }
         let b = (nn * sey - se * sy) / det;
         let a = (sy - b * se) / nn;
-        let sse: f64 = pts.iter().map(|&(x, v)| (v - a - b * (-x / tau).exp()).powi(2)).sum();
+        let sse: f64 = e.iter().zip(&pts).map(|(ek, &(_, v))| (v - a - b * ek).powi(2)).sum();
         (a, b, sse)
     };
     let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let best = (0..=grid).min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2)).expect("non-empty");
+    let sse: Vec<f64> = (0..=grid).map(|k| solve(at(k).exp()).2).collect();
+    let best = (0..=grid).min_by(|&i, &j| sse[i].total_cmp(&sse[j])).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     for _ in 0..60 {
@@ -179,22 +348,32 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { f64::NAN } else { (c * c + s * s).sqrt() / n as f64 }
 }
 
-/// Per phase: the mean gradient cosine over the checks in it, and the
-/// phase-locking of the pulse over its last [`LATE_STRIDES`] strides.
-pub fn phase_extras(records: &[StrideRecord], phases: &[PhaseSpan]) -> Vec<(f64, f64)> {
-    phases
-        .iter()
-        .map(|p| {
-            let all = within(records, p.start, p.end);
-            let late = &all[all.len().saturating_sub(LATE_STRIDES)..];
-            (nan_mean(all.iter().map(|r| r.gradient_cosine)), phase_locking(late.iter().map(|r| r.pulse_phase)))
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod locking_tests {
     use super::*;
+
+    #[test]
+    fn the_locked_fraction_counts_strides_whose_window_is_locked() {
+        let lock = Locking { threshold: 0.95, window: 4 };
+        let mut w = SlidingLock::default();
+        // Three strides: no full window yet.
+        for _ in 0..3 {
+            w.push(0.25, lock);
+        }
+        assert!(w.locked_fraction().is_nan());
+        // Locked for 3 strides, then drifting by a quarter period each stride.
+        for _ in 0..3 {
+            w.push(0.25, lock);
+        }
+        for k in 0..6 {
+            w.push((0.25 * k as f64).fract(), lock);
+        }
+        assert_eq!((w.tested, w.locked), (9, 3));
+        assert!((w.locked_fraction() - 1.0 / 3.0).abs() < 1e-15);
+        // Strides where the pulse does not act are not tested.
+        w.push(f64::NAN, lock);
+        assert_eq!(w.tested, 9);
+    }
 
     #[test]
     fn locking_is_one_when_locked_and_small_when_drifting() {

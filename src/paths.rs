@@ -1,25 +1,49 @@
 //! Dotted paths into any serde-serializable settings (`learner.learning_rate`,
 //! `protocol.phases.2.belt1`): list, read and set numeric or boolean leaves
 //! through their TOML form.
+//!
+//! The errors say what is wrong with the value, not which path it was for:
+//! the caller (the configuration) names the path and the value, and suggests
+//! the nearest path for an unknown one.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Why a path could not be set.
-#[derive(Debug, Clone, PartialEq)]
+/// Why a path could not be set (or a value not read); `Display` is what
+/// follows "`path` = value: " in the message the user reads.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PathError {
+    /// No setting has this path.
+    #[error("unknown setting")]
     Unknown,
-    Type(String),
+    /// An integer setting given a fraction (or a number too large to be exact).
+    #[error("must be an integer")]
+    NotInteger,
+    /// A boolean setting given something else.
+    #[error("must be true or false")]
+    NotBoolean,
+    /// A numeric setting given something else.
+    #[error("must be a number")]
+    NotNumber,
+    /// The path names a table, a list or a text setting.
+    #[error("not a number or boolean setting")]
+    NotNumberOrBooleanSetting,
+    /// The settings refuse the converted value (e.g. a negative count).
+    #[error("does not fit the setting ({})", .0.message())]
+    DoesNotFit(toml::de::Error),
+    /// Command-line text that is not a TOML value.
+    #[error("`{0}` is not a number or boolean")]
+    NotAValue(String),
 }
 
 /// Parses a command-line value as a TOML value (`1e-3`, `30`, `true`).
-pub fn parse_value(text: &str) -> Result<toml::Value, String> {
+pub fn parse_value(text: &str) -> Result<toml::Value, PathError> {
     #[derive(serde::Deserialize)]
     struct V {
         v: toml::Value,
     }
     let t = text.trim();
-    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| format!("`{t}` is not a number or boolean"))
+    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| PathError::NotAValue(t.to_string()))
 }
 
 /// All numeric and boolean leaves under `v`, as dotted paths.
@@ -35,15 +59,51 @@ pub fn leaves(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
-fn slot<'a>(root: &'a mut toml::Value, path: &str, optional: bool) -> Option<&'a mut toml::Value> {
+/// The type of a leaf that may be absent (an unset option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeafKind {
+    Integer,
+    Float,
+    Boolean,
+}
+
+impl LeafKind {
+    /// A value of this kind standing in for the absent leaf, so that a value
+    /// given for it is converted as for a present one.
+    fn placeholder(self) -> toml::Value {
+        match self {
+            LeafKind::Integer => toml::Value::Integer(0),
+            LeafKind::Float => toml::Value::Float(f64::NAN),
+            LeafKind::Boolean => toml::Value::Boolean(false),
+        }
+    }
+}
+
+/// A leaf that may be absent from the serialized settings (an `Option`, or
+/// a field skipped at its default) and can still be set by its path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OptionalLeaf {
+    pub path: String,
+    pub kind: LeafKind,
+}
+
+impl OptionalLeaf {
+    pub fn new(path: impl Into<String>, kind: LeafKind) -> Self {
+        OptionalLeaf { path: path.into(), kind }
+    }
+}
+
+fn slot<'a>(root: &'a mut toml::Value, path: &str, absent: Option<LeafKind>) -> Option<&'a mut toml::Value> {
     let parts: Vec<&str> = path.split('.').collect();
     let mut cur = root;
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
         cur = match cur {
             toml::Value::Table(t) => {
-                if last && optional && !t.contains_key(*part) {
-                    t.insert(part.to_string(), toml::Value::Float(f64::NAN));
+                if let (true, Some(kind)) = (last, absent)
+                    && !t.contains_key(*part)
+                {
+                    t.insert(part.to_string(), kind.placeholder());
                 }
                 t.get_mut(*part)?
             }
@@ -57,7 +117,7 @@ fn slot<'a>(root: &'a mut toml::Value, path: &str, optional: bool) -> Option<&'a
 /// The value at `path`.
 pub fn get<T: Serialize>(settings: &T, path: &str) -> Option<toml::Value> {
     let mut v = toml::Value::try_from(settings).ok()?;
-    let s = slot(&mut v, path, false)?;
+    let s = slot(&mut v, path, None)?;
     match s {
         toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::Boolean(_) => Some(s.clone()),
         _ => None,
@@ -66,12 +126,12 @@ pub fn get<T: Serialize>(settings: &T, path: &str) -> Option<toml::Value> {
 
 /// A copy of `settings` with the leaf at `path` set to `value`, converted to
 /// the leaf's type (an integral float for an integer, an integer for a
-/// float). `optional` lists paths that may be absent (unset options).
+/// float). `optional` lists the leaves that may be absent (unset options).
 pub fn set<T: Serialize + DeserializeOwned>(
     settings: &T,
     path: &str,
     value: toml::Value,
-    optional: &[&str],
+    optional: &[OptionalLeaf],
 ) -> Result<T, PathError> {
     set_many(settings, &[(path.to_string(), value)], optional).map_err(|(_, e)| e)
 }
@@ -80,19 +140,19 @@ pub fn set<T: Serialize + DeserializeOwned>(
 pub fn set_many<T: Serialize + DeserializeOwned>(
     settings: &T,
     assignments: &[(String, toml::Value)],
-    optional: &[&str],
+    optional: &[OptionalLeaf],
 ) -> Result<T, (String, PathError)> {
     let mut root = toml::Value::try_from(settings).expect("settings serialize");
     for (path, value) in assignments {
         assign(&mut root, path, value.clone(), optional).map_err(|e| (path.clone(), e))?;
     }
     let last = assignments.last().map_or(String::new(), |(p, _)| p.clone());
-    root.try_into().map_err(|e: toml::de::Error| (last, PathError::Type(e.message().to_string())))
+    root.try_into().map_err(|e: toml::de::Error| (last, PathError::DoesNotFit(e)))
 }
 
-fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&str]) -> Result<(), PathError> {
-    let is_optional = optional.contains(&path);
-    let leaf = slot(root, path, is_optional).ok_or(PathError::Unknown)?;
+fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[OptionalLeaf]) -> Result<(), PathError> {
+    let absent = optional.iter().find(|o| o.path == path).map(|o| o.kind);
+    let leaf = slot(root, path, absent).ok_or(PathError::Unknown)?;
     let converted = match (&*leaf, &value) {
         (toml::Value::Float(_), toml::Value::Float(_)) => value,
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
@@ -101,25 +161,94 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[&s
             if f.fract() == 0.0 && f.abs() < 9.0e15 {
                 toml::Value::Integer(*f as i64)
             } else {
-                return Err(PathError::Type("must be an integer".into()));
+                return Err(PathError::NotInteger);
             }
         }
         (toml::Value::Boolean(_), toml::Value::Boolean(_)) => value,
-        (toml::Value::Boolean(_), _) => return Err(PathError::Type("must be true or false".into())),
-        (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::Type("must be a number".into())),
-        _ => return Err(PathError::Type("not a number or boolean setting".into())),
-    };
-    // An unset option keeps the type of what is given.
-    let converted = match (is_optional, &converted) {
-        (true, toml::Value::Float(f)) if path.ends_with("strides") || path.ends_with("fast_belt") => {
-            if f.fract() == 0.0 {
-                toml::Value::Integer(*f as i64)
-            } else {
-                return Err(PathError::Type("must be an integer".into()));
-            }
-        }
-        _ => converted,
+        (toml::Value::Boolean(_), _) => return Err(PathError::NotBoolean),
+        (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::NotNumber),
+        _ => return Err(PathError::NotNumberOrBooleanSetting),
     };
     *leaf = converted;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+    struct Settings {
+        rate: f64,
+        count: u32,
+        on: bool,
+        name: String,
+        strides: Option<usize>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        on_later: Option<bool>,
+    }
+
+    fn settings() -> Settings {
+        Settings { rate: 0.5, count: 3, on: true, name: "x".into(), strides: None, on_later: None }
+    }
+
+    fn optional() -> [OptionalLeaf; 2] {
+        [OptionalLeaf::new("strides", LeafKind::Integer), OptionalLeaf::new("on_later", LeafKind::Boolean)]
+    }
+
+    fn error(path: &str, value: toml::Value) -> PathError {
+        set(&settings(), path, value, &optional()).unwrap_err()
+    }
+
+    #[test]
+    fn every_error_reads_as_the_tail_of_a_message() {
+        let e = || toml::from_str::<Settings>("rate = 1").unwrap_err();
+        let cases = [
+            (PathError::Unknown, "unknown setting".to_string()),
+            (PathError::NotInteger, "must be an integer".into()),
+            (PathError::NotBoolean, "must be true or false".into()),
+            (PathError::NotNumber, "must be a number".into()),
+            (PathError::NotNumberOrBooleanSetting, "not a number or boolean setting".into()),
+            (PathError::DoesNotFit(e()), format!("does not fit the setting ({})", e().message())),
+            (PathError::NotAValue("fast".into()), "`fast` is not a number or boolean".into()),
+        ];
+        for (error, message) in cases {
+            assert_eq!(error.to_string(), message);
+        }
+    }
+
+    #[test]
+    fn each_cause_has_its_error() {
+        assert_eq!(error("speed", toml::Value::Float(1.0)), PathError::Unknown);
+        assert_eq!(error("rate.x", toml::Value::Float(1.0)), PathError::Unknown);
+        assert_eq!(error("count", toml::Value::Float(1.5)), PathError::NotInteger);
+        assert_eq!(error("strides", toml::Value::Float(1.5)), PathError::NotInteger);
+        assert_eq!(error("on", toml::Value::Integer(1)), PathError::NotBoolean);
+        assert_eq!(error("rate", toml::Value::Boolean(true)), PathError::NotNumber);
+        assert_eq!(error("name", toml::Value::Float(1.0)), PathError::NotNumberOrBooleanSetting);
+        let e = error("count", toml::Value::Integer(-1));
+        assert!(matches!(e, PathError::DoesNotFit(_)), "{e:?}");
+        assert_eq!(e.to_string(), "does not fit the setting (invalid value: integer `-1`, expected u32)");
+        assert_eq!(parse_value(" fast "), Err(PathError::NotAValue("fast".into())));
+    }
+
+    #[test]
+    fn values_convert_to_the_type_of_the_setting() {
+        let s = set(&settings(), "count", toml::Value::Float(4.0), &[]).unwrap();
+        assert_eq!(s.count, 4);
+        let s = set(&s, "rate", toml::Value::Integer(2), &[]).unwrap();
+        assert_eq!(s.rate, 2.0);
+        let s = set(&s, "strides", toml::Value::Float(30.0), &optional()).unwrap();
+        assert_eq!(s.strides, Some(30));
+        // An absent optional leaf takes the kind it is declared with.
+        let s = set(&s, "on_later", toml::Value::Boolean(true), &optional()).unwrap();
+        assert_eq!(s.on_later, Some(true));
+        assert_eq!(error("on_later", toml::Value::Integer(1)), PathError::NotBoolean);
+        assert_eq!(get(&s, "rate"), Some(toml::Value::Float(2.0)));
+        assert_eq!(get(&s, "name"), None);
+        assert_eq!(parse_value("1e-3"), Ok(toml::Value::Float(1e-3)));
+        let mut all = Vec::new();
+        leaves(&toml::Value::try_from(&s).unwrap(), "", &mut all);
+        assert_eq!(all, ["rate", "count", "on", "strides", "on_later"]);
+    }
 }

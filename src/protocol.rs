@@ -1,11 +1,40 @@
-//! Protocols: belt speeds over time, written as phases in seconds (MODEL.md
+//! Protocols: belt speeds over time, written as phases in seconds (docs/model.md
 //! §1) or as raw knots in model time, with the built-in presets shipped in
 //! `protocols/`.
 
 use serde::{Deserialize, Serialize};
 
+use crate::diagnostics::{printable, toml_message};
 use crate::model::schedule::{Phase, knots_from_phases, run_length_strides};
-use crate::model::{Belt, Schedule, TAU};
+use crate::model::{Belt, Schedule, ScheduleError, TAU};
+use crate::validate::{Checks, Invalid, Rule};
+
+/// An error in naming, reading or checking a protocol; `Display` is what
+/// the user reads.
+#[derive(Debug, thiserror::Error)]
+pub enum ProtocolError {
+    #[error("unknown protocol `{0}`: not a built-in ({valid}) nor a readable file", valid = Protocol::preset_names().join(", "))]
+    Unknown(String),
+    #[error("{path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// The phases or knots give no valid belt schedule.
+    #[error("`protocol.{part}`: {source}")]
+    Schedule { part: &'static str, source: ScheduleError },
+}
+
+/// Most strides one job may walk (about a minute of simulation at ~5 µs a
+/// stride); more is refused with this limit in the message.
+pub const MAX_STRIDES: usize = 10_000_000;
+/// Most phases a protocol may have (each adds a dozen summary columns).
+pub const MAX_PHASES: usize = 1000;
+/// Most knots a protocol may have.
+pub const MAX_KNOTS: usize = 100_000;
+/// Longest phase label (it names summary columns).
+pub const MAX_LABEL_LEN: usize = 64;
 
 /// Built-in protocols: name and TOML text (the files in `protocols/`).
 pub const PRESETS: &[(&str, &str)] = &[
@@ -38,7 +67,7 @@ pub struct ProtocolPhase {
     #[serde(default, skip_serializing_if = "is_false")]
     pub exo: bool,
     /// Added leg mass: inertia ratio of leg 1 / leg 2 in this phase (>= 1;
-    /// MODEL.md §7).
+    /// docs/model.md §7).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub leg1_inertia: f64,
     #[serde(default = "one", skip_serializing_if = "is_one")]
@@ -70,17 +99,17 @@ pub struct Knots {
 #[serde(deny_unknown_fields, default = "Protocol::empty")]
 pub struct Protocol {
     pub name: String,
-    /// Ramp between phases, seconds (MODEL.md §1).
+    /// Ramp between phases, seconds (docs/model.md §1).
     pub transition: f64,
     pub phases: Vec<ProtocolPhase>,
     /// Knots in model time, instead of phases.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knots: Option<Knots>,
-    /// The fast belt for the asymmetry metrics (MODEL.md §8); by default
+    /// The fast belt for the asymmetry metrics (docs/model.md §8); by default
     /// the faster belt of the first split phase, or 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fast_belt: Option<u8>,
-    /// Strides to walk; by default the run-length rule of MODEL.md §1.
+    /// Strides to walk; by default the run-length rule of docs/model.md §1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strides: Option<usize>,
 }
@@ -144,7 +173,7 @@ impl Protocol {
             .collect()
     }
 
-    /// The belt schedule (MODEL.md §1).
+    /// The belt schedule (docs/model.md §1).
     pub fn schedule(&self) -> Result<Schedule, crate::model::ScheduleError> {
         match &self.knots {
             Some(k) => Schedule::new(k.t.clone(), k.belt1.clone(), k.belt2.clone()),
@@ -160,7 +189,7 @@ impl Protocol {
         self.strides.unwrap_or_else(|| run_length_strides(schedule.t_last()))
     }
 
-    /// The fast belt (MODEL.md §8).
+    /// The fast belt (docs/model.md §8).
     pub fn fast_belt(&self) -> Belt {
         match self.fast_belt {
             Some(2) => Belt::Two,
@@ -231,24 +260,189 @@ impl Protocol {
 
 impl Protocol {
     /// A built-in protocol by name, or a protocol TOML file.
-    pub fn load(name_or_file: &str) -> Result<Protocol, crate::config::ConfigError> {
-        use crate::config::ConfigError;
+    pub fn load(name_or_file: &str) -> Result<Protocol, ProtocolError> {
         if let Some(p) = Protocol::preset(name_or_file) {
             return Ok(p);
         }
         let path = std::path::Path::new(name_or_file);
         if !path.is_file() {
-            return Err(ConfigError::UnknownProtocol(name_or_file.to_string()));
+            return Err(ProtocolError::Unknown(name_or_file.to_string()));
         }
         let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Parse { origin: name_or_file.to_string(), message: e.to_string() })?;
-        let mut p: Protocol = toml::from_str(&text).map_err(|e| ConfigError::Parse {
-            origin: name_or_file.to_string(),
-            message: e.to_string().trim_end().replace('\n', " "),
-        })?;
+            .map_err(|source| ProtocolError::Read { path: name_or_file.to_string(), source })?;
+        let mut p: Protocol = toml::from_str(&text)
+            .map_err(|e| ProtocolError::Parse { path: name_or_file.to_string(), message: toml_message(&e) })?;
         if p.name.is_empty() {
             p.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         }
         Ok(p)
+    }
+
+    /// Checks the protocol: phases (or knots), their durations, speeds and
+    /// leg loads, and that they make a valid belt schedule (docs/model.md §1).
+    pub fn validate(&self) -> Result<(), ProtocolError> {
+        let mut c = Checks::new("protocol");
+        if let Some(fb) = self.fast_belt {
+            c.require(fb == 1 || fb == 2, "fast_belt", fb, Rule::BeltNumber);
+        }
+        if let Some(n) = self.strides {
+            c.require(n >= 1, "strides", n, Rule::AtLeast { min: 1 });
+            c.require(n <= MAX_STRIDES, "strides", n, Rule::AtMost { max: MAX_STRIDES as u64 });
+        }
+        c.require(!self.name.contains(char::is_control), "name", printable(&self.name), Rule::NoControl);
+        if let Some(k) = &self.knots {
+            c.require(k.t.len() <= MAX_KNOTS, "knots.t", k.t.len(), Rule::TooMany { max: MAX_KNOTS });
+        } else {
+            if self.phases.is_empty() {
+                c.fail("phases", "[]", Rule::NoPhases);
+            }
+            let n = self.phases.len();
+            c.require(n <= MAX_PHASES, "phases", format!("{n} phases"), Rule::TooMany { max: MAX_PHASES });
+            c.non_negative("transition", self.transition);
+            for (i, ph) in self.phases.iter().enumerate() {
+                self.check_phase(&mut c, i, ph);
+            }
+        }
+        c.result()?;
+        let part = if self.knots.is_some() { "knots" } else { "phases" };
+        let schedule = self.schedule().map_err(|source| ProtocolError::Schedule { part, source })?;
+        self.check_spans(part, &schedule)
+    }
+
+    /// The phases in model time: at most [`MAX_PHASES`], labels that differ
+    /// (they name summary columns), and no more than [`MAX_STRIDES`] by
+    /// the run-length rule unless `strides` is given.
+    fn check_spans(&self, part: &str, schedule: &Schedule) -> Result<(), ProtocolError> {
+        let mut c = Checks::new("protocol");
+        let spans = self.spans();
+        let n = spans.len();
+        c.require(n <= MAX_PHASES, part, format!("{n} phases"), Rule::TooMany { max: MAX_PHASES });
+        let mut seen = std::collections::HashMap::new();
+        for (i, s) in spans.iter().enumerate() {
+            if let Some(first) = seen.insert(s.label.as_str(), i) {
+                c.fail(&format!("phases.{i}.label"), format!("{:?}", s.label), Rule::DuplicateLabel { first });
+            }
+        }
+        if self.strides.is_none() {
+            let strides = run_length_strides(schedule.t_last());
+            let seconds = format!("{} s in all", schedule.t_last() * TAU);
+            let rule = Rule::RunLengthTooLong { strides: strides as u64, max: MAX_STRIDES as u64 };
+            c.require(strides <= MAX_STRIDES, part, seconds, rule);
+        }
+        c.result().map_err(ProtocolError::from)
+    }
+
+    fn check_phase(&self, c: &mut Checks, i: usize, ph: &ProtocolPhase) {
+        let key = |k: &str| format!("phases.{i}.{k}");
+        c.positive(&key("duration"), ph.duration);
+        let ramp = ph.ramp.unwrap_or(self.transition);
+        if let Some(r) = ph.ramp {
+            c.non_negative(&key("ramp"), r);
+        }
+        if i > 0 && ph.duration <= ramp {
+            let rule = Rule::ShorterThanTransition { transition: ramp };
+            c.fail(&key("duration"), ph.duration, rule);
+        }
+        if let Some(label) = &ph.label {
+            let ok = !label.is_empty() && label.chars().count() <= MAX_LABEL_LEN && !label.contains(char::is_control);
+            c.require(ok, &key("label"), format!("{label:?}"), Rule::Label { max: MAX_LABEL_LEN });
+        }
+        c.finite(&key("belt1"), ph.belt1);
+        c.finite(&key("belt2"), ph.belt2);
+        for (k, r) in [ph.leg1_inertia, ph.leg2_inertia].into_iter().enumerate() {
+            c.require(r >= 1.0 && r.is_finite(), &key(&format!("leg{}_inertia", k + 1)), r, Rule::InertiaRatio);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn protocol_errors_say_what_is_wrong() {
+        let e = Protocol::load("no-such-protocol").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "unknown protocol `no-such-protocol`: not a built-in ({}) nor a readable file",
+                Protocol::preset_names().join(", ")
+            )
+        );
+        let mut p = Protocol::default();
+        p.phases[1].duration = 5.0;
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases.1.duration` = 5: must be longer than the transition (10 s) that starts it"
+        );
+        let mut p = Protocol::default();
+        p.phases[2].leg1_inertia = 0.5;
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases.2.leg1_inertia` = 0.5: must be a finite inertia ratio >= 1"
+        );
+        let mut p = Protocol::default();
+        p.phases.clear();
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "`protocol.phases` = []: a protocol needs at least one phase (or knots)"
+        );
+        let knots = Knots { t: vec![0.0, 10.0, 5.0], belt1: vec![-0.35; 3], belt2: vec![-0.35; 3] };
+        let p = Protocol { knots: Some(knots), ..Protocol::default() };
+        let m = p.validate().unwrap_err().to_string();
+        assert!(m.starts_with("`protocol.knots`: ") && m.contains("strictly increasing"), "{m}");
+        assert!(Protocol::default().validate().is_ok());
+    }
+
+    #[test]
+    fn protocols_that_would_mislabel_or_overrun_a_job_are_refused() {
+        let message = |change: &dyn Fn(&mut Protocol)| {
+            let mut p = Protocol::default();
+            change(&mut p);
+            p.validate().unwrap_err().to_string()
+        };
+        type Change<'a> = &'a dyn Fn(&mut Protocol);
+        let cases: [(Change, &str); 8] = [
+            (
+                &|p| p.phases[3].label = Some("split".into()),
+                "`protocol.phases.3.label` = \"split\": is also the label of phase 2; phase labels name summary \
+                 columns and must differ",
+            ),
+            (
+                &|p| {
+                    p.phases[2].label = None;
+                    p.phases[1].label = Some("split3".into());
+                },
+                "`protocol.phases.2.label` = \"split3\": is also the label of phase 1; phase labels name summary \
+                 columns and must differ",
+            ),
+            (&|p| p.strides = Some(MAX_STRIDES + 1), "`protocol.strides` = 10000001: must be at most 10000000"),
+            (
+                &|p| p.phases[0].duration = 1e15,
+                "`protocol.phases` = 1000000000003660 s in all: the run-length rule (docs/model.md §1) gives \
+                 945134864763100 strides, more than 10000000 per job; shorten the phases or set protocol.strides",
+            ),
+            (
+                &|p| p.phases[1].label = Some("a\nb".into()),
+                "`protocol.phases.1.label` = \"a\\nb\": must be 1 to 64 characters without control characters (it \
+                 names summary columns)",
+            ),
+            (&|p| p.phases[1].ramp = Some(-1.0), "`protocol.phases.1.ramp` = -1: must be a finite number >= 0"),
+            (
+                &|p| p.phases[1].ramp = Some(60.0),
+                "`protocol.phases.1.duration` = 60: must be longer than the transition (60 s) that starts it",
+            ),
+            (
+                &|p| p.phases = vec![p.phases[0].clone(); MAX_PHASES + 1],
+                "`protocol.phases` = 1001 phases: too many: at most 1000",
+            ),
+        ];
+        let wrong: Vec<_> = cases.iter().map(|(c, want)| (message(*c), *want)).filter(|(m, w)| m != w).collect();
+        assert!(wrong.is_empty(), "{wrong:#?}");
+        // A long protocol with its strides given is fine.
+        let mut p = Protocol::default();
+        p.phases[0].duration = 1e15;
+        p.strides = Some(100);
+        p.validate().unwrap();
     }
 }

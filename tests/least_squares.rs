@@ -1,4 +1,4 @@
-//! The learner's two least-squares solvers (MODEL.md §5 item 9) on whole
+//! The learner's two least-squares solvers (docs/model.md §5 item 9) on whole
 //! jobs: the updating path (the default) follows the direct QR (the
 //! reference path, `learner.direct_least_squares = true`) stride by stride.
 //!
@@ -9,12 +9,14 @@
 //! whole protocol they are two equally valid runs (see `learner::updating`).
 
 use gaitsweep::config::Config;
-use gaitsweep::job::{Job, JobResult};
+use gaitsweep::job::{Job, JobResult, StrideRecord};
 
-fn run(config: &Config, direct: bool, seed: u64) -> JobResult {
+type Run = (JobResult, Vec<StrideRecord>);
+
+fn run(config: &Config, direct: bool, seed: u64) -> Run {
     let mut c = config.clone();
     c.learner.direct_least_squares = direct;
-    Job::new(c).unwrap().run(seed)
+    Job::new(c).unwrap().run_recorded(seed)
 }
 
 /// Worst differences over the records of two runs.
@@ -30,16 +32,16 @@ struct Worst {
     body: f64,
 }
 
-fn compare(direct: &JobResult, updating: &JobResult) -> Worst {
-    assert_eq!(direct.records.len(), updating.records.len());
+fn compare((direct, direct_records): &Run, (updating, updating_records): &Run) -> Worst {
+    assert_eq!(direct_records.len(), updating_records.len());
     assert_eq!(direct.fall, updating.fall);
     assert_eq!(direct.fit_failures, updating.fit_failures);
     assert_eq!(direct.first_fit_failure, updating.first_fit_failure);
     let mut w = Worst::default();
     let max_diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-    for (d, u) in direct.records.iter().zip(&updating.records) {
+    for (d, u) in direct_records.iter().zip(updating_records) {
         assert_eq!(d.fit_failed, u.fit_failed, "stride {}", d.stride);
-        w.set_points = w.set_points.max(max_diff(&d.p_good, &u.p_good)).max(max_diff(&d.p_tried, &u.p_tried));
+        w.set_points = w.set_points.max(max_diff(&d.p_good.0, &u.p_good.0)).max(max_diff(&d.p_tried.0, &u.p_tried.0));
         let scale = d.gradient.iter().map(|g| g.abs()).fold(0.0, f64::max);
         if scale > 0.0 {
             w.gradient = w.gradient.max(max_diff(&d.gradient, &u.gradient) / scale);
@@ -109,10 +111,10 @@ fn zero_exploration_fails_the_same_fits_in_both() {
     let config = short(200, &[("learner.exploration_std", "0")]);
     let (d, u) = (run(&config, true, 4), run(&config, false, 4));
     let w = compare(&d, &u);
-    assert_eq!(u.fit_failures, 170);
-    assert_eq!(u.first_fit_failure.map(|(stride, _)| stride), Some(31));
+    assert_eq!(u.0.fit_failures, 170);
+    assert_eq!(u.0.first_fit_failure.map(|(stride, _)| stride), Some(31));
     assert_eq!(w.gradient, 0.0);
-    assert_eq!(format!("{:?}", d.records), format!("{:?}", u.records));
+    assert_eq!(format!("{:?}", d.1), format!("{:?}", u.1));
 }
 
 #[test]

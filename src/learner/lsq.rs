@@ -161,11 +161,11 @@ impl Window {
     /// Least squares over the window with an intercept (MODEL.md §5 item 9),
     /// by the window's [`LeastSquares`] solver.
     pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
-        if let Some(f) = self.updating.as_mut() {
-            if let Some(s) = f.solve(&self.rows) {
-                self.solved_by = Some(LeastSquares::Updating);
-                return Ok(LinearModel::from_solution(&s.beta, &s.ss, self.rows.len()));
-            }
+        if let Some(f) = self.updating.as_mut()
+            && let Some(s) = f.solve(&self.rows)
+        {
+            self.solved_by = Some(LeastSquares::Updating);
+            return Ok(LinearModel::from_solution(&s.beta, &s.ss, self.rows.len()));
         }
         self.solved_by = Some(LeastSquares::Direct);
         self.fit_direct()

@@ -323,9 +323,9 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
     /// number is finite.
     fn solution(&self, trust: f64) -> Option<Solution> {
         let t = &self.t;
-        for j in 1..K {
-            let norm2: f64 = (1..=j).map(|i| t[i][j] * t[i][j]).sum();
-            let d2 = t[j][j] * t[j][j];
+        for (j, row) in t.iter().enumerate().skip(1) {
+            let norm2: f64 = t[1..=j].iter().map(|r| r[j] * r[j]).sum();
+            let d2 = row[j] * row[j];
             if !(norm2 > 0.0 && norm2.is_finite() && d2 >= trust * trust * norm2) {
                 return None;
             }
@@ -395,7 +395,7 @@ mod tests {
 
     impl Strides {
         fn new(seed: u64, extra: usize) -> Self {
-            let p_bar = super::super::INITIAL_SET_POINTS;
+            let p_bar = crate::model::INITIAL_SET_POINTS.0;
             Strides { rng: ChaCha8Rng::seed_from_u64(seed), s: [0.33, 0.0, -0.1, 0.37], p_bar, i: 0, extra }
         }
 

@@ -14,7 +14,7 @@
 
 use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -24,8 +24,8 @@ use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde::{Deserialize, Serialize};
 
-use super::{Cell, ColumnKind, ColumnSpec, rows_to_table};
-use crate::export::{Column, Table, write_atomic, write_parquet};
+use super::{Cell, ColumnKind, ColumnSpec, Shard, rows_to_table};
+use crate::export::{Column, Staged, Table, stage, stage_parquet, write_atomic, write_parquet};
 
 /// Version of the folder layout.
 pub const FORMAT: u32 = 1;
@@ -49,17 +49,112 @@ pub struct Manifest {
     pub git_revision: String,
 }
 
-/// Errors of the output folder; `input` ones are the user's to fix.
+/// What is wrong with an output folder, one variant per cause. All but
+/// [`StoreError::Io`] are the user's to fix (another `--out`, or a folder
+/// left by another gaitsweep); `Display` names the folder or file first.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    #[error("{0}")]
-    Input(String),
+    #[error("{dir}: exists and is not a folder")]
+    NotAFolder { dir: String },
+    #[error("{dir}: the folder is not empty and holds no gaitsweep manifest; choose another --out")]
+    Foreign { dir: String },
+    #[error("{dir}: another gaitsweep run is writing into this folder (lock held); wait for it or use another --out")]
+    Locked { dir: String },
+    #[error("{path}: not a gaitsweep manifest ({source})")]
+    BadManifest { path: String, source: serde_json::Error },
+    #[error("{path}: layout version {found} (this gaitsweep reads {FORMAT})")]
+    OtherLayout { path: String, found: u32 },
+    #[error("{path}: line {line} does not fit this sweep's columns")]
+    JournalLine { path: String, line: usize },
+    #[error("{path}: unreadable part ({source}); delete it to run its jobs again")]
+    UnreadablePart { path: String, source: parquet::errors::ParquetError },
+    #[error(
+        "{dir}/parts: missing or not a folder; it holds the finished jobs, so there is nothing to merge (the \
+         results beside it are left as they are)"
+    )]
+    NoParts { dir: String },
+    #[error(
+        "{path} holds {lost} of this sweep's jobs that parts/ does not (e.g. job {example}); merging would lose \
+         them, so it is left as it is. Restore parts/, or run the sweep again to redo them"
+    )]
+    WouldLose { path: String, lost: usize, example: String },
+    #[error("{path}: column `{column}` does not fit this sweep's columns")]
+    PartColumn { path: String, column: String },
+    #[error("{path}: trace columns differ from the other jobs'")]
+    TraceColumns { path: String },
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
 }
 
+impl super::Blame for StoreError {
+    /// A folder in a state that a merge must not touch is a failure (exit
+    /// 1), as is an I/O error; the rest is the user's to fix.
+    fn is_input(&self) -> bool {
+        !matches!(self, StoreError::Io { .. } | StoreError::NoParts { .. } | StoreError::WouldLose { .. })
+    }
+}
+
+/// Why a journal line was skipped: it does not hold a finished job that
+/// can be trusted, so the job counts as not done and runs again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SkipReason {
+    /// Not a JSON object (a line torn by a killed process, or damaged).
+    Unreadable,
+    /// No integrity check, or one that does not match the line's bytes.
+    Checksum,
+    /// The line's `id` is not its row's `job_id`.
+    IdMismatch,
+}
+
+impl std::fmt::Display for SkipReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SkipReason::Unreadable => "not a complete line",
+            SkipReason::Checksum => "checksum does not match",
+            SkipReason::IdMismatch => "id does not match its row's job_id",
+        })
+    }
+}
+
+/// A journal line skipped, where, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkippedLine {
+    pub path: String,
+    pub line: usize,
+    pub why: SkipReason,
+}
+
+impl std::fmt::Display for SkippedLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} line {}: {}", self.path, self.line, self.why)
+    }
+}
+
+/// Every stored row (first occurrence of each id) and the journal lines skipped.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StoredRows {
+    pub rows: Vec<StoredRow>,
+    pub skipped: Vec<SkippedLine>,
+}
+
+/// Names a run may leave in a folder before its manifest is there: the
+/// locks, `parts/`, and a manifest being written (see `export::temporary_name`).
+fn ours_before_the_manifest(name: &str) -> bool {
+    name.starts_with(".lock") || name == "parts" || name.starts_with(".manifest.json.tmp-")
+}
+
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
     move |source| StoreError::Io { path: path.display().to_string(), source }
+}
+
+/// The [`StoreError`] carried through an I/O error (out of a closure that
+/// can only return `std::io::Error`), or the I/O error at `path`.
+fn unwrap_store_error(e: std::io::Error, path: &Path) -> StoreError {
+    if e.get_ref().is_some_and(|inner| inner.is::<StoreError>()) {
+        let inner = e.into_inner().expect("checked above");
+        return *inner.downcast::<StoreError>().expect("checked above");
+    }
+    io(path)(e)
 }
 
 /// The git revision this binary was built from.
@@ -112,40 +207,58 @@ impl Store {
         self.dir.join("traces").join("traces.parquet")
     }
 
-    /// Creates the folder (and `parts/`), refusing a folder that holds
-    /// something other than a gaitsweep sweep.
-    pub fn create(&self) -> Result<(), StoreError> {
+    /// What the folder holds, read without writing anything: its manifest,
+    /// or none (a new or empty folder); refuses a path that is not a folder,
+    /// a folder holding something other than a gaitsweep sweep, and a
+    /// manifest that cannot be read.
+    pub fn precheck(&self) -> Result<Option<Manifest>, StoreError> {
         if self.dir.exists() && !self.dir.is_dir() {
-            return Err(StoreError::Input(format!("{}: exists and is not a folder", self.dir.display())));
+            return Err(StoreError::NotAFolder { dir: self.dir.display().to_string() });
         }
-        if self.dir.is_dir() && !self.manifest_path().exists() {
-            let foreign = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?.filter_map(Result::ok).any(|e| {
-                let n = e.file_name().to_string_lossy().into_owned();
-                !(n.starts_with(".lock") || n == "parts")
-            });
-            if foreign {
-                return Err(StoreError::Input(format!(
-                    "{}: the folder is not empty and holds no gaitsweep manifest; choose another --out",
-                    self.dir.display()
-                )));
-            }
+        if !self.dir.is_dir() {
+            return Ok(None);
         }
+        if let Some(m) = self.read_manifest()? {
+            return Ok(Some(m));
+        }
+        let entries = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?;
+        if entries.filter_map(Result::ok).any(|e| !ours_before_the_manifest(&e.file_name().to_string_lossy())) {
+            return Err(StoreError::Foreign { dir: self.dir.display().to_string() });
+        }
+        Ok(None)
+    }
+
+    /// Creates the folder (and `parts/`), refusing a folder that holds
+    /// something other than a gaitsweep sweep (nothing is written then).
+    pub fn create(&self) -> Result<(), StoreError> {
+        self.precheck()?;
+        self.create_parts()
+    }
+
+    /// Creates the folder and `parts/traces/`.
+    pub fn create_parts(&self) -> Result<(), StoreError> {
         std::fs::create_dir_all(self.trace_parts()).map_err(io(&self.dir))
+    }
+
+    /// Waits for, and takes, the claim lock: held while a run checks and
+    /// writes the manifest, so that starters racing into one new folder see
+    /// each other's manifest (the folder must exist).
+    pub fn claim_lock(&self) -> Result<Locks, StoreError> {
+        std::fs::create_dir_all(&self.dir).map_err(io(&self.dir))?;
+        let p = self.dir.join(".lock-claim");
+        let f = OpenOptions::new().create(true).truncate(false).write(true).open(&p).map_err(io(&p))?;
+        f.lock().map_err(io(&p))?;
+        Ok(Locks { _files: vec![f] })
     }
 
     /// Takes the locks of a run: the sweep lock (exclusive for an unsharded
     /// run, shared for a shard) and the shard's own lock (exclusive).
-    pub fn lock(&self, shard: super::Shard) -> Result<Locks, StoreError> {
+    pub fn lock(&self, shard: Shard) -> Result<Locks, StoreError> {
         let open = |name: &str| {
             let p = self.dir.join(name);
             OpenOptions::new().create(true).truncate(false).write(true).open(&p).map_err(io(&p))
         };
-        let busy = || {
-            StoreError::Input(format!(
-                "{}: another gaitsweep run is writing into this folder (lock held); wait for it or use another --out",
-                self.dir.display()
-            ))
-        };
+        let busy = || StoreError::Locked { dir: self.dir.display().to_string() };
         let sweep = open(".lock")?;
         let exclusive = shard.count == 1;
         let got = if exclusive { sweep.try_lock() } else { sweep.try_lock_shared() };
@@ -161,7 +274,7 @@ impl Store {
 
     /// Takes the sweep lock exclusively (for `merge` and `--fresh`).
     pub fn lock_exclusive(&self) -> Result<Locks, StoreError> {
-        self.lock(super::Shard::ALL)
+        self.lock(Shard::ALL)
     }
 
     pub fn read_manifest(&self) -> Result<Option<Manifest>, StoreError> {
@@ -170,14 +283,11 @@ impl Store {
             return Ok(None);
         }
         let text = std::fs::read_to_string(&p).map_err(io(&p))?;
-        let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| StoreError::Input(format!("{}: not a gaitsweep manifest ({e})", p.display())))?;
+        let path = || p.display().to_string();
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|source| StoreError::BadManifest { path: path(), source })?;
         if m.format != FORMAT {
-            return Err(StoreError::Input(format!(
-                "{}: layout version {} (this gaitsweep reads {FORMAT})",
-                p.display(),
-                m.format
-            )));
+            return Err(StoreError::OtherLayout { path: path(), found: m.format });
         }
         Ok(Some(m))
     }
@@ -205,8 +315,14 @@ impl Store {
 
     /// Every stored row (parts and journals), first occurrence of each id.
     pub fn read_rows(&self, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
+        self.read_stored(schema).map(|r| r.rows)
+    }
+
+    /// Every stored row, first occurrence of each id, and the journal lines
+    /// skipped (their jobs are not done).
+    pub fn read_stored(&self, schema: &[ColumnSpec]) -> Result<StoredRows, StoreError> {
         let mut seen = HashSet::new();
-        let mut out = Vec::new();
+        let mut out = StoredRows::default();
         let dir = self.parts();
         if !dir.is_dir() {
             return Ok(out);
@@ -221,12 +337,12 @@ impl Store {
         for p in names {
             let rows = match p.extension().and_then(|e| e.to_str()) {
                 Some("parquet") => read_part(&p, schema)?,
-                Some("jsonl") => read_journal(&p, schema)?,
+                Some("jsonl") => read_journal(&p, schema, &mut out.skipped)?,
                 _ => continue,
             };
             for r in rows {
                 if seen.insert(r.id.clone()) {
-                    out.push(r);
+                    out.rows.push(r);
                 }
             }
         }
@@ -267,13 +383,7 @@ impl PartWriter {
             self.journal = Some((p, f));
         }
         let (p, f) = self.journal.as_mut().expect("opened");
-        let line = serde_json::json!({
-            "id": row.id,
-            "row": row.row.iter().map(Cell::to_json).collect::<Vec<_>>(),
-            "wall_seconds": row.wall_seconds,
-            "work": row.work,
-        });
-        writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io(p))?;
+        writeln!(f, "{}", journal_line(&row)).and_then(|_| f.flush()).map_err(io(p))?;
         self.pending.push(row);
         if self.pending.len() >= PART_ROWS {
             self.compact()?;
@@ -310,15 +420,47 @@ fn write_part(p: &Path, schema: &[ColumnSpec], rows: &[StoredRow]) -> Result<(),
     write_parquet(p, &part_table(schema, rows), &[]).map_err(io(p))
 }
 
-fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
-    let f = File::open(p).map_err(io(p))?;
+/// What ends a journal line before its check: `,"check":"` + 16 hex digits + `"}`.
+const CHECK_KEY: &str = ",\"check\":\"";
+
+/// One journal line: the job as a JSON object whose last member, `check`,
+/// is the first 16 hex digits of SHA-256 over the object's bytes without it.
+fn journal_line(row: &StoredRow) -> String {
+    let body = serde_json::json!({
+        "id": row.id,
+        "row": row.row.iter().map(Cell::to_json).collect::<Vec<_>>(),
+        "wall_seconds": row.wall_seconds,
+        "work": row.work,
+    })
+    .to_string();
+    let check = super::plan::hex16(&body);
+    format!("{}{CHECK_KEY}{check}\"}}", &body[..body.len() - 1])
+}
+
+/// The object of a journal line whose check matches its bytes.
+fn checked_body(line: &str) -> Option<String> {
+    let at = line.rfind(CHECK_KEY)?;
+    let check = line[at + CHECK_KEY.len()..].strip_suffix("\"}")?;
+    let body = format!("{}}}", &line[..at]);
+    (super::plan::hex16(&body) == check).then_some(body)
+}
+
+fn read_journal(p: &Path, schema: &[ColumnSpec], skipped: &mut Vec<SkippedLine>) -> Result<Vec<StoredRow>, StoreError> {
+    let bytes = std::fs::read(p).map_err(io(p))?;
     let mut out = Vec::new();
-    for line in BufReader::new(f).lines() {
-        let line = line.map_err(io(p))?;
-        // A process killed while writing leaves at most a torn last line: skip it.
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
+    // Lines are split on bytes: a damaged line need not be UTF-8.
+    for (i, line) in bytes.split(|b| *b == b'\n').enumerate().filter(|(_, l)| !l.is_empty()) {
+        let mut skip = |why| skipped.push(SkippedLine { path: p.display().to_string(), line: i + 1, why });
+        let text = String::from_utf8_lossy(line);
+        if serde_json::from_str::<serde_json::Value>(&text).is_err() {
+            skip(SkipReason::Unreadable);
+            continue;
+        }
+        let Some(body) = checked_body(&text) else {
+            skip(SkipReason::Checksum);
             continue;
         };
+        let v: serde_json::Value = serde_json::from_str(&body).expect("checked JSON");
         let parsed = (|| {
             let id = v["id"].as_str()?.to_string();
             let cells = v["row"].as_array()?;
@@ -329,13 +471,11 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
             Some(StoredRow { id, row, wall_seconds: v["wall_seconds"].as_f64()?, work: v["work"].as_u64()? })
         })();
         match parsed {
-            Some(r) => out.push(r),
-            None => {
-                return Err(StoreError::Input(format!(
-                    "{}: a journal line does not fit this sweep's columns",
-                    p.display()
-                )));
+            Some(r) if schema.first().is_some_and(|c| c.name == "job_id") && r.row[0] != Cell::Str(r.id.clone()) => {
+                skip(SkipReason::IdMismatch)
             }
+            Some(r) => out.push(r),
+            None => return Err(StoreError::JournalLine { path: p.display().to_string(), line: i + 1 }),
         }
     }
     Ok(out)
@@ -343,18 +483,16 @@ fn read_journal(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, Store
 
 fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, StoreError> {
     let f = File::open(p).map_err(io(p))?;
-    let bad = |e: parquet::errors::ParquetError| StoreError::Input(format!("{}: unreadable part ({e})", p.display()));
+    let bad = |source| StoreError::UnreadablePart { path: p.display().to_string(), source };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(bad)?.build().map_err(bad)?;
-    reader
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| StoreError::Input(format!("{}: unreadable part ({e})", p.display())))
+    reader.collect::<Result<Vec<_>, _>>().map_err(|e| bad(e.into()))
 }
 
 fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
-    let mismatch = |what: &str| StoreError::Input(format!("{}: {what} does not fit this sweep's columns", p.display()));
+    let mismatch = |column: &str| StoreError::PartColumn { path: p.display().to_string(), column: column.to_string() };
     let mut out = Vec::new();
     for batch in read_batches(p)? {
-        let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(&format!("column `{name}`")));
+        let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(name));
         let mut columns = Vec::new();
         for s in schema {
             columns.push(col(&s.name)?.clone());
@@ -368,11 +506,11 @@ fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreErr
         for i in 0..batch.num_rows() {
             let mut row = Vec::with_capacity(schema.len());
             for (s, a) in schema.iter().zip(&columns) {
-                row.push(cell_at(a.as_ref(), i, s.kind).ok_or_else(|| mismatch(&format!("column `{}`", s.name)))?);
+                row.push(cell_at(a.as_ref(), i, s.kind).ok_or_else(|| mismatch(&s.name))?);
             }
             let id = match &row[0] {
                 Cell::Str(s) => s.clone(),
-                _ => return Err(mismatch("the job id")),
+                _ => return Err(mismatch(&schema[0].name)),
             };
             out.push(StoredRow { id, row, wall_seconds: wall.value(i), work: work.value(i) as u64 });
         }
@@ -411,21 +549,91 @@ pub struct MergeReport {
     pub rows: usize,
     pub missing: usize,
     pub traces: usize,
+    /// Journal lines skipped as damaged (their jobs count as missing).
+    pub skipped: Vec<SkippedLine>,
+}
+
+/// The job ids a merged table at `path` holds, if it is there and readable
+/// (an unreadable one holds nothing a merge could lose, and is rewritten).
+fn merged_ids(path: &Path) -> HashSet<String> {
+    let read = || -> Option<HashSet<String>> {
+        let f = File::open(path).ok()?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(f).ok()?;
+        let at = builder.schema().index_of("job_id").ok()?;
+        let mask = parquet::arrow::ProjectionMask::roots(builder.parquet_schema(), [at]);
+        let mut ids = HashSet::new();
+        for batch in builder.with_projection(mask).build().ok()? {
+            let batch = batch.ok()?;
+            let col = batch.column(0).as_any().downcast_ref::<StringArray>()?;
+            ids.extend(col.iter().flatten().map(str::to_string));
+        }
+        Some(ids)
+    };
+    read().unwrap_or_default()
+}
+
+/// Refuses to replace the merged table at `path` if it holds a job of
+/// `wanted` that the new one (`new`) would not.
+fn check_no_loss(path: &Path, wanted: &HashSet<&str>, new: &HashSet<&str>) -> Result<(), StoreError> {
+    let mut lost: Vec<String> =
+        merged_ids(path).into_iter().filter(|id| wanted.contains(id.as_str()) && !new.contains(id.as_str())).collect();
+    lost.sort();
+    match lost.first() {
+        None => Ok(()),
+        Some(example) => {
+            Err(StoreError::WouldLose { path: path.display().to_string(), lost: lost.len(), example: example.clone() })
+        }
+    }
 }
 
 /// Compacts the parts into `summary.parquet`, `timings.parquet` and
 /// `traces/traces.parquet`, keeping the jobs of `ids` (the current plan),
 /// sorted by job id: the bytes depend only on the finished jobs' results.
+///
+/// The three are written as one set: each under a temporary name, renamed
+/// into place only once all are complete. A merge never replaces a merged
+/// table with one that lacks a job of the plan it held (parts/ deleted or
+/// damaged): it refuses, and leaves every file as it was.
 pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<MergeReport, StoreError> {
+    if !store.parts().is_dir() {
+        return Err(StoreError::NoParts { dir: store.dir.display().to_string() });
+    }
     let wanted: HashSet<&str> = ids.iter().map(String::as_str).collect();
-    let mut rows: Vec<StoredRow> =
-        store.read_rows(&manifest.schema)?.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
+    let stored = store.read_stored(&manifest.schema)?;
+    let mut rows: Vec<StoredRow> = stored.rows.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
     rows.sort_by(|a, b| a.id.cmp(&b.id));
+    let new: HashSet<&str> = rows.iter().map(|r| r.id.as_str()).collect();
+    check_no_loss(&store.summary_path(), &wanted, &new)?;
+    let traced: Vec<(&str, PathBuf)> =
+        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
+    let new_traces: HashSet<&str> = traced.iter().map(|(id, _)| *id).collect();
+    check_no_loss(&store.traces_path(), &wanted, &new_traces)?;
+
     let meta = table_metadata(manifest);
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
-    let summary = rows_to_table(&manifest.schema, &cells);
     let sp = store.summary_path();
-    write_parquet(&sp, &summary, &meta).map_err(io(&sp))?;
+    let summary = stage_parquet(&sp, &rows_to_table(&manifest.schema, &cells), &meta).map_err(io(&sp))?;
+    let tp = store.timings_path();
+    let timings = stage_parquet(&tp, &timings_table(&rows), &meta).map_err(io(&tp))?;
+    let traces = stage_traces(store, &traced, &meta)?;
+    for staged in [Some(summary), Some(timings), traces].into_iter().flatten() {
+        let p = staged.path().to_path_buf();
+        staged.commit().map_err(io(&p))?;
+    }
+    let old_traces = store.traces_path();
+    if traced.is_empty() && old_traces.exists() {
+        // Its jobs are not in the plan any more (checked above): it would disagree with the summary.
+        std::fs::remove_file(&old_traces).map_err(io(&old_traces))?;
+    }
+    Ok(MergeReport {
+        rows: rows.len(),
+        missing: ids.len().saturating_sub(rows.len()),
+        traces: traced.len(),
+        skipped: stored.skipped,
+    })
+}
+
+fn timings_table(rows: &[StoredRow]) -> Table {
     let mut timings = Table::default();
     timings.push("job_id", Column::Str(rows.iter().map(|r| r.id.clone()).collect()));
     timings.push("wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
@@ -436,18 +644,18 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
             rows.iter().map(|r| if r.work > 0 { r.wall_seconds * 1e6 / r.work as f64 } else { f64::NAN }).collect(),
         ),
     );
-    let tp = store.timings_path();
-    write_parquet(&tp, &timings, &meta).map_err(io(&tp))?;
-    let traces = merge_traces(store, &rows, &meta)?;
-    Ok(MergeReport { rows: rows.len(), missing: ids.len().saturating_sub(rows.len()), traces })
+    timings
 }
 
-fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) -> Result<usize, StoreError> {
-    let parts: Vec<(&str, PathBuf)> =
-        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
+/// The merged traces of `parts` (job id and trace part), staged; none without traces.
+fn stage_traces(
+    store: &Store,
+    parts: &[(&str, PathBuf)],
+    meta: &[(String, String)],
+) -> Result<Option<Staged>, StoreError> {
     let out = store.traces_path();
     if parts.is_empty() {
-        return Ok(0);
+        return Ok(None);
     }
     std::fs::create_dir_all(out.parent().expect("has parent")).map_err(io(&out))?;
     let props = parquet::file::properties::WriterProperties::builder()
@@ -457,10 +665,10 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
         ))
         .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
         .build();
-    write_atomic(&out, |file| {
+    let staged = stage(&out, |file| {
         let mut writer: Option<ArrowWriter<File>> = None;
         let mut first: Option<Arc<Schema>> = None;
-        for (id, p) in &parts {
+        for (id, p) in parts {
             for batch in read_batches(p).map_err(std::io::Error::other)? {
                 // Prepend the job id; one row group per job.
                 let mut fields = vec![Arc::new(Field::new("job_id", DataType::Utf8, false))];
@@ -470,10 +678,7 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
                 cols.extend(batch.columns().iter().cloned());
                 let b = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
                 if first.as_ref().is_some_and(|f| f.fields() != schema.fields()) {
-                    return Err(std::io::Error::other(format!(
-                        "{}: trace columns differ from the other jobs'",
-                        p.display()
-                    )));
+                    return Err(std::io::Error::other(StoreError::TraceColumns { path: p.display().to_string() }));
                 }
                 if writer.is_none() {
                     writer = Some(
@@ -492,19 +697,163 @@ fn merge_traces(store: &Store, rows: &[StoredRow], meta: &[(String, String)]) ->
         }
         Ok(())
     })
-    .map_err(io(&out))?;
-    Ok(parts.len())
+    .map_err(|e| unwrap_store_error(e, &out))?;
+    Ok(Some(staged))
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::Blame;
     use super::*;
+
+    /// A fresh folder, removed with its contents when dropped (also on panic).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new().prefix(&format!("gaitsweep-store-{name}-")).tempdir().unwrap()
+    }
+
+    fn manifest(schema: Vec<ColumnSpec>) -> Manifest {
+        Manifest {
+            format: FORMAT,
+            name: "t".into(),
+            identity: "0123456789abcdef".into(),
+            spec: "name = \"t\"\n".into(),
+            spec_path: "t.toml".into(),
+            overrides: vec![],
+            base_config: String::new(),
+            jobs: 1,
+            schema,
+            version: "0".into(),
+            git_revision: "unknown".into(),
+        }
+    }
+
+    fn schema() -> Vec<ColumnSpec> {
+        vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::F64)]
+    }
+
+    fn row(id: &str, x: f64) -> StoredRow {
+        StoredRow { id: id.into(), row: vec![Cell::Str(id.into()), Cell::F64(x)], wall_seconds: 0.5, work: 3 }
+    }
+
+    /// The error's message with the folder written as `DIR`, and whether it is the user's input.
+    fn said(e: StoreError, dir: &Path) -> (String, bool) {
+        let input = e.is_input();
+        (e.to_string().replace(&dir.display().to_string(), "DIR"), input)
+    }
+
+    #[test]
+    fn folders_that_are_not_this_sweeps_are_refused_by_name() {
+        let tmp = scratch("folders");
+        let d = tmp.path();
+        let file = d.join("file");
+        std::fs::write(&file, "").unwrap();
+        let e = Store::new(&file).create().unwrap_err();
+        assert_eq!(said(e, d), ("DIR/file: exists and is not a folder".into(), true));
+        let foreign = d.join("foreign");
+        std::fs::create_dir_all(&foreign).unwrap();
+        std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+        let e = Store::new(&foreign).create().unwrap_err();
+        let want = "DIR/foreign: the folder is not empty and holds no gaitsweep manifest; choose another --out";
+        assert_eq!(said(e, d), (want.into(), true));
+        let store = Store::new(d.join("sweep"));
+        store.create().unwrap();
+        let held = store.lock(Shard { index: 1, count: 2 }).unwrap();
+        let e = store.lock_exclusive().unwrap_err();
+        let want = "DIR/sweep: another gaitsweep run is writing into this folder (lock held); wait for it or use \
+                    another --out";
+        assert_eq!(said(e, d), (want.into(), true));
+        let e = store.lock(Shard { index: 1, count: 2 }).unwrap_err();
+        assert!(matches!(e, StoreError::Locked { .. }));
+        store.lock(Shard { index: 2, count: 2 }).unwrap();
+        drop(held);
+    }
+
+    #[test]
+    fn manifests_of_other_tools_or_layouts_are_refused_by_name() {
+        let tmp = scratch("manifests");
+        let d = tmp.path();
+        let store = Store::new(d);
+        store.create().unwrap();
+        std::fs::write(store.manifest_path(), "{").unwrap();
+        let e = store.read_manifest().unwrap_err();
+        let want = "DIR/manifest.json: not a gaitsweep manifest (EOF while parsing an object at line 1 column 1)";
+        assert_eq!(said(e, d), (want.into(), true));
+        let mut m = manifest(schema());
+        m.format = FORMAT + 1;
+        store.write_manifest(&m).unwrap();
+        let e = store.read_manifest().unwrap_err();
+        assert_eq!(
+            said(e, d),
+            (format!("DIR/manifest.json: layout version {} (this gaitsweep reads 1)", FORMAT + 1), true)
+        );
+    }
+
+    #[test]
+    fn parts_that_do_not_fit_are_refused_by_file_line_and_column() {
+        let tmp = scratch("parts");
+        let d = tmp.path();
+        let store = Store::new(d);
+        store.create().unwrap();
+        let journal = store.parts().join("journal-a.jsonl");
+        let short = StoredRow { row: vec![Cell::Str("j".into())], ..row("j", 1.0) };
+        std::fs::write(&journal, format!("{}\n{}\n", journal_line(&row("j", 1.0)), journal_line(&short))).unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert_eq!(said(e, d), ("DIR/parts/journal-a.jsonl: line 2 does not fit this sweep's columns".into(), true));
+        std::fs::remove_file(&journal).unwrap();
+
+        let part = store.parts().join("rows-a.parquet");
+        let other = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("y", ColumnKind::F64)];
+        write_part(&part, &other, &[row("j", 1.0)]).unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert_eq!(said(e, d), ("DIR/parts/rows-a.parquet: column `x` does not fit this sweep's columns".into(), true));
+        let as_int = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::I64)];
+        let e = store.read_rows(&as_int).unwrap_err();
+        assert!(matches!(&e, StoreError::PartColumn { column, .. } if column == "x"), "{e}");
+
+        std::fs::write(&part, "not parquet").unwrap();
+        let e = store.read_rows(&schema()).unwrap_err();
+        assert!(matches!(e, StoreError::UnreadablePart { .. }), "{e:?}");
+        let (message, input) = said(e, d);
+        assert!(message.starts_with("DIR/parts/rows-a.parquet: unreadable part (Parquet error: "), "{message}");
+        assert!(message.ends_with("); delete it to run its jobs again"), "{message}");
+        assert!(input);
+    }
+
+    #[test]
+    fn traces_with_other_columns_are_refused_by_file() {
+        let tmp = scratch("traces");
+        let d = tmp.path();
+        let store = Store::new(d);
+        store.create().unwrap();
+        for (id, column) in [("a", "x"), ("b", "y")] {
+            let mut t = Table::default();
+            t.push(column, Column::F64(vec![1.0]));
+            write_parquet(&store.trace_part(id), &t, &[]).unwrap();
+        }
+        let m = manifest(schema());
+        let mut w = PartWriter::new(&store, "t".into(), schema());
+        w.push(row("a", 1.0)).unwrap();
+        w.push(row("b", 2.0)).unwrap();
+        let e = merge(&store, &m, &["a".into(), "b".into()]).unwrap_err();
+        assert_eq!(said(e, d), ("DIR/parts/traces/b.parquet: trace columns differ from the other jobs'".into(), true));
+    }
+
+    #[test]
+    fn io_errors_name_the_path_and_are_failures() {
+        let e = io(Path::new("/x/summary.parquet"))(std::io::Error::other("disk full"));
+        assert_eq!((e.to_string(), e.is_input()), ("/x/summary.parquet: disk full".into(), false));
+        // An I/O error that carries a store error is that error.
+        let inner = std::io::Error::other(StoreError::TraceColumns { path: "p".into() });
+        let e = unwrap_store_error(inner, Path::new("/x"));
+        assert_eq!(e.to_string(), "p: trace columns differ from the other jobs'");
+        let e = unwrap_store_error(std::io::Error::other("disk full"), Path::new("/x"));
+        assert_eq!(e.to_string(), "/x: disk full");
+    }
 
     #[test]
     fn journal_lines_round_trip_floats_exactly() {
-        let dir = std::env::temp_dir().join(format!("gaitsweep-journal-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let store = Store::new(&dir);
+        let tmp = scratch("journal");
+        let store = Store::new(tmp.path());
         store.create().unwrap();
         let schema = vec![ColumnSpec::new("job_id", ColumnKind::Str), ColumnSpec::new("x", ColumnKind::F64)];
         let mut w = PartWriter::new(&store, "t".into(), schema.clone());
@@ -532,7 +881,129 @@ mod tests {
             .path();
         let mut f = OpenOptions::new().append(true).open(&journal).unwrap();
         write!(f, "{{\"id\":\"9\",\"row\":[\"9\",0.12").unwrap();
-        assert_eq!(store.read_rows(&schema).unwrap().len(), xs.len());
-        std::fs::remove_dir_all(&dir).unwrap();
+        let stored = store.read_stored(&schema).unwrap();
+        assert_eq!(stored.rows.len(), xs.len());
+        let torn = SkippedLine { path: journal.display().to_string(), line: xs.len() + 1, why: SkipReason::Unreadable };
+        assert_eq!(stored.skipped, [torn]);
+    }
+
+    #[test]
+    fn journal_lines_that_fail_their_check_are_skipped_counted_and_not_done() {
+        let tmp = scratch("integrity");
+        let d = tmp.path();
+        let store = Store::new(d);
+        store.create().unwrap();
+        let journal = store.parts().join("journal-a.jsonl");
+        let good = journal_line(&row("a", 1.0));
+        let edited = journal_line(&row("b", 2.0)).replace("2.0", "3.0");
+        // A fake job: the line's id is not its row's job_id (and its check is right).
+        let fake = journal_line(&StoredRow { id: "c".into(), ..row("d", 4.0) });
+        let unchecked = "{\"id\":\"e\",\"row\":[\"e\",5.0],\"wall_seconds\":0.5,\"work\":3}";
+        let binary = "\u{0}\u{1}garbage";
+        std::fs::write(&journal, [good.as_str(), &edited, &fake, unchecked, binary].join("\n") + "\n").unwrap();
+        let stored = store.read_stored(&schema()).unwrap();
+        assert_eq!(stored.rows, [row("a", 1.0)]);
+        let said: Vec<String> =
+            stored.skipped.iter().map(|s| s.to_string().replace(&d.display().to_string(), "DIR")).collect();
+        assert_eq!(
+            said,
+            [
+                "DIR/parts/journal-a.jsonl line 2: checksum does not match",
+                "DIR/parts/journal-a.jsonl line 3: id does not match its row's job_id",
+                "DIR/parts/journal-a.jsonl line 4: checksum does not match",
+                "DIR/parts/journal-a.jsonl line 5: not a complete line",
+            ]
+        );
+        // The merge reports them and counts their jobs as missing.
+        let m = manifest(schema());
+        let ids: Vec<String> = ["a", "b", "c", "d", "e"].map(String::from).to_vec();
+        let r = merge(&store, &m, &ids).unwrap();
+        assert_eq!((r.rows, r.missing, r.skipped.len()), (1, 4, 4));
+    }
+
+    #[test]
+    fn a_merge_never_replaces_results_with_fewer_jobs_and_writes_nothing_then() {
+        let tmp = scratch("no-loss");
+        let d = tmp.path();
+        let store = Store::new(d);
+        store.create().unwrap();
+        let m = manifest(schema());
+        let ids: Vec<String> = ["a", "b"].map(String::from).to_vec();
+        let mut t = Table::default();
+        t.push("x", Column::F64(vec![1.0]));
+        write_parquet(&store.trace_part("a"), &t, &[]).unwrap();
+        let mut w = PartWriter::new(&store, "t".into(), schema());
+        w.push(row("a", 1.0)).unwrap();
+        w.push(row("b", 2.0)).unwrap();
+        w.compact().unwrap();
+        assert_eq!(merge(&store, &m, &ids).unwrap().rows, 2);
+        let files = [store.summary_path(), store.timings_path(), store.traces_path()];
+        let before: Vec<Vec<u8>> = files.iter().map(|p| std::fs::read(p).unwrap()).collect();
+        let unchanged = || files.iter().zip(&before).all(|(p, b)| std::fs::read(p).ok().as_ref() == Some(b));
+        let said = |e: StoreError| (e.is_input(), e.to_string().replace(&d.display().to_string(), "DIR"));
+
+        // The trace parts deleted: the merged traces would lose job a.
+        std::fs::rename(store.trace_parts(), d.join("kept-traces")).unwrap();
+        std::fs::create_dir(store.trace_parts()).unwrap();
+        let e = merge(&store, &m, &ids).unwrap_err();
+        let want = "DIR/traces/traces.parquet holds 1 of this sweep's jobs that parts/ does not (e.g. job a); merging \
+                    would lose them, so it is left as it is. Restore parts/, or run the sweep again to redo them";
+        assert_eq!(said(e), (false, want.to_string()));
+        assert!(unchanged());
+        std::fs::remove_dir(store.trace_parts()).unwrap();
+        std::fs::rename(d.join("kept-traces"), store.trace_parts()).unwrap();
+
+        // parts/ emptied, deleted, or a file.
+        std::fs::rename(store.parts(), d.join("kept")).unwrap();
+        std::fs::create_dir(store.parts()).unwrap();
+        let e = merge(&store, &m, &ids).unwrap_err();
+        let want = "DIR/summary.parquet holds 2 of this sweep's jobs that parts/ does not (e.g. job a); merging would \
+                    lose them, so it is left as it is. Restore parts/, or run the sweep again to redo them";
+        assert_eq!(said(e), (false, want.to_string()));
+        std::fs::remove_dir(store.parts()).unwrap();
+        let no_parts = "DIR/parts: missing or not a folder; it holds the finished jobs, so there is nothing to merge \
+                        (the results beside it are left as they are)";
+        assert_eq!(said(merge(&store, &m, &ids).unwrap_err()), (false, no_parts.to_string()));
+        std::fs::write(store.parts(), "").unwrap();
+        assert_eq!(said(merge(&store, &m, &ids).unwrap_err()), (false, no_parts.to_string()));
+        assert!(unchanged());
+        std::fs::remove_file(store.parts()).unwrap();
+        std::fs::rename(d.join("kept"), store.parts()).unwrap();
+
+        // A plan that no longer holds b may drop it; the traces then hold a only.
+        assert_eq!(merge(&store, &m, &ids[..1]).unwrap().rows, 1);
+        // A damaged summary is rewritten from the parts.
+        std::fs::write(store.summary_path(), "PAR1 truncated").unwrap();
+        assert_eq!(merge(&store, &m, &ids).unwrap().rows, 2);
+        assert_eq!(std::fs::read(store.summary_path()).unwrap(), before[0]);
+        let leftovers: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .filter_map(Result::ok)
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+    }
+
+    #[test]
+    fn a_folder_is_checked_without_writing_anything() {
+        let tmp = scratch("precheck");
+        let d = tmp.path();
+        let store = Store::new(d.join("new"));
+        assert_eq!(store.precheck().unwrap(), None);
+        assert!(!store.dir.exists());
+        std::fs::create_dir_all(&store.dir).unwrap();
+        // What another starter leaves before its manifest is there is not foreign.
+        for name in [".lock", ".lock-claim", ".lock-shard-1-of-2", "parts", ".manifest.json.tmp-77"] {
+            std::fs::write(store.dir.join(name), "").unwrap();
+        }
+        assert_eq!(store.precheck().unwrap(), None);
+        std::fs::write(store.manifest_path(), "{").unwrap();
+        let before: Vec<_> =
+            std::fs::read_dir(&store.dir).unwrap().filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert!(matches!(store.precheck(), Err(StoreError::BadManifest { .. })));
+        assert!(matches!(store.create(), Err(StoreError::BadManifest { .. })));
+        let after: Vec<_> =
+            std::fs::read_dir(&store.dir).unwrap().filter_map(Result::ok).map(|e| e.file_name()).collect();
+        assert_eq!(before.len(), after.len());
     }
 }
