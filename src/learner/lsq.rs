@@ -1,4 +1,4 @@
-//! The learner's windowed least squares (MODEL.md §5 items 8–10): a linear
+//! The learner's windowed least squares (docs/model.md §5 items 8–10): a linear
 //! model of the body's stride-to-stride dynamics and of the measured cost,
 //! over the last `N` strides, and the steady-state gradient derived from it.
 //!
@@ -18,8 +18,6 @@ pub const REGRESSORS: usize = 12;
 /// the time-periodic exoskeleton), at most this many.
 pub const MAX_EXTRA: usize = 2;
 pub(crate) const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
-/// Columns of the full regression, intercept included (MODEL.md §5 item 9).
-pub const COLUMNS: usize = REGRESSORS + 1;
 /// Outputs: `s_{i+1}[2..5]` (4) and `J_hat` (1).
 pub(crate) const OUTPUTS: usize = 5;
 
@@ -27,7 +25,7 @@ pub(crate) const OUTPUTS: usize = 5;
 /// outputs `(s_{i+1}[2..5], J_hat_i)`.
 pub(crate) type Row = ([f64; MAX_COLS], [f64; OUTPUTS]);
 
-/// How the window's least squares is solved (MODEL.md §5 item 9).
+/// How the window's least squares is solved (docs/model.md §5 item 9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LeastSquares {
     /// A Householder QR of the whole window every fit: the reference path.
@@ -41,7 +39,7 @@ pub enum LeastSquares {
 /// others (its scaled `|R_kk|`) counts as rank deficiency.
 pub const RANK_TOLERANCE: f64 = 1e-9;
 
-/// `A` (4 x 4), `B` (4 x 8), `F` (1 x 4), `H` (1 x 8) of MODEL.md §5 item 9:
+/// `A` (4 x 4), `B` (4 x 8), `F` (1 x 4), `H` (1 x 8) of docs/model.md §5 item 9:
 /// `s_{i+1} ~ A s_i + B p_i + c`, `J_hat_i ~ F s_i + H p_i + d`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearModel {
@@ -78,15 +76,17 @@ impl std::fmt::Display for FitFailure {
     }
 }
 
-/// The last `N` strides: regressors `(s_i[2..5], p_i)` and outputs
-/// `(s_{i+1}[2..5], J_hat_i)`, and the work space of their fit.
+/// The last `N` strides: regressors `(s_i[2..5], p_i)` and the extra
+/// inputs, outputs `(s_{i+1}[2..5], J_hat_i)`, and the work space of their
+/// fit.
 #[derive(Debug, Clone)]
 pub struct Window {
     capacity: usize,
     /// Regressors besides `(s, p)`: 0, or [`MAX_EXTRA`] with the phase input.
     extra: usize,
     rows: VecDeque<Row>,
-    /// Column-major `N x 12` regressors and `N x 5` outputs, reused every fit.
+    /// The direct QR's column-major `N x (12 + extra)` regressors and
+    /// `N x 5` outputs, reused every fit.
     x: Vec<f64>,
     y: Vec<f64>,
     /// The sliding factor, with [`LeastSquares::Updating`].
@@ -124,13 +124,14 @@ impl Window {
         }
     }
 
-    /// Adds stride `i`, dropping the oldest beyond `N`. `extra` holds the
-    /// window's extra inputs (ignored beyond its count).
+    /// Adds stride `i`, dropping the oldest beyond `N` (a window without
+    /// extra inputs).
     pub fn push(&mut self, before: &[f64; 4], p: &[f64; 8], after: &[f64; 4], j_hat: f64) {
         self.push_with(before, p, &[], after, j_hat);
     }
 
-    /// [`Window::push`] with the extra inputs of this stride.
+    /// [`Window::push`] with the extra inputs of this stride: `extra` holds
+    /// the window's extra inputs (ignored beyond its count).
     pub fn push_with(&mut self, before: &[f64; 4], p: &[f64; 8], extra: &[f64], after: &[f64; 4], j_hat: f64) {
         let mut x = [0.0; MAX_COLS];
         x[..4].copy_from_slice(before);
@@ -146,10 +147,6 @@ impl Window {
         }
     }
 
-    pub fn is_full(&self) -> bool {
-        self.rows.len() == self.capacity
-    }
-
     pub fn len(&self) -> usize {
         self.rows.len()
     }
@@ -158,7 +155,7 @@ impl Window {
         self.rows.is_empty()
     }
 
-    /// Least squares over the window with an intercept (MODEL.md §5 item 9),
+    /// Least squares over the window with an intercept (docs/model.md §5 item 9),
     /// by the window's [`LeastSquares`] solver.
     pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
         if let Some(f) = self.updating.as_mut()
@@ -281,7 +278,7 @@ impl LinearModel {
     }
 
     /// The steady-state cost gradient `g = (F (I - A)^-1 B + H)^T`
-    /// (MODEL.md §5 item 10); without the internal model, `g = H^T`.
+    /// (docs/model.md §5 item 10); without the internal model, `g = H^T`.
     pub fn gradient(&self, internal_model: bool) -> Result<[f64; 8], FitFailure> {
         let mut g = [0.0; 8];
         if internal_model {

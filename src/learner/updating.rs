@@ -1,8 +1,56 @@
-//! The learner's windowed least squares (MODEL.md §5 item 9) kept up to
+//! The learner's windowed least squares (docs/model.md §5 item 9) kept up to
 //! date as the window slides: one row enters, one leaves, and a triangular
 //! factor follows in O(k^2) instead of a QR from scratch in O(N k^2).
 //!
-//! DOC-PLACEHOLDER
+//! # What, and why
+//!
+//! The factor is `[R | Z]` of the shifted regressors `[1, x - x0]` and
+//! outputs `y - y0` (`k = 13` columns, 15 with the phase input; 5 outputs).
+//! A row enters by Givens rotations; a row leaves by LINPACK's `dchdd`
+//! (Saunders' downdate, the outputs through its mixed recurrence), refused
+//! when the row's leverage leaves `alpha^2 = 1 - h < 0.1`
+//! ([`MIN_DOWNDATE_ALPHA2`]), where its error would grow like
+//! `1 / alpha^2`. Downdates accumulate rounding, so a successor factor is
+//! grown beside it by updates only, from the rows that entered since it
+//! started; after `N` slides it holds exactly the window and replaces the
+//! downdated one (no periodic rebuild burst: every stride costs two
+//! updates and one downdate). The successor's shift `x0` is the current
+//! window's mean (read off `R`'s row 0), which removes the near-collinearity
+//! of `p` (about 0.3 +- 2e-4) with the intercept, as the direct QR's
+//! centring does; moving a factor's shift afterwards is exact algebra but
+//! measured 10x less accurate, and is not done.
+//!
+//! Not chosen (by argument, not measured here): the Gram matrix of shifted
+//! data squares the window's condition number, so the direct QR's rank test
+//! (a scaled `|R_kk|` of 1e-9) would become a pivot of 1e-18 of the Gram
+//! matrix, below double precision, and the 1e-9 agreement asked for would
+//! need frequent exact recomputation; hyperbolic rotations are `dchdd`'s
+//! algebra with less control of the leverage. A sliding QR needs no
+//! condition estimate beyond `R`'s diagonal.
+//!
+//! # Rank deficiency
+//!
+//! Decided by the direct QR exactly as before: a freshly built factor whose
+//! scaled `|R_jj|` is below [`FRESH_TRUST`] (1e-6, a thousand times the
+//! direct QR's [`super::lsq::RANK_TOLERANCE`]) defers every fit to the
+//! direct QR until the next fresh factor; a downdated factor below
+//! [`UPDATED_TRUST`] is rebuilt first. Non-finite strides defer too.
+//!
+//! # Measured
+//!
+//! Speed (criterion, `cargo bench --bench model`, one run, medians): see
+//! the module doc of [`super::lsq`].
+//!
+//! Accuracy against the direct QR: on 11763 windows of 3 `classic-split`
+//! runs, coefficients median 5.8e-14 relative (max 6.6e-10), gradient
+//! median 3.1e-14 (max 5.7e-11); the unit tests below hold it to 1e-10 on
+//! 4000-stride slides. Over a whole job the learner's closed loop
+//! amplifies any difference, one unit in the last place of `p0` included,
+//! about tenfold every 100-200 strides, so a job's summary metrics differ
+//! from the direct path's by as much as they differ under a one-ulp change
+//! of `p0`: two equally valid runs, not a loss of accuracy
+//! (`examples/compare_least_squares.rs` measures both; figures in
+//! [`super::lsq`]).
 
 use std::collections::VecDeque;
 
