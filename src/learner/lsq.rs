@@ -4,7 +4,40 @@
 //!
 //! Two solvers give the same model: the direct QR of the whole window every
 //! stride (the reference path) and a factor updated as the window slides
-//! ([`super::updating`], the default); [`LeastSquares`] chooses.
+//! ([`super::updating`], the default); [`LeastSquares`] chooses, set by
+//! `learner.direct_least_squares` (a boolean, not a string enum, because
+//! `--set` and sweep axes take only numbers and booleans).
+//!
+//! # Chosen, and measured
+//!
+//! The updating path slides a QR factor (Givens rotations in, LINPACK
+//! `dchdd` downdates out, a successor of updates only taking over every `N`
+//! slides) and defers to the direct QR wherever the window is near rank
+//! deficiency, so rank deficiency is detected and counted exactly as
+//! before (why this over a Gram matrix: [`super::updating`]).
+//!
+//! Speed, criterion medians of one run (`cargo bench --bench model --
+//! 'job/classic-split|lsq/'`) on the shared 2-core VM at a load of about
+//! 21, so absolute times are 7-8x those of a quiet machine and only the
+//! ratios carry over: one push and fit of a window of 30, direct 23.1 us,
+//! updating 3.58 us (6.4x); the whole `classic-split` job (3950 strides),
+//! direct 144.7 ms, updating 49.8 ms (2.9x). A quieter min-of-many timing
+//! of push and fit gave direct 4.6-4.9 us, updating 0.92-0.95 us (5x).
+//!
+//! Accuracy: per fit, about 1e-13 relative to the direct QR (1e-10 at
+//! worst, see [`super::updating`]); the golden case replays with the same
+//! worst fractions of tolerance on either path (10.9 % at most, every
+//! column within 0.1 % of the direct path's figure). A whole job's summary
+//! is not the direct path's to 1e-9: the learner's closed loop amplifies
+//! the rounding difference, as it amplifies one unit in the last place of
+//! the initial `p`. Over `sweeps/quick.toml` (36 jobs) and 20 seeds of
+//! `classic-split`, no fall, status or rank decision differs, and every
+//! summary column differs between the paths by as much as between the
+//! direct path and itself with `p0[0]` one ulp higher (for example
+//! `washout.sla_late` 1.95e-1 against 2.15e-1, `split.sla_late` 1.8e-2
+//! against 2.3e-2, `split.energy_reduction_rel` 7.3e-3 against 8.6e-3, the
+//! largest relative differences in `quick`), with paired mean differences
+//! within about 2 standard errors (`examples/compare_least_squares.rs`).
 
 use std::collections::VecDeque;
 
