@@ -37,7 +37,8 @@
 //! `washout.sla_late` 1.95e-1 against 2.15e-1, `split.sla_late` 1.8e-2
 //! against 2.3e-2, `split.energy_reduction_rel` 7.3e-3 against 8.6e-3, the
 //! largest relative differences in `quick`), with paired mean differences
-//! within about 2 standard errors (`examples/compare_least_squares.rs`).
+//! at most 2.2 standard errors from zero (2.6 for the one-ulp nudge;
+//! `examples/compare_least_squares.rs`).
 
 use std::collections::VecDeque;
 
