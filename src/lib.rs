@@ -7,6 +7,7 @@ pub mod diagnostics;
 pub mod export;
 pub mod job;
 pub mod learner;
+pub mod math;
 pub mod metrics;
 pub mod model;
 pub mod noise;

@@ -10,6 +10,7 @@ use std::collections::VecDeque;
 use serde::Serialize;
 
 use crate::job::{Observer, Probe, StrideRecord};
+use crate::math;
 use crate::protocol::PhaseSpan;
 
 /// Strides averaged for "early in a phase" (the first strides after its ramp).
@@ -200,7 +201,7 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
         // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
         let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
         for &(x, v) in &pts {
-            let e = (-x / tau).exp();
+            let e = math::exp(-x / tau);
             se += e;
             see += e * e;
             sy += v;
@@ -213,25 +214,25 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
         }
         let b = (nn * sey - se * sy) / det;
         let a = (sy - b * se) / nn;
-        let sse: f64 = pts.iter().map(|&(x, v)| (v - a - b * (-x / tau).exp()).powi(2)).sum();
+        let sse: f64 = pts.iter().map(|&(x, v)| (v - a - b * math::exp(-x / tau)).powi(2)).sum();
         (a, b, sse)
     };
-    let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
+    let (lo, hi) = (math::ln(0.5), math::ln(20.0 * n as f64));
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let best = (0..=grid).min_by(|&i, &j| solve(at(i).exp()).2.total_cmp(&solve(at(j).exp()).2)).expect("non-empty");
+    let best = (0..=grid).min_by(|&i, &j| solve(math::exp(at(i))).2.total_cmp(&solve(math::exp(at(j))).2)).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     for _ in 0..60 {
         let c = b - g * (b - a);
         let d = a + g * (b - a);
-        if solve(c.exp()).2 < solve(d.exp()).2 {
+        if solve(math::exp(c)).2 < solve(math::exp(d)).2 {
             b = d;
         } else {
             a = c;
         }
     }
-    let tau = (0.5 * (a + b)).exp();
+    let tau = math::exp(0.5 * (a + b));
     let (asymptote, amplitude, sse) = solve(tau);
     let r2 = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
     Some(ExponentialFit { asymptote, amplitude, tau, r2 })
@@ -267,8 +268,9 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
     let (mut c, mut s, mut n) = (0.0, 0.0, 0usize);
     for p in phases.filter(|p| p.is_finite()) {
         let a = std::f64::consts::TAU * p;
-        c += a.cos();
-        s += a.sin();
+        let (sin, cos) = math::sin_cos(a);
+        c += cos;
+        s += sin;
         n += 1;
     }
     if n == 0 { f64::NAN } else { (c * c + s * s).sqrt() / n as f64 }

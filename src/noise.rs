@@ -9,9 +9,10 @@
 
 use rand_chacha::ChaCha20Rng;
 use rand_chacha::rand_core::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
+use rand_distr::Distribution;
 use serde::{Deserialize, Serialize};
 
+use crate::math::normal::StandardNormal;
 use crate::model::{MidstanceState, SetPoints};
 use crate::validate::{Checks, Invalid};
 

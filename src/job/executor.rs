@@ -57,7 +57,8 @@ impl<'a> Executor<'a> {
         let phase = if acting { pulse.phase(t) } else { f64::NAN };
         let features = if self.job.config.learner.phase_input {
             let angle = std::f64::consts::TAU * pulse.phase(t);
-            vec![angle.cos(), angle.sin()]
+            let (sin, cos) = crate::math::sin_cos(angle);
+            vec![cos, sin]
         } else {
             Vec::new()
         };

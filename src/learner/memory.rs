@@ -86,7 +86,7 @@ pub fn memory_weight(kappa: f64, cosine: Option<f64>, power: f64) -> f64 {
     match cosine {
         None => kappa,
         Some(c) if c < 0.0 => 0.0,
-        Some(c) => kappa * ((1.0 + c) / 2.0).powf(power),
+        Some(c) => kappa * crate::math::powf((1.0 + c) / 2.0, power),
     }
 }
 

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::math;
 use crate::validate::{Checks, Invalid, Rule};
 
 /// A triangular torque in the stance angle: with `phi = theta - start_angle`,
@@ -192,7 +193,7 @@ impl PeriodicExo {
         let mut d = (self.phase(t) - self.center).abs();
         d = d.min(1.0 - d);
         if d < self.width / 2.0 {
-            self.magnitude * 0.5 * (1.0 + (std::f64::consts::TAU * d / self.width).cos())
+            self.magnitude * 0.5 * (1.0 + math::cos(std::f64::consts::TAU * d / self.width))
         } else {
             0.0
         }

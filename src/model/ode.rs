@@ -6,6 +6,8 @@
 //! size from the last accepted point (each iterate one Dormand–Prince step),
 //! which is as accurate as a step.
 
+use crate::math;
+
 /// State `(theta, theta_dot)`.
 pub type State = [f64; 2];
 
@@ -90,7 +92,7 @@ pub fn to_angle(
         let scale = |i: usize| TOLERANCE + TOLERANCE * y[i].abs().max(ny[i].abs());
         let e = (err[0] / scale(0)).abs().max((err[1] / scale(1)).abs());
         if e > 1.0 {
-            h = hh * (0.9 * e.powf(-0.2)).max(0.2);
+            h = hh * (0.9 * math::powf(e, -0.2)).max(0.2);
             continue;
         }
         if ny[0] >= theta_event && y[0] < theta_event {
@@ -104,7 +106,7 @@ pub fn to_angle(
         }
         t = if last { t_end } else { t + hh };
         y = ny;
-        h = hh * (0.9 * e.max(1e-10).powf(-0.2)).min(5.0);
+        h = hh * (0.9 * math::powf(e.max(1e-10), -0.2)).min(5.0);
     }
     Outcome::End { theta: y[0], w: y[1] }
 }

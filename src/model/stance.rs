@@ -33,6 +33,7 @@ use super::exo::{Exoskeleton, PeriodicExo};
 use super::ode;
 use super::schedule::{Belt, Schedule};
 use super::switches::PhaseSwitches;
+use crate::math;
 use crate::numerics::{carlson_rf, integrate};
 
 /// Why a stance phase fell (docs/model.md §9.2).
@@ -185,9 +186,9 @@ impl Stance<'_> {
             let a = self.schedule.acceleration(self.belt, t);
             if self.torques.periodic_on(t) {
                 // Time-dependent torque: numerical integration of this segment.
-                let (r, phi, periodic) = (a.hypot(1.0), a.atan(), self.torques.periodic);
+                let (r, phi, periodic) = (math::hypot(a, 1.0), math::atan(a), self.torques.periodic);
                 let accel = |time: f64, th: f64| {
-                    r * (th - phi).sin() + torque.map_or(0.0, |e| e.torque(th)) + periodic.torque(time)
+                    r * math::sin(th - phi) + torque.map_or(0.0, |e| e.torque(th)) + periodic.torque(time)
                 };
                 match ode::to_angle(accel, t, theta, w_sq.sqrt(), target, seg_end) {
                     ode::Outcome::Event { t: te, w } if !behind => {
@@ -263,9 +264,9 @@ struct Pendulum<'a> {
 
 impl<'a> Pendulum<'a> {
     fn new(a: f64, torque: Option<&'a Exoskeleton>, theta0: f64, w0_sq: f64) -> Self {
-        let r = a.hypot(1.0);
-        let phi = a.atan();
-        let s = ((theta0 - phi) / 2.0).sin();
+        let r = math::hypot(a, 1.0);
+        let phi = math::atan(a);
+        let s = math::sin((theta0 - phi) / 2.0);
         Pendulum {
             r,
             phi,
@@ -280,7 +281,7 @@ impl<'a> Pendulum<'a> {
     /// `theta_dot^2` at `theta`, from the first integral.
     fn w_sq(&self, theta: f64) -> f64 {
         let (psi, psi0) = (theta - self.phi, self.theta0 - self.phi);
-        let mut w = self.w0_sq + 4.0 * self.r * ((psi + psi0) / 2.0).sin() * ((psi - psi0) / 2.0).sin();
+        let mut w = self.w0_sq + 4.0 * self.r * math::sin((psi + psi0) / 2.0) * math::sin((psi - psi0) / 2.0);
         if let Some(e) = self.torque {
             w += 2.0 * (e.work(theta) - self.work0);
         }
@@ -289,7 +290,7 @@ impl<'a> Pendulum<'a> {
 
     /// `theta''` at `theta`: the derivative of `theta_dot^2 / 2`.
     fn accel(&self, theta: f64) -> f64 {
-        self.r * (theta - self.phi).sin() + self.torque.map_or(0.0, |e| e.torque(theta))
+        self.r * math::sin(theta - self.phi) + self.torque.map_or(0.0, |e| e.torque(theta))
     }
 
     /// The first angle in `(a, b]` where `theta_dot^2 <= 0`, if any.
@@ -311,7 +312,7 @@ impl<'a> Pendulum<'a> {
         }
         let beta = 4.0 * self.r;
         let s = (-self.alpha / beta).clamp(0.0, 1.0).sqrt();
-        Some((self.phi - 2.0 * s.asin()).clamp(a, b))
+        Some((self.phi - 2.0 * math::asin(s)).clamp(a, b))
     }
 
     fn first_stop_torque(&self, e: &Exoskeleton, a: f64, b: f64) -> Option<f64> {
@@ -369,8 +370,8 @@ impl<'a> Pendulum<'a> {
                 if u == 0.0 {
                     Some(0.0)
                 } else {
-                    let c = u.cos();
-                    carlson_rf(alpha * c * c, w, alpha).map(|rf| u.sin() * rf)
+                    let (sin_u, c) = math::sin_cos(u);
+                    carlson_rf(alpha * c * c, w, alpha).map(|rf| sin_u * rf)
                 }
             };
             match (g(ub, wb), g(ua, wa)) {
@@ -381,8 +382,8 @@ impl<'a> Pendulum<'a> {
             // One side of the top: K(u) = cos u R_F(gamma sin^2 u, w^2(u), gamma).
             let gamma = alpha + beta;
             let k = |u: f64, w: f64| {
-                let s = u.sin();
-                carlson_rf(gamma * s * s, w, gamma).map(|rf| u.cos() * rf)
+                let (s, cos_u) = math::sin_cos(u);
+                carlson_rf(gamma * s * s, w, gamma).map(|rf| cos_u * rf)
             };
             match (k(ua, wa), k(ub, wb)) {
                 (Some(a), Some(b)) if ua >= 0.0 => 2.0 * (a - b),

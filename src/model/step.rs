@@ -6,6 +6,7 @@ use super::params::WalkerParams;
 use super::schedule::{Belt, Schedule};
 use super::setpoints::{StepSetPoints, StrideSetPoints};
 use super::stance::{FallKind, Stance, StanceFall, Torques};
+use crate::math;
 
 /// The midstance state `s` carried from step to step (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -159,7 +160,7 @@ impl Walker<'_> {
     pub fn swing_cost(&self, duration: f64, v_from: f64, v_to: f64) -> f64 {
         let p = &self.params;
         let force_rate = p.body.foot_mass * (v_to - v_from) / (duration * duration);
-        p.objective.swing_cost_scale * force_rate.hypot(p.objective.swing_cost_epsilon)
+        p.objective.swing_cost_scale * math::hypot(force_rate, p.objective.swing_cost_epsilon)
     }
 
     /// The controller at midstance (docs/model.md §3): push-off angle and
@@ -171,7 +172,7 @@ impl Walker<'_> {
         let c = &self.params.controller;
         let g = &c.gains;
         let u = self.schedule.speed(stance_belt, t0);
-        let y_mid = s.theta.sin() + s.y_foot;
+        let y_mid = math::sin(s.theta) + s.y_foot;
         let ydot_belt = s.theta_dot;
         let mut d_ydot = ydot_belt - sp.ydot_nom;
         let d_y = y_mid - sp.y_nom;
@@ -187,7 +188,7 @@ impl Walker<'_> {
         // The stance leg on `stance_belt` pushes off; the other leg swings and lands.
         let ratio = self.params.switches.inertia(stance_belt.other().index(), t0);
         if ratio != 1.0 {
-            theta_end = (theta_end.sin() / ratio).clamp(-1.0, 1.0).asin();
+            theta_end = math::asin((math::sin(theta_end) / ratio).clamp(-1.0, 1.0));
         }
         Command { theta_end, pushoff }
     }
@@ -195,7 +196,7 @@ impl Walker<'_> {
     /// Push-off along the trailing leg, then the heel strike on the landing
     /// belt, which loses the velocity along the leading leg (docs/model.md §3).
     fn transfer(&self, cmd: Command, w1: f64, t1: f64, stance_belt: Belt) -> Transfer {
-        let (sin_e, cos_e) = cmd.theta_end.sin_cos();
+        let (sin_e, cos_e) = math::sin_cos(cmd.theta_end);
         let v_minus = [w1 * cos_e, -w1 * sin_e];
         let v_plus = [v_minus[0] + cmd.pushoff * sin_e, v_minus[1] + cmd.pushoff * cos_e];
         let de_push = 0.5 * (v_plus[0] * v_plus[0] + v_plus[1] * v_plus[1]) - 0.5 * w1 * w1;
@@ -232,7 +233,7 @@ impl Walker<'_> {
         let t1 = first.t;
         let y_foot_t1 = s.y_foot + sched.displacement(stance_belt, t0, t1);
         let tr = self.transfer(cmd, first.theta_dot, t1, stance_belt);
-        let step_length = 2.0 * theta_end.sin();
+        let step_length = 2.0 * math::sin(theta_end);
         let y1 = y_foot_t1 + step_length;
 
         // Second half: docs/model.md §9.1 — the reference keeps the push-off foot's belt.

@@ -436,7 +436,10 @@ fn range(location: &str, kind: RangeKind, v: &toml::Value) -> Result<Vec<toml::V
         match kind {
             RangeKind::Linspace => from + (to - from) * f,
             // Base 10, so that decades land on round numbers.
-            RangeKind::Logspace => 10f64.powf(from.log10() + (to.log10() - from.log10()) * f),
+            RangeKind::Logspace => {
+                let (a, b) = (crate::math::log10(from), crate::math::log10(to));
+                crate::math::powf(10.0, a + (b - a) * f)
+            }
         }
     };
     Ok((0..n).map(|i| toml::Value::Float(at(i))).collect())
