@@ -1,6 +1,7 @@
 //! Records the git revision the binary is built from, for the metadata of
 //! every table gaitsweep writes: the short commit hash, with `-dirty` when
-//! tracked files differ from it.
+//! tracked files differ from it; and the target triple, for the platform
+//! fingerprint (`src/platform.rs`).
 //!
 //! Nothing here may write into the repository: the script reruns when
 //! `HEAD`, the branch ref or the index changes, so a `git status` that
@@ -35,4 +36,6 @@ fn main() {
     let rev = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
     let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
     println!("cargo:rustc-env=GAITSWEEP_GIT_REVISION={rev}{}", if dirty { "-dirty" } else { "" });
+    let target = std::env::var("TARGET").unwrap_or_else(|_| "unknown".into());
+    println!("cargo:rustc-env=GAITSWEEP_TARGET={target}");
 }

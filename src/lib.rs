@@ -14,6 +14,7 @@ pub mod noise;
 pub mod numerics;
 pub mod optimum;
 pub mod paths;
+pub mod platform;
 pub mod protocol;
 pub mod reference;
 pub mod report;
