@@ -26,8 +26,11 @@ pub mod metric {
     pub const ENERGY_REDUCTION_REL: &str = "energy_reduction_rel";
     pub const SLA_TAU: &str = "sla_tau";
     pub const SLA_TAU_R2: &str = "sla_tau_r2";
+    pub const STA_TAU: &str = "sta_tau";
+    pub const STA_TAU_R2: &str = "sta_tau_r2";
     pub const GRADIENT_COSINE: &str = "gradient_cosine";
     pub const PULSE_LOCKING: &str = "pulse_locking";
+    pub const PULSE_LOCKED_FRACTION: &str = "pulse_locked_fraction";
 }
 
 /// The summary column of `metric` in the phase labelled `phase`.
@@ -35,12 +38,20 @@ pub fn phase_column(phase: &str, metric: &str) -> String {
     format!("{phase}.{metric}")
 }
 
+/// A split phase's exponential fits: step length and step time asymmetry.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fits {
+    pub sla: Option<ExponentialFit>,
+    pub sta: Option<ExponentialFit>,
+}
+
 /// What the summary columns read: a job's result and its phases' statistics.
 pub struct JobSummary<'a> {
     pub result: &'a JobResult,
     pub phases: &'a [PhaseStats],
-    /// The exponential fit of step length asymmetry, for split phases.
-    pub fits: &'a [Option<ExponentialFit>],
+    /// The exponential fits of step length and step time asymmetry, for
+    /// split phases.
+    pub fits: &'a [Fits],
 }
 
 type Read = Box<dyn Fn(&JobSummary) -> Cell + Send + Sync>;
@@ -115,7 +126,7 @@ fn aftereffect_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
 }
 
 /// Split phases: energy reduction (absolute and relative to early) and the
-/// time constant of step length asymmetry with its R².
+/// time constants of step length and step time asymmetry with their R².
 fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
     let reduction = |s: &JobSummary, i: usize| {
         let p = &s.phases[i].summary;
@@ -126,8 +137,13 @@ fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
         out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION_REL), move |s| {
             reduction(s, i) / s.phases[i].summary.early.energy_rate
         }));
-        out.push(float(phase_column(&p.label, metric::SLA_TAU), move |s| s.fits[i].map_or(f64::NAN, |f| f.tau)));
-        out.push(float(phase_column(&p.label, metric::SLA_TAU_R2), move |s| s.fits[i].map_or(f64::NAN, |f| f.r2)));
+        let fit = |s: &JobSummary, i: usize, sla: bool| if sla { s.fits[i].sla } else { s.fits[i].sta };
+        for (sla, tau, r2) in
+            [(true, metric::SLA_TAU, metric::SLA_TAU_R2), (false, metric::STA_TAU, metric::STA_TAU_R2)]
+        {
+            out.push(float(phase_column(&p.label, tau), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.tau)));
+            out.push(float(phase_column(&p.label, r2), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.r2)));
+        }
     }
 }
 
@@ -152,10 +168,41 @@ fn summary_columns(phases: &[PhaseSpan]) -> Vec<SummaryColumn> {
     for (i, p) in phases.iter().enumerate() {
         c.push(float(phase_column(&p.label, metric::PULSE_LOCKING), move |s| s.phases[i].pulse_locking));
     }
+    for (i, p) in phases.iter().enumerate() {
+        let name = phase_column(&p.label, metric::PULSE_LOCKED_FRACTION);
+        c.push(float(name, move |s| s.phases[i].pulse_locked_fraction));
+    }
     for k in 0..8 {
         c.push(float(format!("p_final_{}", k + 1), move |s| s.result.final_p_good.map_or(f64::NAN, |p| p[k])));
     }
     c
+}
+
+/// Most rows a job's trace may hold (about 1 GB in memory and on disk).
+pub const MAX_TRACE_ROWS: usize = 1_000_000;
+
+/// Rows of the trace of `strides` strides keeping every `every`-th (and the last).
+pub fn trace_rows(strides: usize, every: usize) -> usize {
+    let every = every.max(1);
+    if strides == 0 { 0 } else { strides.div_ceil(every) + usize::from(!(strides - 1).is_multiple_of(every)) }
+}
+
+/// A job's trace would be too large to keep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "its trace would hold {rows} rows ({strides} strides, every {every}. kept), more than {MAX_TRACE_ROWS} per job; \
+     raise output.trace_every or trace fewer strides"
+)]
+pub struct TraceTooLarge {
+    pub rows: usize,
+    pub strides: usize,
+    pub every: usize,
+}
+
+/// Refuses a trace of more than [`MAX_TRACE_ROWS`] rows.
+pub fn check_trace(strides: usize, every: usize) -> Result<(), TraceTooLarge> {
+    let rows = trace_rows(strides, every);
+    if rows > MAX_TRACE_ROWS { Err(TraceTooLarge { rows, strides, every }) } else { Ok(()) }
 }
 
 /// The biped, its learner and a protocol, from a resolved base configuration.
@@ -187,11 +234,17 @@ impl BipedModel {
 
     /// The summary row of a job.
     fn values(&self, result: &JobResult, phases: &[PhaseStats]) -> Vec<Cell> {
-        let fits: Vec<Option<ExponentialFit>> = self
+        let fits: Vec<Fits> = self
             .phases
             .iter()
             .zip(phases)
-            .map(|(p, s)| if p.is_split() { fit_exponential(&s.settled_sla) } else { None })
+            .map(|(p, s)| {
+                if p.is_split() {
+                    Fits { sla: fit_exponential(&s.settled_sla), sta: fit_exponential(&s.settled_sta) }
+                } else {
+                    Fits::default()
+                }
+            })
             .collect();
         let s = JobSummary { result, phases, fits: &fits };
         self.columns.iter().map(|c| (c.read)(&s)).collect()
@@ -219,7 +272,10 @@ impl Model for BipedModel {
             Ok(j) => j,
             Err(e) => return JobOutput::error(e.to_string(), width),
         };
-        let mut metrics = PhaseMetrics::new(&job.phases);
+        if let Some(Err(e)) = trace_every.map(|k| check_trace(job.strides, k)) {
+            return JobOutput::error(e.to_string(), width);
+        }
+        let mut metrics = PhaseMetrics::of(&job);
         let mut recorder = trace_every.map(Recorder::every);
         let result = match recorder.as_mut() {
             Some(r) => job.run(spec.seed, &mut [&mut metrics, r as &mut dyn Observer]),
@@ -250,6 +306,14 @@ impl Model for BipedModel {
         self.base.to_toml()
     }
 
+    fn check(&self, spec: &JobSpec, trace_every: Option<usize>) -> Result<(), ModelError> {
+        // A job whose configuration does not build is an error row when it runs.
+        let (Some(every), Ok(job)) = (trace_every, self.config_for(spec).and_then(Job::new)) else {
+            return Ok(());
+        };
+        Ok(check_trace(job.strides, every)?)
+    }
+
     fn estimate(&self, spec: &JobSpec) -> Estimate {
         const CALIBRATION_STRIDES: usize = 300;
         let Ok(mut config) = self.config_for(spec) else {
@@ -267,5 +331,22 @@ impl Model for BipedModel {
         };
         // ~110 columns of 8 bytes, uncompressed.
         Estimate { seconds, trace_rows: full as u64, trace_row_bytes: 900 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_rows_count_every_kth_stride_and_the_last() {
+        assert_eq!((trace_rows(23, 5), trace_rows(23, 11), trace_rows(23, 1), trace_rows(0, 3)), (6, 3, 23, 0));
+        assert_eq!(trace_rows(20, 4), 6);
+        assert!(check_trace(MAX_TRACE_ROWS, 1).is_ok());
+        assert_eq!(
+            check_trace(3_000_000, 2).unwrap_err().to_string(),
+            "its trace would hold 1500001 rows (3000000 strides, every 2. kept), more than 1000000 per job; raise \
+             output.trace_every or trace fewer strides"
+        );
     }
 }
