@@ -330,6 +330,7 @@ fn simulate(a: SimulateArgs) -> Result<(), CliError> {
             (CONFIG_KEY.to_string(), job.config.to_toml()),
             ("gaitsweep.seed".to_string(), a.seed.to_string()),
             ("gaitsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            crate::platform::Platform::current().metadata(),
         ];
         write_parquet(path, &trace_table(&r.into_records()), &meta)
             .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;

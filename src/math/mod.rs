@@ -112,7 +112,10 @@ mod tests {
             assert!(close(sin(x), x.sin()) && close(cos(x), x.cos()), "{x}");
             assert_eq!(sin_cos(x), (sin(x), cos(x)));
             assert!(close(atan(x), x.atan()) && close(exp(x), x.exp()), "{x}");
-            assert!(close(hypot(x, 1.0), x.hypot(1.0)) && close(powf(x.abs() + 0.5, -0.2), (x.abs() + 0.5).powf(-0.2)), "{x}");
+            assert!(
+                close(hypot(x, 1.0), x.hypot(1.0)) && close(powf(x.abs() + 0.5, -0.2), (x.abs() + 0.5).powf(-0.2)),
+                "{x}"
+            );
             let y = x / 3.4;
             assert!(close(asin(y), y.asin()) && close(ln_1p(y), y.ln_1p()), "{y}");
             let z = (x + 3.3) * 7.0;

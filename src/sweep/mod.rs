@@ -9,6 +9,7 @@
 //! says through [`Blame`] whether it is the user's input to fix or a failure.
 
 pub mod plan;
+pub mod platforms;
 pub mod run;
 pub mod spec;
 pub mod store;

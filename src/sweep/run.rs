@@ -408,7 +408,7 @@ fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) 
         let result = match out.trace.take() {
             Some(t) => {
                 let p = shared.store.trace_part(&job.id);
-                write_parquet(&p, &t, &out.trace_metadata)
+                write_parquet(&p, &t, &super::platforms::with_platform(&out.trace_metadata))
                     .map(|_| out)
                     .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
             }
@@ -448,6 +448,9 @@ pub fn claim_folder<T>(
         Some(_) if fresh => store.clear()?,
         Some(old) => same_sweep(store, &old, m, fresh)?,
         None => {}
+    }
+    if !fresh {
+        super::platforms::check_claim(store)?;
     }
     let read = read()?;
     store.write_manifest(m)?;

@@ -82,6 +82,9 @@ pub enum StoreError {
     PartColumn { path: String, column: String },
     #[error("{path}: trace columns differ from the other jobs'")]
     TraceColumns { path: String },
+    /// Results of two platforms' math would mix (issue 13).
+    #[error(transparent)]
+    Platform(#[from] super::platforms::PlatformError),
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
 }
@@ -294,7 +297,7 @@ impl Store {
 
     pub fn write_manifest(&self, m: &Manifest) -> Result<(), StoreError> {
         let p = self.manifest_path();
-        let text = serde_json::to_string_pretty(m).expect("manifest serializes");
+        let text = super::platforms::manifest_text(m);
         write_atomic(&p, |f| f.write_all(text.as_bytes())).map_err(io(&p))
     }
 
@@ -417,7 +420,7 @@ fn part_table(schema: &[ColumnSpec], rows: &[StoredRow]) -> Table {
 }
 
 fn write_part(p: &Path, schema: &[ColumnSpec], rows: &[StoredRow]) -> Result<(), StoreError> {
-    write_parquet(p, &part_table(schema, rows), &[]).map_err(io(p))
+    write_parquet(p, &part_table(schema, rows), &super::platforms::with_platform(&[])).map_err(io(p))
 }
 
 /// What ends a journal line before its check: `,"check":"` + 16 hex digits + `"}`.
@@ -431,6 +434,7 @@ fn journal_line(row: &StoredRow) -> String {
         "row": row.row.iter().map(Cell::to_json).collect::<Vec<_>>(),
         "wall_seconds": row.wall_seconds,
         "work": row.work,
+        "platform": crate::platform::Platform::current(),
     })
     .to_string();
     let check = super::plan::hex16(&body);
@@ -438,7 +442,7 @@ fn journal_line(row: &StoredRow) -> String {
 }
 
 /// The object of a journal line whose check matches its bytes.
-fn checked_body(line: &str) -> Option<String> {
+pub(super) fn checked_body(line: &str) -> Option<String> {
     let at = line.rfind(CHECK_KEY)?;
     let check = line[at + CHECK_KEY.len()..].strip_suffix("\"}")?;
     let body = format!("{}}}", &line[..at]);
@@ -598,6 +602,7 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
     if !store.parts().is_dir() {
         return Err(StoreError::NoParts { dir: store.dir.display().to_string() });
     }
+    let platforms = super::platforms::check_parts(store)?;
     let wanted: HashSet<&str> = ids.iter().map(String::as_str).collect();
     let stored = store.read_stored(&manifest.schema)?;
     let mut rows: Vec<StoredRow> = stored.rows.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
@@ -609,7 +614,8 @@ pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<Merge
     let new_traces: HashSet<&str> = traced.iter().map(|(id, _)| *id).collect();
     check_no_loss(&store.traces_path(), &wanted, &new_traces)?;
 
-    let meta = table_metadata(manifest);
+    let mut meta = table_metadata(manifest);
+    meta.extend(super::platforms::merged_metadata(&platforms));
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
     let sp = store.summary_path();
     let summary = stage_parquet(&sp, &rows_to_table(&manifest.schema, &cells), &meta).map_err(io(&sp))?;
@@ -828,7 +834,7 @@ mod tests {
         for (id, column) in [("a", "x"), ("b", "y")] {
             let mut t = Table::default();
             t.push(column, Column::F64(vec![1.0]));
-            write_parquet(&store.trace_part(id), &t, &[]).unwrap();
+            write_parquet(&store.trace_part(id), &t, &super::super::platforms::with_platform(&[])).unwrap();
         }
         let m = manifest(schema());
         let mut w = PartWriter::new(&store, "t".into(), schema());
@@ -931,7 +937,7 @@ mod tests {
         let ids: Vec<String> = ["a", "b"].map(String::from).to_vec();
         let mut t = Table::default();
         t.push("x", Column::F64(vec![1.0]));
-        write_parquet(&store.trace_part("a"), &t, &[]).unwrap();
+        write_parquet(&store.trace_part("a"), &t, &super::super::platforms::with_platform(&[])).unwrap();
         let mut w = PartWriter::new(&store, "t".into(), schema());
         w.push(row("a", 1.0)).unwrap();
         w.push(row("b", 2.0)).unwrap();
