@@ -41,6 +41,12 @@ pub enum PlatformError {
     Mixed { dir: String, first_file: String, first: String, other_file: String, other: String },
 }
 
+impl From<PlatformError> for StoreError {
+    fn from(e: PlatformError) -> Self {
+        StoreError::Platform(Box::new(e))
+    }
+}
+
 /// A recorded platform, or the words for none.
 fn describe(p: &Option<Platform>) -> String {
     p.as_ref().map_or_else(|| "an earlier gaitsweep that did not record its platform".to_string(), |p| p.to_string())
@@ -302,7 +308,7 @@ mod tests {
         set_manifest_platform(&store, Some(&other()));
         // The part says this platform, the manifest another: refused as mixed.
         let e = run_toy(d, None, false).unwrap_err();
-        assert!(matches!(e, StoreError::Platform(PlatformError::Mixed { .. })), "{e}");
+        assert!(matches!(&e, StoreError::Platform(p) if matches!(**p, PlatformError::Mixed { .. })), "{e}");
         // Results of the other platform only: refused, naming both platforms.
         for f in result_files(&store).unwrap() {
             std::fs::remove_file(f).unwrap();
@@ -408,7 +414,7 @@ mod tests {
         set_manifest_platform(&store, Some(&other()));
         let e = merge_toy(d).unwrap_err();
         let PlatformError::Mixed { first, other_file, other: second, .. } = (match e {
-            StoreError::Platform(p) => p,
+            StoreError::Platform(p) => *p,
             e => panic!("{e}"),
         }) else {
             panic!("not mixed")

@@ -84,7 +84,7 @@ pub enum StoreError {
     TraceColumns { path: String },
     /// Results of two platforms' math would mix (issue 13).
     #[error(transparent)]
-    Platform(#[from] super::platforms::PlatformError),
+    Platform(Box<super::platforms::PlatformError>),
     #[error("{path}: {source}")]
     Io { path: String, source: std::io::Error },
 }
