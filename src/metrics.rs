@@ -10,6 +10,7 @@ use std::collections::VecDeque;
 use serde::Serialize;
 
 use crate::job::{Observer, Probe, StrideRecord};
+use crate::math;
 use crate::protocol::PhaseSpan;
 
 /// Strides averaged for "early in a phase" (the first strides after its ramp).
@@ -295,27 +296,27 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
         let sse: f64 = e.iter().zip(&pts).map(|(ek, &(_, v))| (v - a - b * ek).powi(2)).sum();
         (a, b, sse)
     };
-    let (lo, hi) = ((0.5f64).ln(), (20.0 * n as f64).ln());
+    let (lo, hi) = (math::ln(0.5), math::ln(20.0 * n as f64));
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let sse: Vec<f64> = (0..=grid).map(|k| solve(at(k).exp()).2).collect();
+    let sse: Vec<f64> = (0..=grid).map(|k| solve(math::exp(at(k))).2).collect();
     let best = (0..=grid).min_by(|&i, &j| sse[i].total_cmp(&sse[j])).expect("non-empty");
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (solve(c.exp()).2, solve(d.exp()).2);
+    let (mut fc, mut fd) = (solve(math::exp(c)).2, solve(math::exp(d)).2);
     for _ in 0..60 {
         if fc < fd {
             (b, d, fd) = (d, c, fc);
             c = b - g * (b - a);
-            fc = solve(c.exp()).2;
+            fc = solve(math::exp(c)).2;
         } else {
             (a, c, fc) = (c, d, fd);
             d = a + g * (b - a);
-            fd = solve(d.exp()).2;
+            fd = solve(math::exp(d)).2;
         }
     }
-    let tau = (0.5 * (a + b)).exp();
+    let tau = math::exp(0.5 * (a + b));
     let (asymptote, amplitude, sse) = solve(tau);
     let r2 = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
     Some(ExponentialFit { asymptote, amplitude, tau, r2 })
@@ -324,15 +325,14 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
 /// `e_k = exp(-x_k / tau)` for increasing integer `x_k`, by products of
 /// `r = exp(-1 / tau)`; values below 1e-250 are set to 0 (no subnormals).
 fn decays(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) {
-    let r = (-1.0 / tau).exp();
+    let r = math::exp(-1.0 / tau);
     let mut last_x = pts[0].0;
-    let mut v = (-last_x / tau).exp();
+    let mut v = math::exp(-last_x / tau);
     for (ek, &(x, _)) in e.iter_mut().zip(pts) {
         let gap = x - last_x;
-        if gap == 1.0 {
+        // Gaps are a few skipped strides: repeated products, no powi (its bits are not specified).
+        for _ in 0..gap as usize {
             v *= r;
-        } else if gap != 0.0 {
-            v *= r.powi(gap as i32);
         }
         if v < 1e-250 {
             v = 0.0;
@@ -390,8 +390,9 @@ pub fn phase_locking(phases: impl Iterator<Item = f64>) -> f64 {
     let (mut c, mut s, mut n) = (0.0, 0.0, 0usize);
     for p in phases.filter(|p| p.is_finite()) {
         let a = std::f64::consts::TAU * p;
-        c += a.cos();
-        s += a.sin();
+        let (sin, cos) = math::sin_cos(a);
+        c += cos;
+        s += sin;
         n += 1;
     }
     if n == 0 { f64::NAN } else { (c * c + s * s).sqrt() / n as f64 }
