@@ -20,6 +20,10 @@ pub enum Rule {
     HalfOpenUnitInterval,
     #[error("must be in (0, 1)")]
     OpenUnitInterval,
+    #[error("must be in (0, 1]")]
+    LeftOpenUnitInterval,
+    #[error("must be in (0, 2): the NLMS filter is stable there")]
+    NlmsStep,
     #[error("must be in (0, pi/2)")]
     Angle,
     #[error("must be in (0, 1] (a fraction of the period)")]
@@ -150,6 +154,8 @@ mod tests {
             (Rule::UnitInterval, "must be in [0, 1]"),
             (Rule::HalfOpenUnitInterval, "must be in [0, 1)"),
             (Rule::OpenUnitInterval, "must be in (0, 1)"),
+            (Rule::LeftOpenUnitInterval, "must be in (0, 1]"),
+            (Rule::NlmsStep, "must be in (0, 2): the NLMS filter is stable there"),
             (Rule::Angle, "must be in (0, pi/2)"),
             (Rule::FractionOfPeriod, "must be in (0, 1] (a fraction of the period)"),
             (Rule::PhaseOfPeriod, "must be in [0, 1) (a phase of the period)"),

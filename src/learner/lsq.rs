@@ -44,6 +44,9 @@ pub enum FitFailure {
     RankDeficient { column: usize },
     /// `I - A` is singular: no steady state exists for the fitted dynamics.
     SingularDynamics,
+    /// The finite-horizon gradient overflows: the fitted dynamics diverge
+    /// over that many strides (docs/model.md §5.8).
+    DivergingHorizon { horizon: usize },
 }
 
 impl std::fmt::Display for FitFailure {
@@ -54,6 +57,9 @@ impl std::fmt::Display for FitFailure {
                 write!(f, "rank-deficient regression ({name} is not resolved from the others)")
             }
             FitFailure::SingularDynamics => write!(f, "fitted dynamics have no steady state (I - A singular)"),
+            FitFailure::DivergingHorizon { horizon } => {
+                write!(f, "fitted dynamics diverge over the gradient horizon of {horizon} strides")
+            }
         }
     }
 }

@@ -8,11 +8,18 @@
 //! says what to try, [`Learner::learn`] takes what the body reported back
 //! for that proposal. It knows nothing of physics, files or sweeps.
 
+pub mod adaptive;
+pub mod estimator;
+pub mod horizon;
 pub mod lsq;
 pub mod memory;
+pub mod nlms;
+pub mod rls;
 
 use serde::{Deserialize, Serialize};
 
+pub use estimator::{InternalModel, ModelUpdate};
+pub use horizon::{MAX_GRADIENT_HORIZON, horizon_gradient};
 pub use lsq::{FitFailure, LinearModel, Window};
 pub use memory::{Memory, cosine_to_descent, memory_weight};
 
@@ -56,6 +63,21 @@ pub struct LearnerParams {
     /// phase at the stride's first midstance as an input (its cosine and
     /// sine, two more regression columns; docs/model.md §7).
     pub phase_input: bool,
+    /// Seed variant `K`: the gradient of the mean predicted cost over the
+    /// next `K` strides (docs/model.md §5.8); 0 is the steady state.
+    pub gradient_horizon: usize,
+    /// Seed variant: how the internal model is updated (docs/model.md §5.9).
+    pub model_update: ModelUpdate,
+    /// `lambda`: RLS's forgetting factor, and the forgetting of the NLMS
+    /// filter's means and variances (docs/model.md §5.9).
+    pub forgetting: f64,
+    /// `mu`: the NLMS step (docs/model.md §5.9).
+    pub nlms_step: f64,
+    /// Seed variant: turn the learning rate down when the internal model
+    /// predicts badly (docs/model.md §5.10).
+    pub adaptive_rate: bool,
+    /// The prediction residual at which the adaptive rate halves the step.
+    pub adaptive_scale: f64,
 }
 
 impl Default for LearnerParams {
@@ -76,6 +98,12 @@ impl Default for LearnerParams {
             memory_context: [-0.35, -0.35],
             initial_set_points: INITIAL_SET_POINTS,
             phase_input: false,
+            gradient_horizon: 0,
+            model_update: ModelUpdate::Window,
+            forgetting: 1.0 - 1.0 / 30.0,
+            nlms_step: 0.4,
+            adaptive_rate: false,
+            adaptive_scale: adaptive::DEFAULT_SCALE,
         }
     }
 }
@@ -118,6 +146,13 @@ impl LearnerParams {
         for (i, x) in self.initial_set_points.iter().enumerate() {
             c.finite(&format!("initial_set_points.{i}"), *x);
         }
+        let k = self.gradient_horizon;
+        c.require(k <= MAX_GRADIENT_HORIZON, "gradient_horizon", k, Rule::AtMost { max: MAX_GRADIENT_HORIZON as u64 });
+        let lambda = self.forgetting;
+        c.require(lambda > 0.0 && lambda <= 1.0, "forgetting", lambda, Rule::LeftOpenUnitInterval);
+        let mu = self.nlms_step;
+        c.require(mu > 0.0 && mu < 2.0, "nlms_step", mu, Rule::NlmsStep);
+        c.positive("adaptive_scale", self.adaptive_scale);
         c.result()
     }
 }
@@ -178,7 +213,9 @@ pub struct Learner {
     /// Momentum's running gradient `q` (the seed variant).
     q: [f64; 8],
     memory: Memory,
-    window: Window,
+    model: InternalModel,
+    /// The factor of the adaptive rate for the coming step (1 when off).
+    rate_factor: f64,
     ctx: [f64; 2],
     stride: usize,
 }
@@ -190,7 +227,14 @@ impl Learner {
         let p0 = params.initial_set_points;
         Learner {
             memory: Memory::new(p0, params.memory_context, params.memory_energy),
-            window: Window::with_extra(params.memory_length, params.extra_inputs()),
+            model: InternalModel::new(
+                params.model_update,
+                params.memory_length,
+                params.forgetting,
+                params.nlms_step,
+                params.extra_inputs(),
+            ),
+            rate_factor: 1.0,
             p_good: p0,
             g: [0.0; 8],
             q: [0.0; 8],
@@ -239,24 +283,37 @@ impl Learner {
     }
 
     /// Item 2: `step = -alpha q` with `q = beta q + (1 - beta) g`, cut to
-    /// the trust region's radius `r sigma sqrt(8)` when it is on; returns
-    /// the step, its length and whether it was cut.
+    /// the trust region's radius `r sigma sqrt(8)` when it is on, then
+    /// scaled by the adaptive rate's factor when that is on (docs/model.md
+    /// §5.10); returns the step, its length and whether it was cut.
     fn gradient_step(&mut self) -> ([f64; 8], f64, bool) {
         let lp = &self.params;
         for k in 0..8 {
             self.q[k] = lp.momentum * self.q[k] + (1.0 - lp.momentum) * self.g[k];
         }
         let mut step: [f64; 8] = std::array::from_fn(|k| -lp.learning_rate * self.q[k]);
-        let step_norm = norm(&step);
+        let mut step_norm = norm(&step);
+        let mut clipped = false;
         if lp.trust_region > 0.0 {
             let max = lp.trust_region * lp.exploration_std * 8f64.sqrt();
             if step_norm > max {
                 let f = max / step_norm;
                 step.iter_mut().for_each(|s| *s *= f);
-                return (step, max, true);
+                (step_norm, clipped) = (max, true);
             }
         }
-        (step, step_norm, false)
+        if lp.adaptive_rate {
+            step.iter_mut().for_each(|s| *s *= self.rate_factor);
+            step_norm *= self.rate_factor;
+        }
+        (step, step_norm, clipped)
+    }
+
+    /// Item 10: the gradient of the fitted model, steady-state or over the
+    /// horizon `K` (docs/model.md §5.8); without the internal model `H^T`.
+    fn gradient_of(&self, m: &LinearModel) -> Result<[f64; 8], FitFailure> {
+        let (internal, horizon) = (self.params.internal_model, self.params.gradient_horizon);
+        if internal && horizon > 0 { horizon_gradient(m, horizon) } else { m.gradient(internal) }
     }
 
     /// Items 8–11: learn from the stride walked with `prop`'s set-points
@@ -273,13 +330,14 @@ impl Learner {
             return out;
         }
         // 8. Keep the stride.
-        self.window.push_with(seen.before, &prop.p, seen.extra, seen.after, seen.j_hat);
+        self.model.push_with(seen.before, &prop.p, seen.extra, seen.after, seen.j_hat);
         // 9–10. Fit over the last N strides and derive the gradient.
         self.g = [0.0; 8];
         if self.stride > self.params.memory_length {
-            match self.window.fit().and_then(|m| Ok((m.gradient(self.params.internal_model)?, m))) {
+            match self.model.fit().and_then(|m| Ok((self.gradient_of(&m)?, m))) {
                 Ok((g, m)) => {
                     self.g = g;
+                    self.rate_factor = adaptive::rate_factor(m.cost_residual, self.params.adaptive_scale);
                     out.cost_residual = Some(m.cost_residual);
                     out.dynamics_residual = Some(m.dynamics_residual);
                 }
