@@ -354,6 +354,14 @@ pub const OPTIONAL_PATHS: &[(&str, LeafKind)] = &[
     ("noise.context", LeafKind::Float),
     ("protocol.fast_belt", LeafKind::Integer),
     ("protocol.strides", LeafKind::Integer),
+    // The learner variants, written only where they differ from the
+    // reference (docs/model.md §5.8-5.10).
+    ("learner.gradient_horizon", LeafKind::Integer),
+    ("learner.model_update", LeafKind::Integer),
+    ("learner.forgetting", LeafKind::Float),
+    ("learner.nlms_step", LeafKind::Float),
+    ("learner.adaptive_rate", LeafKind::Boolean),
+    ("learner.adaptive_scale", LeafKind::Float),
 ];
 
 /// The keys of a protocol phase that a protocol file may leave out.

@@ -133,7 +133,9 @@ mod tests {
 
     #[test]
     fn each_update_recovers_a_known_linear_system() {
-        for (update, strides, tol) in [(ModelUpdate::Window, 40, 1e-8), (ModelUpdate::Rls, 300, 1e-7), (ModelUpdate::Nlms, 6000, 1e-6)] {
+        for (update, strides, tol) in
+            [(ModelUpdate::Window, 40, 1e-8), (ModelUpdate::Rls, 300, 1e-7), (ModelUpdate::Nlms, 6000, 1e-6)]
+        {
             let mut m = InternalModel::new(update, 30, 1.0 - 1.0 / 30.0, 0.4, 0);
             drive(strides, 8, |s, p, after, j| m.push_with(s, p, &[], after, j));
             assert_recovers(&m.fit().unwrap(), tol);

@@ -65,19 +65,53 @@ pub struct LearnerParams {
     pub phase_input: bool,
     /// Seed variant `K`: the gradient of the mean predicted cost over the
     /// next `K` strides (docs/model.md §5.8); 0 is the steady state.
+    ///
+    /// This and the variant settings below are written out only where they
+    /// differ from the reference's, so that a configuration that leaves them
+    /// alone keeps its text and identity (they are settable by path all the
+    /// same: `config::OPTIONAL_PATHS`).
+    #[serde(skip_serializing_if = "is_zero")]
     pub gradient_horizon: usize,
     /// Seed variant: how the internal model is updated (docs/model.md §5.9).
+    #[serde(skip_serializing_if = "is_window")]
     pub model_update: ModelUpdate,
     /// `lambda`: RLS's forgetting factor, and the forgetting of the NLMS
     /// filter's means and variances (docs/model.md §5.9).
+    #[serde(skip_serializing_if = "is_default_forgetting")]
     pub forgetting: f64,
     /// `mu`: the NLMS step (docs/model.md §5.9).
+    #[serde(skip_serializing_if = "is_default_nlms_step")]
     pub nlms_step: f64,
     /// Seed variant: turn the learning rate down when the internal model
     /// predicts badly (docs/model.md §5.10).
+    #[serde(skip_serializing_if = "is_false")]
     pub adaptive_rate: bool,
     /// The prediction residual at which the adaptive rate halves the step.
+    #[serde(skip_serializing_if = "is_default_adaptive_scale")]
     pub adaptive_scale: f64,
+}
+
+/// The reference's forgetting factor `1 - 1/30` and NLMS step (§5.9).
+const DEFAULT_FORGETTING: f64 = 1.0 - 1.0 / 30.0;
+const DEFAULT_NLMS_STEP: f64 = 0.4;
+
+fn is_zero(k: &usize) -> bool {
+    *k == 0
+}
+fn is_window(m: &ModelUpdate) -> bool {
+    *m == ModelUpdate::Window
+}
+fn is_default_forgetting(x: &f64) -> bool {
+    *x == DEFAULT_FORGETTING
+}
+fn is_default_nlms_step(x: &f64) -> bool {
+    *x == DEFAULT_NLMS_STEP
+}
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn is_default_adaptive_scale(x: &f64) -> bool {
+    *x == adaptive::DEFAULT_SCALE
 }
 
 impl Default for LearnerParams {
@@ -100,8 +134,8 @@ impl Default for LearnerParams {
             phase_input: false,
             gradient_horizon: 0,
             model_update: ModelUpdate::Window,
-            forgetting: 1.0 - 1.0 / 30.0,
-            nlms_step: 0.4,
+            forgetting: DEFAULT_FORGETTING,
+            nlms_step: DEFAULT_NLMS_STEP,
             adaptive_rate: false,
             adaptive_scale: adaptive::DEFAULT_SCALE,
         }

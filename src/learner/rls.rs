@@ -68,7 +68,8 @@ pub(crate) struct Moments {
 
 impl Moments {
     pub fn new(forgetting: f64, cols: usize) -> Self {
-        let (xm, ym, sxx, sxy) = ([0.0; MAX_COLS], [0.0; OUTPUTS], [[0.0; MAX_COLS]; MAX_COLS], [[0.0; OUTPUTS]; MAX_COLS]);
+        let (xm, ym, sxx, sxy) =
+            ([0.0; MAX_COLS], [0.0; OUTPUTS], [[0.0; MAX_COLS]; MAX_COLS], [[0.0; OUTPUTS]; MAX_COLS]);
         Moments { forgetting, cols, weight: 0.0, xm, ym, sxx, sxy }
     }
 
