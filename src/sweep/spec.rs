@@ -95,6 +95,16 @@ pub enum SpecError {
         did_you_mean(.nearest.as_deref()), if .swept.is_empty() { "none".to_string() } else { .swept.join(", ") }
     )]
     TraceWhereNotSwept { path: String, nearest: Option<String>, swept: Vec<String> },
+    #[error(
+        "`output.trace_where` `{path}` = {value}: matches no value of the axis, so no job would keep a trace \
+         (its values: {})", .values.join(", ")
+    )]
+    TraceWhereNoMatch { path: String, value: String, values: Vec<String> },
+    #[error(
+        "`output.trace_replicates` = {value}: replicates are 0 to {last} (`replicates` = {replicates}), and at least \
+         one must be listed", last = .replicates.saturating_sub(1)
+    )]
+    TraceReplicates { value: String, replicates: u32 },
 
     // `--set PATH=VALUE` of the spec.
     #[error("expected PATH=VALUE, e.g. replicates=2 or grid.learner.learning_rate=[1e-4,2e-4]")]
@@ -296,11 +306,21 @@ fn parse_text(text: &str) -> Result<SweepSpec, SpecError> {
         return Err(SpecError::UnknownKey { key: key.clone(), nearest });
     }
     // The counts, with the messages of their `--set` (serde's "expected u32" says less).
-    if let Some(toml::Value::Integer(n)) = table.get("replicates") {
-        replicates(*n)?;
+    match table.get("replicates") {
+        Some(toml::Value::Integer(n)) => {
+            replicates(*n)?;
+        }
+        Some(v @ toml::Value::Float(_)) => {
+            return Err(SpecError::NotInteger { path: "replicates".into(), value: v.clone() });
+        }
+        _ => {}
     }
-    if let Some(toml::Value::Integer(n)) = table.get("seed") {
-        u64::try_from(*n).map_err(|_| SpecError::NegativeSeed { value: *n })?;
+    match table.get("seed") {
+        Some(toml::Value::Integer(n)) => {
+            u64::try_from(*n).map_err(|_| SpecError::NegativeSeed { value: *n })?;
+        }
+        Some(v @ toml::Value::Float(_)) => return Err(SpecError::NotInteger { path: "seed".into(), value: v.clone() }),
+        _ => {}
     }
     let spec: SweepSpec = toml::from_str(text).map_err(SpecError::Toml)?;
     validate_shape(&spec)?;
@@ -342,6 +362,57 @@ fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
         let nearest = nearest(path, swept.iter().copied()).map(str::to_string);
         let swept = swept.iter().map(|s| s.to_string()).collect();
         return Err(SpecError::TraceWhereNotSwept { path: path.clone(), nearest, swept });
+    }
+    check_trace_subset(spec, &factors)
+}
+
+/// Two swept values are the same value: equal numbers (integer or float,
+/// to 1e-12 relative) or equal otherwise.
+pub(crate) fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match (num(a), num(b)) {
+        (Some(x), Some(y)) => x == y || (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+        _ => a == b,
+    }
+}
+
+/// The trace filters of `output = "subset"`: replicates that exist, and
+/// `trace_where` values that the axis has (a filter that keeps nothing is a
+/// mistake, not a way to keep no trace).
+/// A `multiples_of` axis is filtered by the product, known only at plan
+/// time, so its values are not checked here.
+fn check_trace_subset(spec: &SweepSpec, factors: &[Factor]) -> Result<(), SpecError> {
+    let o = &spec.output;
+    if o.traces != TraceMode::Subset {
+        // `none` and `all` say what is kept; `--set output.traces=none` on a spec with filters is how traces are
+        // turned off for one run.
+        return Ok(());
+    }
+    if let Some(rs) = &o.trace_replicates
+        && (rs.is_empty() || rs.iter().any(|r| *r >= spec.replicates))
+    {
+        let value = format!("[{}]", rs.iter().map(u32::to_string).collect::<Vec<_>>().join(", "));
+        return Err(SpecError::TraceReplicates { value, replicates: spec.replicates });
+    }
+    for (path, want) in &o.trace_where {
+        let Some(axis) = factors.iter().flat_map(|f| &f.axes).find(|a| &a.path == path) else { continue };
+        if axis.multiples_of.is_some() {
+            continue;
+        }
+        let wanted = match want {
+            toml::Value::Array(options) => options.as_slice(),
+            w => std::slice::from_ref(w),
+        };
+        let unmatched = wanted.iter().find(|w| !axis.values.iter().any(|v| same_value(w, v)));
+        if wanted.is_empty() || unmatched.is_some() {
+            let values = axis.values.iter().map(super::plan::canonical_text).collect();
+            let value = super::plan::canonical_text(unmatched.unwrap_or(want));
+            return Err(SpecError::TraceWhereNoMatch { path: path.clone(), value, values });
+        }
     }
     Ok(())
 }
@@ -661,6 +732,8 @@ mod tests {
                 "s.toml: `name` = \".x\": must be 1 to 100 letters, digits, `-`, `_` or `.`, starting with a letter or digit (it names the output folder, its files and the Slurm job)",
             ),
             (named("replicates = 0\n"), "s.toml: `replicates` = 0: must be at least 1"),
+            (named("replicates = 1.5\n"), "s.toml: `replicates` = 1.5: must be an integer"),
+            (named("seed = 1e3\n"), "s.toml: `seed` = 1000.0: must be an integer"),
             (
                 named("replicates = 4294967296\n"),
                 "s.toml: `replicates` = 4294967296: must be at least 1 and at most 4294967295",
@@ -807,6 +880,47 @@ mod tests {
             ),
         ];
         assert_messages(&cases);
+    }
+
+    #[test]
+    fn trace_filters_that_keep_nothing_are_refused() {
+        let out = |o: &str| named(&format!("replicates = 2\n[grid]\n\"a.b\" = [1, 2.5]\n[output]\n{o}\n"));
+        let cases = [
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = 3 }"),
+                "s.toml: `output.trace_where` `a.b` = 3: matches no value of the axis, so no job would keep a trace \
+                 (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = [1, \"x\"] }"),
+                "s.toml: `output.trace_where` `a.b` = \"x\": matches no value of the axis, so no job would keep a \
+                 trace (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_where = { \"a.b\" = [] }"),
+                "s.toml: `output.trace_where` `a.b` = []: matches no value of the axis, so no job would keep a trace \
+                 (its values: 1, 2.5)",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_replicates = [0, 2]"),
+                "s.toml: `output.trace_replicates` = [0, 2]: replicates are 0 to 1 (`replicates` = 2), and at least \
+                 one must be listed",
+            ),
+            (
+                out("traces = \"subset\"\ntrace_replicates = []"),
+                "s.toml: `output.trace_replicates` = []: replicates are 0 to 1 (`replicates` = 2), and at least one \
+                 must be listed",
+            ),
+        ];
+        assert_messages(&cases);
+        // What the axis has, written either way, is kept (1 = 1.0; a list of them).
+        let ok = out("traces = \"subset\"\ntrace_where = { \"a.b\" = [1.0, 2.5] }\ntrace_replicates = [1]");
+        assert!(parse(&ok, "s.toml").is_ok());
+        // Filters beside `none` or `all` are left as they are (`--set output.traces=none` turns traces off).
+        for mode in ["none", "all"] {
+            let text = out(&format!("traces = \"{mode}\"\ntrace_where = {{ \"a.b\" = 3 }}\ntrace_replicates = [7]"));
+            assert!(parse(&text, "s.toml").is_ok(), "{mode}");
+        }
     }
 
     #[test]
