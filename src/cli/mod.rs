@@ -64,6 +64,9 @@ enum Command {
         /// Learning curves for the traced cells with COLUMN = VALUE (repeatable; all must hold).
         #[arg(long = "curve", value_name = "COLUMN=VALUE")]
         curves: Vec<String>,
+        /// Entrainment: a job locks when its pulse locking exceeds X (default: the sweep's analysis.lock_threshold).
+        #[arg(long, value_name = "X")]
+        lock_threshold: Option<f64>,
     },
 }
 
@@ -225,7 +228,8 @@ pub fn main() -> ExitCode {
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
         Command::Slurm(a) => slurm::slurm(a),
-        Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
+        Command::Report { dir, noise, rate, curves, lock_threshold } => parse_curves(&curves)
+            .and_then(|curves| report(&dir, &crate::report::ReportOptions { noise, rate, curves, lock_threshold })),
         Command::Optimum(a) => optimum(a),
     };
     match result {
@@ -521,7 +525,8 @@ fn print_optimum(c: &Comparison) {
     println!("(the set-points are redundant through the feedback: compare the gaits, not p)");
 }
 
-fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[String]) -> Result<(), CliError> {
+/// `--curve COLUMN=VALUE` conditions as numbers (booleans 1 and 0).
+fn parse_curves(curves: &[String]) -> Result<Vec<(String, f64)>, CliError> {
     let mut parsed = Vec::new();
     for c in curves {
         let (col, v) = split_assignment("--curve", c)?;
@@ -532,8 +537,11 @@ fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[Str
         };
         parsed.push((col.to_string(), v));
     }
-    let opts = crate::report::ReportOptions { noise, rate, curves: parsed };
-    let r = crate::report::report(dir, &opts)
+    Ok(parsed)
+}
+
+fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliError> {
+    let r = crate::report::report(dir, opts)
         .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
     match &r.noise_axis {
         Some(n) => println!("unresolved noise axis: {n}"),
@@ -555,6 +563,12 @@ fn report(dir: &Path, noise: Option<String>, rate: Option<String>, curves: &[Str
                 f(b.half_low),
                 f(b.half_high)
             ),
+        }
+    }
+    if let Some(e) = &r.entrainment {
+        println!("entrainment: {}", crate::report::notes::lock_definition(e));
+        for b in &e.bands {
+            println!("  {}", crate::report::notes::band_words(e, b));
         }
     }
     for n in &r.notes {

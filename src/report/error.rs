@@ -36,6 +36,14 @@ pub enum ReportError {
     /// `--curve` names a column that is neither swept nor `replicate`.
     #[error("--curve {column}=...: not a swept column (swept: {}, or replicate)", swept.join(", "))]
     UnknownCurve { column: String, swept: Vec<String> },
+    /// `--lock-threshold` is not a phase-locking value strictly between 0 and 1.
+    #[error(
+        "--lock-threshold {0}: must lie strictly between 0 and 1 (a phase-locking value; the default is the sweep's analysis.lock_threshold)"
+    )]
+    LockThreshold(f64),
+    /// `--lock-threshold` on a sweep without a pulse-period axis.
+    #[error("--lock-threshold {threshold}: the sweep has no periodic_exo.period axis, so there is no entrainment band to judge (swept: {})", swept.join(", "))]
+    NoPeriodAxis { threshold: f64, swept: Vec<String> },
     /// The manifest's base configuration does not parse.
     #[error("manifest base_config: {0}")]
     BaseConfig(String),
@@ -94,6 +102,14 @@ mod tests {
             (
                 ReportError::UnknownCurve { column: "seed".into(), swept: swept() },
                 "--curve seed=...: not a swept column (swept: learner.learning_rate, noise.energy_additive, or replicate)",
+            ),
+            (
+                ReportError::LockThreshold(1.5),
+                "--lock-threshold 1.5: must lie strictly between 0 and 1 (a phase-locking value; the default is the sweep's analysis.lock_threshold)",
+            ),
+            (
+                ReportError::NoPeriodAxis { threshold: 0.9, swept: swept() },
+                "--lock-threshold 0.9: the sweep has no periodic_exo.period axis, so there is no entrainment band to judge (swept: learner.learning_rate, noise.energy_additive)",
             ),
             (ReportError::BaseConfig("expected `=`".into()), "manifest base_config: expected `=`"),
             (

@@ -1,11 +1,14 @@
 //! `gaitsweep report DIR` (docs/model.md §14): statistics and figures from a
 //! sweep's summary and traces: per-cell means with 95 % confidence
 //! intervals, learning relative to the noise-free cell, the unresolved-noise
-//! level (docs/model.md §6) at which learning halves, and figures (SVG and PNG).
+//! level (docs/model.md §6) at which learning halves, and figures (SVG and PNG);
+//! on a sweep over the periodic pulse's period, the entrainment band
+//! (docs/model.md §7.2) and its Arnold tongue.
 //!
 //! By concern: [`data`] reads the summary and finds the axes (every option is
 //! checked there), [`measures`] gives learning per job, [`aggregate`] the
-//! per-cell table, [`breakdown`] the half-learning levels, [`plots`] and
+//! per-cell table, [`breakdown`] the half-learning levels, [`entrainment`]
+//! the bands of locking to the pulse, [`plots`] and
 //! [`curves`] choose the figures, [`notes`] words `report.md`, [`output`]
 //! writes it all, [`format`] writes every number, [`figures`] draws.
 //! Everything is computed before the first file is written.
@@ -14,6 +17,7 @@ pub mod aggregate;
 pub mod breakdown;
 pub mod curves;
 pub mod data;
+pub mod entrainment;
 pub mod error;
 pub mod figures;
 pub mod format;
@@ -45,6 +49,9 @@ pub struct ReportOptions {
     /// Cells for the learning curves: swept column = value conditions (all
     /// must hold); by default replicate 0 without and with the most noise.
     pub curves: Vec<(String, f64)>,
+    /// The pulse-locking value above which a job counts as locked to the
+    /// periodic pulse; by default the sweep's `analysis.lock_threshold`.
+    pub lock_threshold: Option<f64>,
 }
 
 /// What a report produced.
@@ -54,6 +61,8 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     pub breakdown: Vec<Breakdown>,
     pub noise_axis: Option<String>,
+    /// The entrainment bands, on a sweep over the pulse period.
+    pub entrainment: Option<entrainment::Entrainment>,
     pub notes: Vec<String>,
 }
 
@@ -62,6 +71,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let (data, manifest) = Data::load(dir)?;
     let axes = SweepAxes::discover(&data, opts)?;
     let mut notes = Vec::new();
+    let entrainment = entrainment::compute(&data, &manifest, opts, &mut notes)?;
 
     let absolute = match measures::split_phase(&manifest.schema) {
         Some(split) => measures::absolute(&data, &split),
@@ -86,6 +96,9 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
         figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &mut notes));
         breakdown = Some((breakdown::table(&rows, &curves.group_names), rows));
     }
+    if let Some(e) = &entrainment {
+        figures.push(entrainment::tongue_figure(e));
+    }
     if let Some(curves) = curves::learning_curves(&data, &manifest, &axes, &opts.curves, &mut notes)? {
         figures.push(Named { name: "learning_curves".into(), plot: Plot::Curves(curves) });
     }
@@ -94,6 +107,12 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let out = Output::new(dir, &manifest);
     let mut rep = Report { noise_axis: axes.noise.clone(), notes, ..Report::default() };
     rep.files.extend(out.table("aggregate", &aggregate)?);
+    if let Some(e) = entrainment {
+        let meta = e.metadata();
+        rep.files.extend(out.table_with("entrainment", &entrainment::table(&e), &meta)?);
+        rep.files.extend(out.table_with("entrainment_periods", &entrainment::periods_table(&e), &meta)?);
+        rep.entrainment = Some(e);
+    }
     if let Some((table, rows)) = breakdown {
         rep.files.extend(out.table("breakdown", &table)?);
         rep.breakdown = rows;

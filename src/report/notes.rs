@@ -1,9 +1,121 @@
-//! `report.md`: what was found, in words.
+//! `report.md`: what was found, in words; and the entrainment bands in
+//! words for the command line too.
 
 use super::Report;
 use super::breakdown::Status;
+use super::entrainment::{BAND_SHARE, Band, Entrainment, ThresholdSource, drift_resolution};
 use super::format::number;
 use super::plots::short;
+
+/// Thresholds at which `report.md` shows the bands, besides the one used.
+pub const SENSITIVITY_THRESHOLDS: [f64; 4] = [0.8, 0.9, 0.95, 0.99];
+
+/// What "locked" means in this report, in one sentence.
+pub fn lock_definition(e: &Entrainment) -> String {
+    let first = &e.bands[0];
+    let one = e.bands.iter().all(|b| b.threshold == first.threshold && b.window == first.window);
+    let what = if one {
+        format!(
+            "{}.pulse_locking > {} (the phase-locking value over the phase's last {} strides)",
+            e.phase,
+            number(first.threshold),
+            number(first.window)
+        )
+    } else {
+        format!("{}.pulse_locking > lock_threshold over the last lock_window strides (per row)", e.phase)
+    };
+    let time = match e.source {
+        ThresholdSource::Option => "; time locked is the summary's pulse_locked_fraction, at the sweep's own threshold",
+        _ => "",
+    };
+    format!(
+        "a job locks when {what}, threshold from {}; fell or failed jobs do not lock; \
+         the band holds the tested periods where at least {} % of the replicates lock{time}",
+        e.source.describe(),
+        number(100.0 * BAND_SHARE)
+    )
+}
+
+/// The band's periods in words: `3.71 – 3.735` (one period: `3.72`), or `none`.
+fn edges(b: &Band) -> String {
+    match (b.low(), b.high()) {
+        (Some(l), Some(h)) if l == h => number(l),
+        (Some(l), Some(h)) => format!("{} – {}", number(l), number(h)),
+        _ => "none".into(),
+    }
+}
+
+/// One row of the entrainment table in words.
+pub fn band_words(e: &Entrainment, b: &Band) -> String {
+    let mode = e.mode_label(b, false);
+    let label = if mode.is_empty() {
+        format!("magnitude {}", number(b.magnitude))
+    } else {
+        format!("magnitude {}, {mode}", number(b.magnitude))
+    };
+    let (share, at) = b.max_share();
+    let time = |inside: bool| {
+        let t = b.time_locked(inside);
+        if t.is_finite() { number(t) } else { "-".into() }
+    };
+    let Some(width) = b.width() else {
+        return format!(
+            "{label}: no band: no period where at least {} % of the replicates lock (at most {} % at {}); \
+             time locked {} outside",
+            number(100.0 * BAND_SHARE),
+            number((100.0 * share).round()),
+            number(at),
+            time(false),
+        );
+    };
+    let n = b.periods.len();
+    let gaps = if b.contiguous() == Some(true) { "contiguous" } else { "with gaps" };
+    let lower = b.unlocked_below().map_or("at or below the lowest tested period".to_string(), |p| {
+        format!("between {} and {}", number(p), number(b.low().unwrap_or(f64::NAN)))
+    });
+    let upper = b.unlocked_above().map_or("at or above the highest tested period".to_string(), |p| {
+        format!("between {} and {}", number(b.high().unwrap_or(f64::NAN)), number(p))
+    });
+    format!(
+        "{label}: band {} (width {}; {} of {n} tested periods, {gaps}; lower edge {lower}, upper edge {upper}); \
+         up to {} % of the replicates lock; time locked {} in the band, {} outside",
+        edges(b),
+        number(width),
+        b.count(),
+        number((100.0 * share).round()),
+        time(true),
+        time(false),
+    )
+}
+
+/// The entrainment section of `report.md`.
+fn entrainment_section(e: &Entrainment) -> String {
+    let mut s = format!("## Entrainment to the periodic pulse\n\nLocked: {}.\n\n", lock_definition(e));
+    for b in &e.bands {
+        s += &format!("- {}\n", band_words(e, b));
+    }
+    let b0 = &e.bands[0];
+    let d = drift_resolution(b0.threshold, b0.window);
+    s += &format!(
+        "\nA phase drifting by less than {} pulse cycles per stride (a pulse period within {} % of the stride's) \
+         still reads as locked at this threshold and window, so a band that narrow around the gait's own period \
+         cannot be told from a slow drift.\n",
+        number(d),
+        format!("{:.2}", 100.0 * d)
+    );
+    let mut thresholds: Vec<f64> = SENSITIVITY_THRESHOLDS.to_vec();
+    thresholds.extend(e.bands.iter().map(|b| b.threshold));
+    thresholds.sort_by(f64::total_cmp);
+    thresholds.dedup();
+    s += "\nThe band at other thresholds (same jobs, same window):\n\n| magnitude | mode |";
+    s += &thresholds.iter().map(|t| format!(" > {} |", number(*t))).collect::<String>();
+    s += &format!("\n| --- | --- |{}\n", " --- |".repeat(thresholds.len()));
+    for b in &e.bands {
+        let cells: String = thresholds.iter().map(|&t| format!(" {} |", edges(&b.at_threshold(t)))).collect();
+        s += &format!("| {} | {} |{cells}\n", number(b.magnitude), e.mode_label(b, false));
+    }
+    s + "\nFigure: `figures/entrainment_tongue.svg` (the share of replicates locked over period and magnitude, one panel per mode).\n"
+}
 
 /// The text of `report.md` for `rep`.
 pub fn markdown(rep: &Report) -> String {
@@ -28,6 +140,9 @@ pub fn markdown(rep: &Report) -> String {
                 number(b.noise_free.half_width),
             );
         }
+    }
+    if let Some(e) = &rep.entrainment {
+        s += &entrainment_section(e);
     }
     for n in &rep.notes {
         s += &format!("\nNote: {n}\n");
@@ -60,6 +175,7 @@ mod tests {
             ],
             notes: vec!["a note".into()],
             files: Vec::new(),
+            entrainment: None,
         };
         let text = markdown(&rep);
         assert!(

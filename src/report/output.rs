@@ -33,13 +33,24 @@ impl Output {
 
     /// Writes `table` as `<name>.parquet` and `<name>.csv`; their paths.
     pub fn table(&self, name: &str, table: &Table) -> Result<[PathBuf; 2], ReportError> {
+        self.table_with(name, table, &[])
+    }
+
+    /// [`Output::table`] with `extra` key-value metadata after the report's own.
+    pub fn table_with(
+        &self,
+        name: &str,
+        table: &Table,
+        extra: &[(String, String)],
+    ) -> Result<[PathBuf; 2], ReportError> {
         self.create(&self.dir)?;
         let write_err = |path: &Path| {
             let path = path.to_path_buf();
             move |source| ReportError::Write { path, source }
         };
         let (p, c) = (self.dir.join(format!("{name}.parquet")), self.dir.join(format!("{name}.csv")));
-        write_parquet(&p, table, &self.metadata).map_err(write_err(&p))?;
+        let metadata: Vec<(String, String)> = self.metadata.iter().chain(extra).cloned().collect();
+        write_parquet(&p, table, &metadata).map_err(write_err(&p))?;
         table.write_csv(&c).map_err(write_err(&c))?;
         Ok([p, c])
     }
@@ -51,6 +62,7 @@ impl Output {
             Plot::Line(chart) => figures::line_chart(&stem, chart),
             Plot::Heat(map) => figures::heat_map(&stem, map),
             Plot::Curves(curves) => figures::learning_curves(&stem, curves),
+            Plot::Tongue(t) => figures::tongue(&stem, t),
         };
         drawn.map_err(|source| ReportError::Figure { stem: stem.clone(), source })?;
         Ok(figures::files(&stem))

@@ -5,7 +5,7 @@
 
 use super::breakdown::{Breakdown, Curves, GroupCurve, Status};
 use super::data::{SweepAxes, cmp_keys, distinct};
-use super::figures::{Axes, HeatMap, LearningCurves, LineChart, RefLine, Series};
+use super::figures::{Axes, HeatMap, LearningCurves, LineChart, RefLine, Series, Tongue};
 use super::format::number;
 use super::measures::description;
 
@@ -17,6 +17,7 @@ pub enum Plot {
     Line(LineChart),
     Heat(HeatMap),
     Curves(LearningCurves),
+    Tongue(Tongue),
 }
 
 /// A figure and its file name (without extension).

@@ -40,7 +40,25 @@ pub fn heat_map(stem: &Path, map: &HeatMap) -> Result<(), FigureError> {
     canvas::render(stem, map)
 }
 
-const TOP: f64 = 14.0;
+/// How a heat map is drawn into its area: alone, or as one panel of a
+/// figure that shares one colour scale (see `tongue`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PanelStyle {
+    /// A fixed colour range; None: the range of the finite values.
+    pub z_range: Option<(f64, f64)>,
+    /// Its own colour bar on the right.
+    pub colour_bar: bool,
+    /// The note explaining hatched cells below the map.
+    pub missing_note: bool,
+}
+
+impl PanelStyle {
+    /// A heat map as a figure of its own.
+    pub const ALONE: PanelStyle = PanelStyle { z_range: None, colour_bar: true, missing_note: true };
+}
+
+/// Above the plot, px.
+pub const TOP: f64 = 14.0;
 const BAR_W: f64 = 28.0;
 /// Between the map and its colour bar, px.
 const BAR_GAP: f64 = 36.0;
@@ -75,8 +93,11 @@ impl HeatMap {
         self.z.iter().flatten().copied().filter(|v| v.is_finite()).collect()
     }
 
-    fn layout(&self, (w, h): (f64, f64)) -> Layout {
-        let ticks = |l: &str| text_width(l, TICK_SIZE);
+    /// The colour range: `fixed`, else that of the finite values (padded when all equal).
+    fn z_range(&self, fixed: Option<(f64, f64)>) -> (f64, f64) {
+        if let Some(r) = fixed {
+            return r;
+        }
         let finite = self.finite();
         let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -85,15 +106,19 @@ impl HeatMap {
             let d = if z_lo.abs() > 0.0 { 0.1 * z_lo.abs() } else { 0.5 };
             (z_lo, z_hi) = (z_lo - d, z_hi + d);
         }
-        let x_desc = Fitted::new(&self.x_label, LABEL_SIZE, MIN_TEXT_SIZE, w - 2.0 * MARGIN - 300.0);
+        (z_lo, z_hi)
+    }
+
+    fn layout(&self, (w, h): (f64, f64), panel: PanelStyle) -> Layout {
+        let ticks = |l: &str| text_width(l, TICK_SIZE);
+        let finite = self.finite();
+        let (z_lo, z_hi) = self.z_range(panel.z_range);
+        let x_desc = Fitted::new(&self.x_label, LABEL_SIZE, MIN_TEXT_SIZE, (w - 2.0 * MARGIN - 300.0).max(0.7 * w));
         let bottom = mesh::bottom_area(Some(&x_desc));
-        let note_h = if self.has_missing() { 40.0 } else { 0.0 };
+        let note_h = if panel.missing_note && self.has_missing() { 40.0 } else { 0.0 };
         let plot_h = h - TOP - MARGIN - note_h - bottom;
-        let mut z = Scale::from_values(&[z_lo, z_hi], &[], false, 0.0);
-        z.choose_ticks(plot_h, &|_| TICK_SIZE, 0.9 * TICK_SIZE, 9, &[]);
-        let z_desc = Fitted::new(&self.z_label, LABEL_SIZE, MIN_TEXT_SIZE, plot_h);
-        let bar_block =
-            if finite.is_empty() { 0.0 } else { BAR_W + mesh::side_area(z.max_label_width(&ticks), Some(&z_desc)) };
+        let (z, z_desc, block) = colour_scale(&self.z_label, (z_lo, z_hi), plot_h);
+        let bar_block = if finite.is_empty() || !panel.colour_bar { 0.0 } else { block };
         let y_labels = format::tick_labels(&self.y_values, None);
         let ny = self.y_values.len().max(1) as f64;
         let y = Scale::categories(&y_labels, thin(&y_labels, plot_h / ny, &|_| TICK_SIZE, 0.5 * TICK_SIZE));
@@ -149,41 +174,95 @@ impl HeatMap {
         chart.draw_series(lines).or_draw().map(|_| ())
     }
 
-    /// The colour bar: 256 strips of the colour range, framed, with its own axis.
-    fn draw_bar<DB: DrawingBackend>(
-        &self,
-        c: &Canvas<DB>,
-        area: &DrawingArea<DB, plotters::coord::Shift>,
-        l: &Layout,
-    ) -> Drawn {
-        let side = l.bar_block - BAR_W;
-        let bar_x = Scale::categories(&[String::new()], 1);
-        let mut chart = ChartBuilder::on(area)
+    /// Draws the map (and, as `panel` says, its colour bar and missing-data
+    /// note) into `body`, an area of the canvas below any title.
+    pub fn draw_in<DB: DrawingBackend>(&self, c: &Canvas<DB>, body: &Area<DB>, panel: PanelStyle) -> Drawn {
+        let (w, h) = body.dim_in_pixel();
+        let l = self.layout((f64::from(w), f64::from(h)), panel);
+        let split = f64::from(w) - if l.bar_block > 0.0 { l.bar_block + MARGIN } else { 0.0 };
+        let (main, bar) = body.split_horizontally(split.round() as i32);
+        let mut chart = ChartBuilder::on(&main)
             .margin_top(TOP as i32)
-            .margin_bottom((MARGIN + l.note_h + l.bottom).round() as i32)
-            .margin_right(MARGIN as i32)
-            .right_y_label_area_size(side.round() as i32)
-            .build_cartesian_2d(bar_x.coord(), l.z.coord())
+            .margin_left(MARGIN as i32)
+            .margin_bottom((MARGIN + l.note_h).round() as i32)
+            .margin_right(if l.bar_block > 0.0 { BAR_GAP as i32 } else { (MARGIN + 10.0) as i32 })
+            .x_label_area_size(l.bottom.round() as i32)
+            .y_label_area_size(l.left.round() as i32)
+            .build_cartesian_2d(l.x.coord(), l.y.coord())
             .or_draw()?;
-        let strips = (0..256).map(|i| {
-            let t = |k: f64| l.z.u0 + k / 256.0 * (l.z.u1 - l.z.u0);
-            let (a, b) = (t(f64::from(i)), t(f64::from(i + 1)));
-            Rectangle::new([(0.0, a), (1.0, b)], viridis((f64::from(i) + 0.5) / 256.0).filled())
-        });
-        chart.draw_series(strips).or_draw()?;
-        let frame = Rectangle::new([(0.0, l.z.u0), (1.0, l.z.u1)], AXIS.stroke_width(1));
-        chart.draw_series(std::iter::once(frame)).or_draw()?;
+        if self.x_values.is_empty() || self.y_values.is_empty() {
+            mesh::no_data(c, &mut chart, &l.x, &l.y)?;
+        } else {
+            self.draw_cells(c, &mut chart, &l)?;
+            let frame = Rectangle::new([(l.x.u0, l.y.u0), (l.x.u1, l.y.u1)], AXIS.stroke_width(1));
+            chart.draw_series(std::iter::once(frame)).or_draw()?;
+        }
         let m = Mesh {
-            x: &bar_x,
-            y: &l.z,
-            x_desc: None,
-            y_desc: Some(&l.z_desc),
+            x: &l.x,
+            y: &l.y,
+            x_desc: Some(&l.x_desc),
+            y_desc: Some(&l.y_desc),
             grid: false,
-            x_labels: false,
-            x_axis: false,
+            x_labels: true,
+            x_axis: true,
         };
-        mesh::draw(c, &mut chart, &m)
+        mesh::draw(c, &mut chart, &m)?;
+        if l.note_h > 0.0 {
+            let entries = [Entry { label: MISSING_NOTE.into(), swatch: Swatch::Missing }];
+            let x = MARGIN + l.left + (l.plot_w - legend::width(&entries)) / 2.0;
+            let below = body.margin((f64::from(h) - MARGIN - l.note_h).round() as i32, 0, 0, 0);
+            legend::draw(c, &below, &entries, (x.round() as i32, 0))?;
+        }
+        if l.bar_block > 0.0 {
+            draw_bar(c, &bar, (&l.z, &l.z_desc, l.bar_block), MARGIN + l.note_h + l.bottom)?;
+        }
+        Ok(())
     }
+}
+
+/// A drawing area of the canvas.
+pub type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
+/// The colour bar's axis over `range` for a bar `plot_h` px tall: its
+/// scale, its fitted label, and the width of the bar's block (bar, ticks,
+/// label).
+pub fn colour_scale(label: &str, range: (f64, f64), plot_h: f64) -> (Scale, Fitted, f64) {
+    let ticks = |l: &str| text_width(l, TICK_SIZE);
+    let mut z = Scale::from_values(&[range.0, range.1], &[], false, 0.0);
+    z.choose_ticks(plot_h, &|_| TICK_SIZE, 0.9 * TICK_SIZE, 9, &[]);
+    let z_desc = Fitted::new(label, LABEL_SIZE, MIN_TEXT_SIZE, plot_h);
+    let block = BAR_W + mesh::side_area(z.max_label_width(&ticks), Some(&z_desc));
+    (z, z_desc, block)
+}
+
+/// The colour bar `(scale, label, block width)` of [`colour_scale`] in
+/// `area`: 256 strips of the colour range, framed, with its own axis, its
+/// bottom `margin_bottom` px above the area's.
+pub fn draw_bar<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    area: &Area<DB>,
+    (z, z_desc, block): (&Scale, &Fitted, f64),
+    margin_bottom: f64,
+) -> Drawn {
+    let side = block - BAR_W;
+    let bar_x = Scale::categories(&[String::new()], 1);
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(TOP as i32)
+        .margin_bottom(margin_bottom.round() as i32)
+        .margin_right(MARGIN as i32)
+        .right_y_label_area_size(side.round() as i32)
+        .build_cartesian_2d(bar_x.coord(), z.coord())
+        .or_draw()?;
+    let strips = (0..256).map(|i| {
+        let t = |k: f64| z.u0 + k / 256.0 * (z.u1 - z.u0);
+        let (a, b) = (t(f64::from(i)), t(f64::from(i + 1)));
+        Rectangle::new([(0.0, a), (1.0, b)], viridis((f64::from(i) + 0.5) / 256.0).filled())
+    });
+    chart.draw_series(strips).or_draw()?;
+    let frame = Rectangle::new([(0.0, z.u0), (1.0, z.u1)], AXIS.stroke_width(1));
+    chart.draw_series(std::iter::once(frame)).or_draw()?;
+    let m = Mesh { x: &bar_x, y: z, x_desc: None, y_desc: Some(z_desc), grid: false, x_labels: false, x_axis: false };
+    mesh::draw(c, &mut chart, &m)
 }
 
 /// Viridis at `t` in [0, 1] (non-finite: the low end).
@@ -218,45 +297,6 @@ impl Figure for HeatMap {
 
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<DB>) -> Drawn {
         let body = text::title(c, &self.title)?;
-        let (w, h) = body.dim_in_pixel();
-        let l = self.layout((f64::from(w), f64::from(h)));
-        let split = f64::from(w) - if l.bar_block > 0.0 { l.bar_block + MARGIN } else { 0.0 };
-        let (main, bar) = body.split_horizontally(split.round() as i32);
-        let mut chart = ChartBuilder::on(&main)
-            .margin_top(TOP as i32)
-            .margin_left(MARGIN as i32)
-            .margin_bottom((MARGIN + l.note_h).round() as i32)
-            .margin_right(if l.bar_block > 0.0 { BAR_GAP as i32 } else { (MARGIN + 10.0) as i32 })
-            .x_label_area_size(l.bottom.round() as i32)
-            .y_label_area_size(l.left.round() as i32)
-            .build_cartesian_2d(l.x.coord(), l.y.coord())
-            .or_draw()?;
-        if self.x_values.is_empty() || self.y_values.is_empty() {
-            mesh::no_data(c, &mut chart, &l.x, &l.y)?;
-        } else {
-            self.draw_cells(c, &mut chart, &l)?;
-            let frame = Rectangle::new([(l.x.u0, l.y.u0), (l.x.u1, l.y.u1)], AXIS.stroke_width(1));
-            chart.draw_series(std::iter::once(frame)).or_draw()?;
-        }
-        let m = Mesh {
-            x: &l.x,
-            y: &l.y,
-            x_desc: Some(&l.x_desc),
-            y_desc: Some(&l.y_desc),
-            grid: false,
-            x_labels: true,
-            x_axis: true,
-        };
-        mesh::draw(c, &mut chart, &m)?;
-        if self.has_missing() {
-            let entries = [Entry { label: MISSING_NOTE.into(), swatch: Swatch::Missing }];
-            let x = MARGIN + l.left + (l.plot_w - legend::width(&entries)) / 2.0;
-            let below = body.margin((f64::from(h) - MARGIN - l.note_h).round() as i32, 0, 0, 0);
-            legend::draw(c, &below, &entries, (x.round() as i32, 0))?;
-        }
-        if l.bar_block > 0.0 {
-            self.draw_bar(c, &bar, &l)?;
-        }
-        Ok(())
+        self.draw_in(c, &body, PanelStyle::ALONE)
     }
 }

@@ -10,7 +10,9 @@
 //! * [`heat_map`] ([`HeatMap`]): a categorical grid coloured by a value, with
 //!   a colour bar and hatched cells where there is no data;
 //! * [`learning_curves`] ([`LearningCurves`]): two stacked panels sharing the
-//!   stride axis, with the protocol's phases as shaded bands.
+//!   stride axis, with the protocol's phases as shaded bands;
+//! * [`tongue`] ([`Tongue`]): heat-map panels on one colour scale, side by
+//!   side or in a grid (the Arnold tongue of entrainment).
 //!
 //! Shared pieces: `canvas` (the two backends, the embedded font, the files),
 //! `style` (sizes, palette, markers), `text` (titles and fitted labels),
@@ -53,6 +55,7 @@ mod scale;
 mod style;
 mod text;
 mod ticks;
+mod tongue;
 
 use std::path::PathBuf;
 
@@ -60,6 +63,7 @@ pub use canvas::files;
 pub use heat_map::{HeatMap, heat_map};
 pub use learning_curves::{LearningCurves, Panel, Phase, learning_curves};
 pub use line_chart::{LineChart, RefLine, line_chart};
+pub use tongue::{Tongue, tongue};
 
 /// One curve with optional confidence bounds.
 #[derive(Debug, Clone, Default, PartialEq)]

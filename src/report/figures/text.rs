@@ -98,17 +98,28 @@ impl Fitted {
 
 /// Draws `title` centred at the top (at most two lines) and returns the area below it.
 pub fn title<DB: DrawingBackend>(c: &Canvas<DB>, title: &str) -> Result<DrawingArea<DB, Shift>, String> {
-    let (w, _) = c.root.dim_in_pixel();
-    let (size, lines) = fit_text(title, TITLE_SIZE, MIN_TITLE_SIZE, f64::from(w) - 2.0 * MARGIN, 2);
+    title_in(c, &c.root, title, (TITLE_SIZE, MIN_TITLE_SIZE))
+}
+
+/// Draws `title` centred at the top of `area` (at most two lines, at a size
+/// in `(pref, min)`) and returns the part of `area` below it.
+pub fn title_in<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    (pref, min): (f64, f64),
+) -> Result<DrawingArea<DB, Shift>, String> {
+    let (w, _) = area.dim_in_pixel();
+    let (size, lines) = fit_text(title, pref, min, f64::from(w) - 2.0 * MARGIN, 2);
     if lines.is_empty() {
-        return Ok(c.root.clone().margin(MARGIN as i32, 0, 0, 0));
+        return Ok(area.clone().margin(MARGIN as i32, 0, 0, 0));
     }
     let step = size * LINE_SPACING;
     let style = c.text(size, TEXT).pos(Pos::new(HPos::Center, VPos::Center));
     for (i, line) in lines.iter().enumerate() {
         let y = MARGIN + (i as f64 + 0.5) * step;
-        c.root.draw(&Text::new(line.clone(), (w as i32 / 2, y.round() as i32), style.clone())).or_draw()?;
+        area.draw(&Text::new(line.clone(), (w as i32 / 2, y.round() as i32), style.clone())).or_draw()?;
     }
     let h = MARGIN + lines.len() as f64 * step + 10.0;
-    Ok(c.root.clone().margin(h.round() as i32, 0, 0, 0))
+    Ok(area.clone().margin(h.round() as i32, 0, 0, 0))
 }
