@@ -230,3 +230,47 @@ fn bad_thresholds_are_refused_with_the_exact_message() {
     ok(&gaitsweep(&["report", s(&d)]));
     assert!(!d.join("report/entrainment.parquet").exists());
 }
+
+#[test]
+fn a_small_real_sweep_with_learning_off_finds_a_band() {
+    // The periodic-exo protocol shortened to a 20-unit baseline and a
+    // 300-unit pulse phase (~80 strides), locking judged over its last 30:
+    // with learning off, magnitude 0.05, the gait (natural stride ~3.684)
+    // locks around 3.71 – 3.735 and drifts at 3.69 and 3.76.
+    let d = scratch("entrainment-real");
+    let spec = write(
+        &d,
+        "e.toml",
+        r#"
+name = "e"
+replicates = 2
+seed = 7
+[base]
+preset = "reference"
+protocol = "periodic-exo"
+[set]
+"periodic_exo.width" = 0.3
+"periodic_exo.center" = 0.5
+"periodic_exo.magnitude" = 0.05
+"learner.enabled" = false
+"protocol.phases.0.duration" = 20.0
+"protocol.phases.1.duration" = 300.0
+"analysis.lock_window" = 30
+[grid]
+"periodic_exo.period" = [3.69, 3.71, 3.72, 3.73, 3.76]
+"#,
+    );
+    let out = d.join("out");
+    ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
+    let o = gaitsweep(&["report", s(&out)]);
+    ok(&o);
+    let (t, m) = read_parquet(&out.join("report/entrainment.parquet")).unwrap();
+    assert_eq!(t.rows(), 1);
+    let (low, high) = (numbers(&t, "band_low")[0], numbers(&t, "band_high")[0]);
+    assert!((3.70..=3.74).contains(&low) && (low..=3.74).contains(&high), "band {low} – {high}\n{}", stdout(&o));
+    assert_eq!(numbers(&t, "locked_fraction_max")[0], 1.0);
+    // Outside the band, at 3.69 and 3.76, the gait drifts.
+    assert_eq!((numbers(&t, "unlocked_below")[0], numbers(&t, "unlocked_above")[0]), (3.69, 3.76));
+    assert_eq!(meta(&m, "gaitsweep.lock_window"), "30");
+    assert!(stdout(&o).contains("magnitude 0.05: band 3.71 – "), "{}", stdout(&o));
+}
