@@ -474,7 +474,7 @@ mod tests {
         // Time locked: 0.99, 0.2, 0.99, 0.98, 0.96 inside (the NaN left out).
         assert!((b.time_locked(true) - 4.12 / 5.0).abs() < 1e-12);
         assert!((b.time_locked(false) - 1.94 / 4.0).abs() < 1e-12);
-        // A stricter threshold keeps only the period where both lock above 0.97.
+        // Above 0.97, 3.73 (0.96) drops out; 3.71 keeps its one lock of two, half.
         let s = b.at_threshold(0.97);
         assert_eq!((s.low(), s.high(), s.count()), (Some(3.71), Some(3.72), 2));
     }

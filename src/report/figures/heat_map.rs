@@ -143,8 +143,9 @@ impl HeatMap {
             })
             .collect();
         // Annotations: the largest size that fits every cell, none below 12 px.
-        let widest = labels.iter().flatten().map(|s| text_width(s, 1.0)).fold(0.0, f64::max);
-        let size = (12..=20).rev().map(f64::from).find(|s| widest * s <= cw - 8.0 && s * 1.1 <= ch - 6.0);
+        // (Measured at each size: the font's integer box at 1 px says little.)
+        let widest = |size: f64| labels.iter().flatten().map(|s| text_width(s, size)).fold(0.0, f64::max);
+        let size = (12..=20).rev().map(f64::from).find(|&s| s * 1.1 <= ch - 6.0 && widest(s) <= cw - 8.0);
         for (row, zrow) in self.z.iter().enumerate() {
             for (col, &v) in zrow.iter().enumerate() {
                 let (x0, y0) = (col as f64, row as f64);
