@@ -97,11 +97,11 @@ fn entrainment_section(e: &Entrainment) -> String {
     let b0 = &e.bands[0];
     let d = drift_resolution(b0.threshold, b0.window);
     s += &format!(
-        "\nA phase drifting by less than {} pulse cycles per stride (a pulse period within {} % of the stride's) \
+        "\nA phase drifting by less than {} pulse cycles per stride (a pulse period within {:.2} % of the stride's) \
          still reads as locked at this threshold and window, so a band that narrow around the gait's own period \
          cannot be told from a slow drift.\n",
         number(d),
-        format!("{:.2}", 100.0 * d)
+        100.0 * d
     );
     let mut thresholds: Vec<f64> = SENSITIVITY_THRESHOLDS.to_vec();
     thresholds.extend(e.bands.iter().map(|b| b.threshold));
