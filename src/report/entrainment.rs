@@ -327,7 +327,7 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
         let label = e.mode_label(rows[0], true);
         panels.push(HeatMap {
             title: if label.is_empty() { "learner as configured".into() } else { label },
-            x_label: "pulse period (s)".into(),
+            x_label: "pulse period (model time)".into(),
             y_label: "pulse magnitude".into(),
             z_label: String::new(),
             z: rows.iter().map(|b| periods.iter().map(|&p| share(b, p)).collect()).collect(),

@@ -169,8 +169,9 @@ impl HeatMap {
                 }
             }
         }
-        let cols = (1..nx).filter(|_| cw >= 6.0).map(|i| vec![(i as f64, 0.0), (i as f64, ny as f64)]);
-        let rows = (1..ny).filter(|_| ch >= 6.0).map(|j| vec![(0.0, j as f64), (nx as f64, j as f64)]);
+        // Separators only between cells wide enough not to turn the map into stripes.
+        let cols = (1..nx).filter(|_| cw >= 16.0).map(|i| vec![(i as f64, 0.0), (i as f64, ny as f64)]);
+        let rows = (1..ny).filter(|_| ch >= 16.0).map(|j| vec![(0.0, j as f64), (nx as f64, j as f64)]);
         let lines = cols.chain(rows).map(|pts| PathElement::new(pts, WHITE.stroke_width(2)));
         chart.draw_series(lines).or_draw().map(|_| ())
     }
