@@ -128,7 +128,10 @@ fn the_band_has_the_known_edges_gaps_and_absences() {
     let (t, m) = read_parquet(&d.join("report/entrainment.parquet")).unwrap();
     assert_eq!(t.rows(), 4);
     // Rows: learner off then on, magnitude 0.05 then 0.1.
-    assert_eq!(numbers(&t, "learner.enabled"), [0.0, 0.0, 1.0, 1.0]);
+    match t.get("learner.enabled") {
+        Some(Column::Bool(v)) => assert_eq!(v, &[false, false, true, true]),
+        other => panic!("learner.enabled: {other:?}"),
+    }
     assert_eq!(numbers(&t, "periodic_exo.magnitude"), [0.05, 0.1, 0.05, 0.1]);
     let nan = f64::NAN;
     let expect: [(&str, [f64; 4]); 8] = [

@@ -206,6 +206,16 @@ impl Entrainment {
         band.mode.iter().map(text).collect::<Vec<_>>().join(", ")
     }
 
+    /// The column of mode path `j` over `bands`: booleans as booleans.
+    fn mode_column<'b>(&self, j: usize, bands: impl Iterator<Item = &'b Band>) -> Column {
+        let v = bands.map(|b| b.mode[j].1);
+        if self.booleans.contains(&self.mode_paths[j]) {
+            Column::Bool(v.map(|x| x != 0.0).collect())
+        } else {
+            Column::F64(v.collect())
+        }
+    }
+
     /// The distinct values among the bands of `f`, in words, comma separated.
     fn values(&self, f: fn(&Band) -> f64) -> String {
         let mut v: Vec<f64> = self.bands.iter().map(f).collect();
@@ -265,7 +275,7 @@ pub fn table(e: &Entrainment) -> Table {
     let ints = |f: &dyn Fn(&Band) -> usize| Column::I64(e.bands.iter().map(|b| f(b) as i64).collect());
     let opt = |x: Option<f64>| x.unwrap_or(f64::NAN);
     for (j, path) in e.mode_paths.iter().enumerate() {
-        t.push(path.clone(), f64s(&|b| b.mode[j].1));
+        t.push(path.clone(), e.mode_column(j, e.bands.iter()));
     }
     t.push(MAGNITUDE, f64s(&|b| b.magnitude));
     t.push("lock_threshold", f64s(&|b| b.threshold));
@@ -296,7 +306,7 @@ pub fn periods_table(e: &Entrainment) -> Table {
     let mean = |v: &[f64]| super::stats::mean_ci(v.iter().copied()).mean;
     let mut t = Table::default();
     for (j, path) in e.mode_paths.iter().enumerate() {
-        t.push(path.clone(), f64s(&|b, _| b.mode[j].1));
+        t.push(path.clone(), e.mode_column(j, rows.iter().map(|(b, _)| *b)));
     }
     t.push(MAGNITUDE, f64s(&|b, _| b.magnitude));
     t.push(PERIOD, f64s(&|_, p| p.period));
