@@ -129,7 +129,8 @@ fn the_band_has_the_known_edges_gaps_and_absences() {
     assert_eq!(t.rows(), 4);
     // Rows: learner off then on, magnitude 0.05 then 0.1.
     match t.get("learner.enabled") {
-        Some(Column::Bool(v)) => assert_eq!(v, &[false, false, true, true]),
+        // A boolean column (read back as nullable booleans).
+        Some(Column::OptBool(v)) => assert_eq!(v, &[Some(false), Some(false), Some(true), Some(true)]),
         other => panic!("learner.enabled: {other:?}"),
     }
     assert_eq!(numbers(&t, "periodic_exo.magnitude"), [0.05, 0.1, 0.05, 0.1]);
