@@ -71,8 +71,8 @@ impl<'de> Deserialize<'de> for ModelUpdate {
 #[derive(Debug, Clone)]
 pub enum InternalModel {
     Window(Window),
-    Rls(Rls),
-    Nlms(Nlms),
+    Rls(Box<Rls>),
+    Nlms(Box<Nlms>),
 }
 
 impl InternalModel {
@@ -88,8 +88,8 @@ impl InternalModel {
     ) -> Self {
         match update {
             ModelUpdate::Window => InternalModel::Window(Window::with_solver(memory_length, extra, solver)),
-            ModelUpdate::Rls => InternalModel::Rls(Rls::new(forgetting, extra)),
-            ModelUpdate::Nlms => InternalModel::Nlms(Nlms::new(nlms_step, forgetting, extra)),
+            ModelUpdate::Rls => InternalModel::Rls(Box::new(Rls::new(forgetting, extra))),
+            ModelUpdate::Nlms => InternalModel::Nlms(Box::new(Nlms::new(nlms_step, forgetting, extra))),
         }
     }
 

@@ -64,9 +64,9 @@ impl Nlms {
         });
         let norm: f64 = (0..n).map(|j| dx[j] * xc[j]).sum();
         if norm > 0.0 && norm.is_finite() {
-            for j in 0..n {
-                for c in 0..OUTPUTS {
-                    self.theta[j][c] += self.step * dx[j] * e[c] / norm;
+            for (row, &d) in self.theta.iter_mut().zip(&dx).take(n) {
+                for (t, &ec) in row.iter_mut().zip(&e) {
+                    *t += self.step * d * ec / norm;
                 }
             }
         }

@@ -16,6 +16,8 @@
 //! index. The estimate is the one RLS with forgetting converges to, without
 //! the textbook form's initial prior `P_0`.
 
+#![allow(clippy::needless_range_loop, reason = "the moments are matrices indexed by row and column together")]
+
 use nalgebra::{Matrix4, SMatrix};
 
 use super::lsq::{FitFailure, LinearModel, MAX_EXTRA, REGRESSORS};
@@ -294,7 +296,10 @@ pub(crate) mod tests {
         // Noisy outputs: no exact model, so the two agree only if they
         // solve the same least squares.
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut noise = move || -> f64 { 1e-3 * StandardNormal.sample(&mut rng) };
+        let mut noise = move || -> f64 {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            1e-3 * z
+        };
         let (mut rls, mut window) = (Rls::new(1.0, 0), Window::new(40));
         drive(40, 5, |s, p, after, j| {
             let after = [after[0] + noise(), after[1] + noise(), after[2] + noise(), after[3] + noise()];
