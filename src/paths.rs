@@ -72,6 +72,16 @@ pub enum LeafKind {
 }
 
 impl LeafKind {
+    /// `value` as this kind (an integer given for a float leaf becomes a
+    /// float), for a value already accepted by `set`.
+    pub fn coerce(self, value: &toml::Value) -> toml::Value {
+        match (self, value) {
+            (LeafKind::Float, toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+            (LeafKind::Integer, toml::Value::Float(f)) if f.fract() == 0.0 => toml::Value::Integer(*f as i64),
+            _ => value.clone(),
+        }
+    }
+
     /// A value of this kind standing in for the absent leaf, so that a value
     /// given for it is converted as for a present one.
     fn placeholder(self) -> toml::Value {

@@ -255,7 +255,10 @@ impl Model for BipedModel {
     fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, ModelError> {
         let mut c = self.base.clone();
         c.set(path, value.clone())?;
-        Ok(c.get(path).ok_or(crate::paths::PathError::NotNumberOrBooleanSetting)?)
+        // A leaf written only where it differs from its default reads back as
+        // absent when set to the default: its canonical value is the one given.
+        let absent = || c.optional_leaves().into_iter().find(|l| l.path == path).map(|l| l.kind.coerce(value));
+        Ok(c.get(path).or_else(absent).ok_or(crate::paths::PathError::NotNumberOrBooleanSetting)?)
     }
 
     fn base_value(&self, path: &str) -> Option<toml::Value> {

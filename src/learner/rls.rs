@@ -32,6 +32,11 @@ pub(crate) const OUTPUTS: usize = 5;
 /// window's `RANK_TOLERANCE` on `|R_kk|`.
 pub const GRAM_TOLERANCE: f64 = 1e-12;
 
+/// Smallest standard deviation of a column, relative to its mean, that
+/// counts as varying (the set-points vary by the exploration, about 1e-3
+/// of their value).
+pub const COLUMN_TOLERANCE: f64 = 1e-9;
+
 /// Coefficients, regressor by output: `beta[j][c]`.
 pub(crate) type Coefficients = [[f64; OUTPUTS]; MAX_COLS];
 
@@ -62,6 +67,8 @@ pub(crate) struct Moments {
     pub cols: usize,
     /// `sum lambda^age`.
     pub weight: f64,
+    /// Strides taken in.
+    pub strides: usize,
     pub xm: [f64; MAX_COLS],
     pub ym: [f64; OUTPUTS],
     pub sxx: [[f64; MAX_COLS]; MAX_COLS],
@@ -72,7 +79,7 @@ impl Moments {
     pub fn new(forgetting: f64, cols: usize) -> Self {
         let (xm, ym, sxx, sxy) =
             ([0.0; MAX_COLS], [0.0; OUTPUTS], [[0.0; MAX_COLS]; MAX_COLS], [[0.0; OUTPUTS]; MAX_COLS]);
-        Moments { forgetting, cols, weight: 0.0, xm, ym, sxx, sxy }
+        Moments { forgetting, cols, weight: 0.0, strides: 0, xm, ym, sxx, sxy }
     }
 
     /// Ages every stride by one and adds this one with weight 1:
@@ -82,6 +89,7 @@ impl Moments {
     pub fn push(&mut self, x: &[f64; MAX_COLS], y: &[f64; OUTPUTS]) {
         let (l, n) = (self.forgetting, self.cols);
         self.weight = l * self.weight + 1.0;
+        self.strides += 1;
         let f = 1.0 - 1.0 / self.weight;
         let dx: [f64; MAX_COLS] = std::array::from_fn(|j| x[j] - self.xm[j]);
         let dy: [f64; OUTPUTS] = std::array::from_fn(|c| y[c] - self.ym[c]);
@@ -152,10 +160,17 @@ pub(crate) fn linear_model(beta: &Coefficients, residuals: &Residuals) -> Linear
 /// columns by Cholesky, with the rank test of [`GRAM_TOLERANCE`].
 pub(crate) fn solve(m: &Moments) -> Result<Coefficients, FitFailure> {
     let n = m.cols;
+    // Centred, k strides span at most k - 1 directions: the k-th column on cannot be resolved.
+    if m.strides <= n {
+        return Err(FitFailure::RankDeficient { column: m.strides.saturating_sub(1) });
+    }
     let mut scale = [0.0; MAX_COLS];
     for (j, s) in scale.iter_mut().enumerate().take(n) {
         let v = m.sxx[j][j];
-        if !(v > 0.0 && v.is_finite()) {
+        // A column that does not vary, up to the rounding of its running
+        // mean (std below 1e-9 of its magnitude), cannot be resolved.
+        let spread = (v / m.weight).sqrt();
+        if !(v > 0.0 && v.is_finite()) || spread <= COLUMN_TOLERANCE * m.xm[j].abs() {
             return Err(FitFailure::RankDeficient { column: j });
         }
         *s = v.sqrt();
