@@ -147,7 +147,7 @@ protocol = "classic-split"
 [grid]
 "learner.learning_rate" = { logspace = [3e-5, 2e-4, 2] }
 "#,
-        "011af19b3a95684ed170879f79874b983b7f137f7b1be4f4f93e96cb2235c876",
+        "6b19d6e8546fae64067537a3f30e3e24583a1d4782f1ab04e3f2e08b4903e459",
     ),
     (
         r#"
@@ -160,7 +160,7 @@ protocol = "exoskeleton"
 "protocol.strides" = 150
 "exo.magnitude" = 0.2
 "#,
-        "c69e1f1d16a9bbbd61a5df55e053b0ef60f2d48140c0a0ff113ff310820c82e5",
+        "0fb3f3ddb485ad0ede4d4e02e2b6e609c95b0341729a19866179d6843c395bb9",
     ),
     (
         r#"
@@ -175,7 +175,7 @@ protocol = "periodic-exo"
 "periodic_exo.magnitude" = 0.1
 "learner.phase_input" = true
 "#,
-        "b71c49ca9061a6ec45ff57b463bbc8d32837545169a88f1e423d4d84a3978275",
+        "db70e4b8e46e47ce44e16597d8cfc1131f884dcb1f4a77c86813085defb4392d",
     ),
 ];
 
