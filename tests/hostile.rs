@@ -933,7 +933,11 @@ fn run_cases() -> Vec<Case> {
             "a journal of another sweep's columns",
             |d| {
                 done(d);
-                let line = "{\"id\":\"j\",\"row\":[\"j\"],\"wall_seconds\":1.0,\"work\":2";
+                // Of this platform (a journal of another is refused before its columns are read).
+                let manifest = std::fs::read_to_string(d.join("done/manifest.json")).unwrap();
+                let platform = serde_json::from_str::<serde_json::Value>(&manifest).unwrap()["platform"].to_string();
+                let line =
+                    format!("{{\"id\":\"j\",\"row\":[\"j\"],\"wall_seconds\":1.0,\"work\":2,\"platform\":{platform}");
                 let check = {
                     use sha2::Digest;
                     let body = format!("{line}}}");

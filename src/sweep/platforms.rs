@@ -107,7 +107,12 @@ fn result_files(store: &Store) -> Result<Vec<PathBuf>, StoreError> {
 /// result (`Err(())`), and its first such line says its platform.
 fn file_platform(p: &Path) -> Result<Result<Option<Platform>, ()>, StoreError> {
     let io = |source| StoreError::Io { path: p.display().to_string(), source };
-    let f = File::open(p).map_err(io)?;
+    let f = match File::open(p) {
+        Ok(f) => f,
+        // Another process's empty journal, removed since the folder was listed: no result.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Err(())),
+        Err(e) => return Err(io(e)),
+    };
     if p.extension().is_some_and(|e| e == "jsonl") {
         for line in BufReader::new(f).split(b'\n') {
             let line = line.map_err(io)?;
