@@ -15,15 +15,14 @@
 
 use std::path::{Path, PathBuf};
 
-use argmin::core::{CostFunction, Executor, State};
-use argmin::solver::neldermead::NelderMead;
+use argmin::core::CostFunction;
 use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::export::{Column, Table, write_parquet};
 use crate::model::steady::{CostComponents, Settling, SteadyGait, steady_gait};
 use crate::model::{Belt, MidstanceState, SetPoints, WalkerParams};
-use crate::optimum::{ANCHOR, Comparison, FALL_COST, Optimum, OptimumError, SIMPLEX_STEPS, fast_belt};
+use crate::optimum::{ANCHOR, Comparison, FALL_COST, Optimum, OptimumError, fast_belt, nelder_mead};
 use crate::report::figures::{Axes, FigureError, LineChart, RefLine, Series, line_chart};
 
 /// Weight of the penalty that holds the asymmetry at its target.
@@ -168,20 +167,8 @@ impl CostFunction for HeldCost<'_> {
 /// The best gait with `axis` held at `target`, from `prev` (settled in `from`).
 fn held_point(cost: HeldCost<'_>, max_iters: u64) -> Result<(SetPoints, SteadyGait), OptimumError> {
     let (params, speeds, fast, from, how) = (cost.params, cost.speeds, cost.fast, cost.from, cost.how);
-    let start = cost.prev.to_vec();
-    let mut simplex = vec![start.clone()];
-    for (k, step) in SIMPLEX_STEPS.iter().enumerate() {
-        let mut v = start.clone();
-        v[k] += step;
-        simplex.push(v);
-    }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-13).map_err(|e| OptimumError::Solver(e.to_string()))?;
-    let res = Executor::new(cost, solver)
-        .configure(|s| s.max_iters(max_iters))
-        .run()
-        .map_err(|e| OptimumError::Solver(e.to_string()))?;
-    let best = res.state().get_best_param().ok_or(OptimumError::NoPoint)?.clone();
-    let p = SetPoints::from_fn(|k| best[k]);
+    let start = cost.prev;
+    let (p, _) = nelder_mead(cost, &start, max_iters)?;
     let gait = steady_gait(params, speeds, fast, &p, &from, 0.0, how).map_err(OptimumError::OptimumFalls)?;
     Ok((p, gait))
 }

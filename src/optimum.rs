@@ -25,7 +25,7 @@ pub(crate) const FALL_COST: f64 = 1e3;
 
 /// Initial simplex steps per parameter (odd theta_end, ydot, push-off; even
 /// theta_end, ydot, push-off, y_nom, sumy_nom).
-pub(crate) const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05];
+const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05];
 
 /// Weight of the pull towards the starting set-points. The set-points are
 /// redundant through the feedback (shifting `theta_end_nom` and `ydot_nom`
@@ -110,6 +110,20 @@ pub fn optimum(
     let settled = steady_gait(params, speeds, fast, start, &approach, 0.0, how).map_err(OptimumError::FallsAtStart)?;
     let problem = SteadyCost { params, speeds, fast, from: settled.state, how, start: *start };
     let start_cost = settled.objective;
+    let (best, iterations) = nelder_mead(problem, start, max_iters)?;
+    let p = best;
+    let gait = steady_gait(params, speeds, fast, &p, &settled.state, 0.0, how).map_err(OptimumError::OptimumFalls)?;
+    Ok(Optimum { p, gait, start_cost, iterations })
+}
+
+/// argmin's Nelder–Mead on `problem` from `start` (initial steps
+/// [`SIMPLEX_STEPS`], stopping at a cost spread of 1e-13 or `max_iters`):
+/// the best set-points and the iterations taken. Shared by the optimum and
+/// the landscape's held points (docs/model.md §10, §10.1).
+pub(crate) fn nelder_mead<P>(problem: P, start: &SetPoints, max_iters: u64) -> Result<(SetPoints, u64), OptimumError>
+where
+    P: CostFunction<Param = Vec<f64>, Output = f64>,
+{
     let mut simplex = vec![start.to_vec()];
     for (k, step) in SIMPLEX_STEPS.iter().enumerate() {
         let mut v = start.to_vec();
@@ -122,11 +136,8 @@ pub fn optimum(
         .run()
         .map_err(|e| OptimumError::Solver(e.to_string()))?;
     let state = res.state();
-    let best = state.get_best_param().ok_or(OptimumError::NoPoint)?.clone();
-    let iterations = state.get_iter();
-    let p = SetPoints::from_fn(|k| best[k]);
-    let gait = steady_gait(params, speeds, fast, &p, &settled.state, 0.0, how).map_err(OptimumError::OptimumFalls)?;
-    Ok(Optimum { p, gait, start_cost, iterations })
+    let best = state.get_best_param().ok_or(OptimumError::NoPoint)?;
+    Ok((SetPoints::from_fn(|k| best[k]), state.get_iter()))
 }
 
 /// The state after walking `p` from the initial state along a ramp from
