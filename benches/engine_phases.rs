@@ -19,8 +19,8 @@ use gaitsweep::sweep::{Model, Plan, Shard};
 const SPEC: &str = "name = \"bench\"\nreplicates = 4\nseed = 3\n[grid]\n\"learner.learning_rate\" = [5e-5, 1e-4]\n\"learner.exploration_std\" = [1e-4, 2e-4, 4e-4, 8e-4]\n";
 
 fn direct(plan: &Plan, model: &BipedModel) {
-    for j in &plan.jobs {
-        std::hint::black_box(model.run(j, None));
+    for j in plan.jobs() {
+        std::hint::black_box(model.run(&j, None));
     }
 }
 

@@ -31,7 +31,9 @@ fn sweep_throughput(c: &mut Criterion) {
     let spec = parse(SPEC, "bench.toml").unwrap();
     let loaded = LoadedSpec { spec: spec.clone(), path: "bench.toml".into(), text: SPEC.into(), overrides: vec![] };
     let plan = Plan::new(&spec, &model).unwrap();
-    let jobs = plan.jobs.len();
+    // The jobs made once, so that the direct runs time the jobs only.
+    let all: Vec<_> = plan.jobs().collect();
+    let jobs = all.len();
     // The engine's output folder, inside a TempDir removed when this returns.
     let scratch = tempfile::Builder::new().prefix("gaitsweep-bench-").tempdir().unwrap();
     let dir = scratch.path().join("out");
@@ -39,7 +41,7 @@ fn sweep_throughput(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("direct-1-thread", |b| {
         b.iter(|| {
-            for j in &plan.jobs {
+            for j in &all {
                 black_box(model.run(j, None));
             }
         })
@@ -50,7 +52,7 @@ fn sweep_throughput(c: &mut Criterion) {
         b.iter(|| {
             use rayon::prelude::*;
             pool.install(|| {
-                plan.jobs.par_iter().for_each(|j| {
+                all.par_iter().for_each(|j| {
                     black_box(model.run(j, None));
                 })
             })

@@ -212,7 +212,7 @@ fn any_spec_text_and_overrides_parse_plan_or_fail_cleanly() {
                 Ok(n) if n <= MAX_PLANNED_JOBS => match Plan::new(&spec, &model) {
                     Ok(plan) => {
                         planned.fetch_add(1, Ordering::Relaxed);
-                        prop_assert_eq!(plan.jobs.len(), n)
+                        prop_assert_eq!(plan.len(), n)
                     }
                     Err(e) => readable(&e)?,
                 },

@@ -8,80 +8,199 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::*;
-use gaitsweep::config::Config;
+use gaitsweep::config::{Config, Recipe};
+use gaitsweep::protocol::Protocol;
 use gaitsweep::summary::BipedModel;
-use gaitsweep::sweep::spec::parse;
-use gaitsweep::sweep::{Plan, Shard};
+use gaitsweep::sweep::plan::{canonical_text, job_id, replicate_seed};
+use gaitsweep::sweep::spec::{LoadedSpec, SweepSpec, factors, parse};
+use gaitsweep::sweep::{JobSpec, Model, Plan, Shard};
 
-fn plan_of(text: &str) -> Plan {
+/// A spec and the model of its `[set]` values.
+fn spec_and_model(text: &str) -> (SweepSpec, BipedModel) {
     let spec = parse(text, "test.toml").unwrap();
     let mut base = Config::default();
     for (p, v) in &spec.set {
         base.set(p, v.clone()).unwrap();
     }
-    Plan::new(&spec, &BipedModel::new(base).unwrap()).unwrap()
+    (spec, BipedModel::new(base).unwrap())
 }
 
 #[test]
 fn planning_counts_order_ids_and_seeds() {
-    let plan = plan_of(SMALL_SPEC);
-    assert_eq!(plan.jobs.len(), 2 * 2 * 2 * 3);
+    let (spec, model) = spec_and_model(SMALL_SPEC);
+    let plan = Plan::new(&spec, &model).unwrap();
+    let jobs: Vec<JobSpec> = plan.jobs().collect();
+    assert_eq!((plan.len(), jobs.len()), (2 * 2 * 2 * 3, 2 * 2 * 2 * 3));
     assert_eq!(plan.cells(), 8);
     // Order: last factor fastest, replicates innermost.
-    let lr = |i: usize| plan.jobs[i].assignments[0].1.as_float().unwrap();
-    let im = |i: usize| plan.jobs[i].assignments[1].1.as_bool().unwrap();
-    let motor = |i: usize| plan.jobs[i].assignments[2].1.as_float().unwrap();
-    assert_eq!((lr(0), im(0), motor(0), plan.jobs[0].replicate), (5e-5, true, 0.0, 0));
-    assert_eq!(plan.jobs[1].replicate, 1);
+    let lr = |i: usize| jobs[i].assignments[0].1.as_float().unwrap();
+    let im = |i: usize| jobs[i].assignments[1].1.as_bool().unwrap();
+    let motor = |i: usize| jobs[i].assignments[2].1.as_float().unwrap();
+    assert_eq!((lr(0), im(0), motor(0), jobs[0].replicate), (5e-5, true, 0.0, 0));
+    assert_eq!(jobs[1].replicate, 1);
     assert_eq!((lr(3), im(3), motor(3)), (5e-5, true, 0.5 * 2e-4));
     assert_eq!((lr(6), im(6)), (5e-5, false));
     assert_eq!(lr(12), 1e-4);
     // multiples_of: the multiplier is kept too.
-    assert_eq!(plan.jobs[3].multipliers, vec![("noise.motor_unresolved".to_string(), 0.5)]);
+    assert_eq!(jobs[3].multipliers, vec![("noise.motor_unresolved".to_string(), 0.5)]);
     // Seeds: the same for every cell of a replicate, different across replicates.
-    for j in &plan.jobs {
-        assert_eq!(j.seed, plan.jobs[j.replicate as usize].seed);
+    for j in &jobs {
+        assert_eq!(j.seed, jobs[j.replicate as usize].seed);
     }
-    assert_ne!(plan.jobs[0].seed, plan.jobs[1].seed);
+    assert_ne!(jobs[0].seed, jobs[1].seed);
     // Traces: internal model on, replicate 0.
-    let traced: Vec<_> = plan.jobs.iter().filter(|j| j.traced).collect();
-    assert_eq!(traced.len(), 4);
+    let traced: Vec<_> = jobs.iter().filter(|j| j.traced).collect();
+    assert_eq!((traced.len(), plan.traced_jobs()), (4, 4));
     assert!(traced.iter().all(|j| j.replicate == 0 && j.assignments[1].1.as_bool() == Some(true)));
+    assert_eq!(plan.first_traced().as_ref(), traced.first().copied());
     // Ids are unique.
-    let mut ids: Vec<_> = plan.jobs.iter().map(|j| j.id.clone()).collect();
+    let mut ids: Vec<_> = jobs.iter().map(|j| j.id.clone()).collect();
     ids.sort();
     ids.dedup();
-    assert_eq!(ids.len(), plan.jobs.len());
+    assert_eq!(ids.len(), jobs.len());
+    // Job i on its own is the i-th job of the list.
+    assert!((0..jobs.len()).all(|i| plan.job(i) == jobs[i]));
 }
 
 #[test]
 fn adding_an_axis_value_or_a_replicate_renumbers_nothing() {
-    let before = plan_of(SMALL_SPEC);
+    let (spec, model) = spec_and_model(SMALL_SPEC);
+    let before: Vec<JobSpec> = Plan::new(&spec, &model).unwrap().jobs().collect();
     let more = SMALL_SPEC.replace("[5e-5, 1e-4]", "[5e-5, 1e-4, 2e-4]").replace("replicates = 3", "replicates = 4");
-    let after = plan_of(&more);
-    assert_eq!(after.jobs.len(), 3 * 2 * 2 * 4);
-    for j in &before.jobs {
-        let same = after.jobs.iter().find(|k| k.id == j.id).expect("id kept");
+    let (more, model) = spec_and_model(&more);
+    let after: Vec<JobSpec> = Plan::new(&more, &model).unwrap().jobs().collect();
+    assert_eq!(after.len(), 3 * 2 * 2 * 4);
+    for j in &before {
+        let same = after.iter().find(|k| k.id == j.id).expect("id kept");
         assert_eq!((same.seed, &same.assignments), (j.seed, &j.assignments));
     }
     // And the same spec plans the same ids every time.
-    let again = plan_of(SMALL_SPEC);
-    assert_eq!(before.jobs, again.jobs);
+    let (spec, model) = spec_and_model(SMALL_SPEC);
+    let again: Vec<JobSpec> = Plan::new(&spec, &model).unwrap().jobs().collect();
+    assert_eq!(before, again);
 }
 
 #[test]
 fn shards_partition_the_plan_evenly() {
-    let plan = plan_of(SMALL_SPEC);
+    let (spec, model) = spec_and_model(SMALL_SPEC);
+    let plan = Plan::new(&spec, &model).unwrap();
     let mut seen = Vec::new();
     let mut sizes = Vec::new();
     for i in 1..=5 {
-        let part: Vec<_> = plan.shard(Shard { index: i, count: 5 }).map(|j| j.index).collect();
+        let shard = Shard { index: i, count: 5 };
+        let part: Vec<_> = plan.shard(shard).map(|j| j.index).collect();
+        assert_eq!(part.len(), plan.shard_len(shard));
         sizes.push(part.len());
         seen.extend(part);
     }
     seen.sort();
-    assert_eq!(seen, (0..plan.jobs.len()).collect::<Vec<_>>());
+    assert_eq!(seen, (0..plan.len()).collect::<Vec<_>>());
     assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1);
+}
+
+/// One job as the engine listed it before plans streamed: id, replicate,
+/// seed, swept values (canonical text) and multipliers.
+type Listed = (String, u32, u64, Vec<(String, String)>, Vec<(String, f64)>);
+
+/// The first `limit` jobs of `spec` enumerated the way the engine did it
+/// when it held every job in a vector: an odometer over the factors (the
+/// last fastest), each value made canonical by the model, multiples taken
+/// of the cell's (or the base's) value, then every replicate.
+fn listed_the_old_way(spec: &SweepSpec, model: &dyn Model, limit: usize) -> Vec<Listed> {
+    let factors = factors(spec).unwrap();
+    let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
+    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
+    let mut digit = vec![0usize; factors.len()];
+    let mut out = Vec::new();
+    'cells: loop {
+        let mut values = Vec::new();
+        let mut multiples = Vec::new();
+        for (k, f) in factors.iter().enumerate() {
+            for a in &f.axes {
+                let v = &a.values[digit[k]];
+                match &a.multiples_of {
+                    None => values.push((a.path.clone(), model.canonical(&a.path, v).unwrap())),
+                    Some(of) => multiples.push((a.path.clone(), of.clone(), number(v))),
+                }
+            }
+        }
+        let mut multipliers = Vec::new();
+        for (path, of, m) in multiples {
+            let base = values.iter().find(|(p, _)| p == &of).map(|(_, v)| v.clone()).or_else(|| model.base_value(&of));
+            let v = model.canonical(&path, &toml::Value::Float(m * number(&base.unwrap()))).unwrap();
+            values.push((path.clone(), v));
+            multipliers.push((path, m));
+        }
+        values.sort_by_key(|(p, _)| swept.iter().position(|s| s == p));
+        for r in 0..spec.replicates {
+            if out.len() == limit {
+                break 'cells;
+            }
+            let text = values.iter().map(|(p, v)| (p.clone(), canonical_text(v))).collect();
+            out.push((job_id(&values, r), r, replicate_seed(spec.seed, r), text, multipliers.clone()));
+        }
+        // The odometer: the last factor fastest.
+        let mut k = factors.len();
+        loop {
+            if k == 0 {
+                break 'cells;
+            }
+            k -= 1;
+            digit[k] += 1;
+            if digit[k] < factors[k].len() {
+                break;
+            }
+            digit[k] = 0;
+        }
+    }
+    out
+}
+
+fn listed(job: &JobSpec) -> Listed {
+    let text = job.assignments.iter().map(|(p, v)| (p.clone(), canonical_text(v))).collect();
+    (job.id.clone(), job.replicate, job.seed, text, job.multipliers.clone())
+}
+
+/// The model a shipped spec's `[base]` and `[set]` make.
+fn shipped_model(loaded: &LoadedSpec) -> BipedModel {
+    let b = &loaded.spec.base;
+    let set: Vec<(String, toml::Value)> = loaded.spec.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let file = b.config.as_ref().map(|c| loaded.relative(c));
+    let protocol = b
+        .protocol
+        .as_ref()
+        .map(|p| if Protocol::preset(p).is_some() { p.clone() } else { loaded.relative(p).display().to_string() });
+    let recipe =
+        Recipe { preset: b.preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
+    BipedModel::new(Config::compose(&recipe).unwrap()).unwrap()
+}
+
+#[test]
+fn the_streamed_plan_lists_the_jobs_the_old_enumeration_did_on_every_shipped_spec() {
+    // Up to this many jobs of each spec are compared one by one (all of the small ones).
+    const COMPARED: usize = 20_000;
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut specs: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    specs.retain(|p| p.extension().is_some_and(|x| x == "toml"));
+    specs.sort();
+    assert!(specs.len() >= 9, "{specs:?}");
+    for p in specs {
+        let loaded = LoadedSpec::load(&p, &[]).unwrap();
+        let model = shipped_model(&loaded);
+        let plan = Plan::new(&loaded.spec, &model).unwrap();
+        let old = listed_the_old_way(&loaded.spec, &model, COMPARED);
+        let new: Vec<Listed> = plan.jobs().take(COMPARED).map(|j| listed(&j)).collect();
+        assert!(old == new, "{}: the streamed plan differs", p.display());
+        let cells: usize = factors(&loaded.spec).unwrap().iter().map(|f| f.len()).product();
+        assert_eq!(plan.len(), cells * loaded.spec.replicates as usize, "{}", p.display());
+        // A job made on its own is the job of the list, to the last one.
+        for i in [0, plan.len() / 3, plan.len() - 1] {
+            assert_eq!(plan.job(i).index, i);
+            if i < COMPARED {
+                assert!(listed(&plan.job(i)) == old[i], "{} job {i}", p.display());
+            }
+        }
+    }
 }
 
 fn run_sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {

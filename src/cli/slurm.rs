@@ -203,7 +203,7 @@ pub(super) fn slurm(o: super::SlurmArgs) -> Result<(), CliError> {
         std::env::current_exe().map_err(|e| CliError::failure(format!("cannot find the gaitsweep binary: {e}")))?;
     let script = Script {
         name: &plan.name,
-        jobs: plan.jobs.len(),
+        jobs: plan.len(),
         shards: o.shards,
         cpus: o.cpus,
         partition: o.partition.as_deref(),

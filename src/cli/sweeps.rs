@@ -87,12 +87,12 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
     // Calibrate on up to three jobs spread over the plan.
-    let n = plan.jobs.len();
+    let n = plan.len();
     let samples: Vec<usize> = if n <= 3 { (0..n).collect() } else { vec![0, n / 2, n - 1] };
-    let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.jobs[i])).collect();
+    let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.job(i))).collect();
     let per_job = est.iter().map(|e| e.seconds).sum::<f64>() / est.len().max(1) as f64;
     let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
-    let traced = plan.jobs.iter().filter(|j| j.traced).count();
+    let traced = plan.traced_jobs();
     let columns = summary_schema(&plan, &model).len();
     let bytes = n as f64 * (columns as f64 * 9.0 + 40.0)
         + traced as f64

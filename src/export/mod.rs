@@ -110,18 +110,70 @@ pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
 /// (to write several files as one set).
 pub fn stage_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<Staged> {
     let batch = table.to_batch().map_err(std::io::Error::other)?;
-    let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::UNCOMPRESSED)
-        .set_key_value_metadata(Some(kv))
-        .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
-        .build();
+    let props = table_properties(metadata);
     stage(path, |file| {
         let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(std::io::Error::other)?;
         w.write(&batch).map_err(std::io::Error::other)?;
         w.close().map_err(std::io::Error::other)?;
         Ok(())
     })
+}
+
+/// How every gaitsweep table is written: uncompressed, the metadata given,
+/// the parquet crate's default row groups (1,048,576 rows) and pages.
+pub fn table_properties(metadata: &[(String, String)]) -> WriterProperties {
+    let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
+    WriterProperties::builder()
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_key_value_metadata(Some(kv))
+        .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
+        .build()
+}
+
+/// A table written in chunks, staged as [`stage_parquet`] stages a whole
+/// one: the same bytes, provided every chunk but the last holds a multiple
+/// of [`STREAM_CHUNK_ROWS`] rows (the writer's batch size: pages and row
+/// groups then end where they would for the whole table). Holds at most
+/// one row group's encoded pages.
+pub struct ParquetStream {
+    staged: Staged,
+    file: Option<File>,
+    writer: Option<ArrowWriter<File>>,
+    props: WriterProperties,
+}
+
+/// Rows per chunk of a [`ParquetStream`] (the parquet writer's default
+/// batch size).
+pub const STREAM_CHUNK_ROWS: usize = 1024;
+
+impl ParquetStream {
+    /// Starts the table at `path` (under its temporary name).
+    pub fn stage(path: &Path, metadata: &[(String, String)]) -> std::io::Result<ParquetStream> {
+        let staged = Staged { tmp: temporary_name(path), path: path.to_path_buf(), committed: false };
+        let file = File::create(&staged.tmp)?;
+        Ok(ParquetStream { staged, file: Some(file), writer: None, props: table_properties(metadata) })
+    }
+
+    /// Appends `chunk`'s rows.
+    pub fn write(&mut self, chunk: &Table) -> std::io::Result<()> {
+        let batch = chunk.to_batch().map_err(std::io::Error::other)?;
+        if self.writer.is_none() {
+            let file = self.file.take().expect("a file until the writer takes it");
+            let w = ArrowWriter::try_new(file, batch.schema(), Some(self.props.clone()));
+            self.writer = Some(w.map_err(std::io::Error::other)?);
+        }
+        self.writer.as_mut().expect("created").write(&batch).map_err(std::io::Error::other)
+    }
+
+    /// Completes the file; `empty` (the table's columns, no rows) is
+    /// written if no chunk was.
+    pub fn finish(mut self, empty: &Table) -> std::io::Result<Staged> {
+        if self.writer.is_none() {
+            self.write(empty)?;
+        }
+        self.writer.take().expect("created").close().map_err(std::io::Error::other)?;
+        Ok(self.staged)
+    }
 }
 
 /// Runs `write` on a temporary file beside `path` and renames it into place
@@ -162,6 +214,11 @@ impl Staged {
     /// Where the file goes.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Where it is until committed.
+    pub fn temporary(&self) -> &Path {
+        &self.tmp
     }
 }
 

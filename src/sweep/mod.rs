@@ -8,6 +8,7 @@
 //! [`store::StoreError`], [`run::RunError`]), one variant per cause; each
 //! says through [`Blame`] whether it is the user's input to fix or a failure.
 
+pub mod merge;
 pub mod plan;
 pub mod run;
 pub mod spec;

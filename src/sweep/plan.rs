@@ -15,8 +15,9 @@ use super::{Blame, Located, Model, ModelError};
 
 /// Above this many jobs, `run` and `plan` want `--yes`.
 pub const MAX_JOBS_WITHOUT_YES: usize = 1_000_000;
-/// Most jobs of one sweep, even with `--yes` (the plan is held in memory,
-/// a few hundred bytes a job).
+/// Most jobs of one sweep, even with `--yes` (a plan holds no per-job
+/// memory, but a run keeps 8 bytes per finished job and a merge 8 bytes per
+/// planned job).
 pub const MAX_JOBS: usize = 20_000_000;
 
 /// Why a spec cannot be planned (or a shard not read): one variant per cause.
@@ -77,18 +78,38 @@ pub struct JobSpec {
     pub traced: bool,
 }
 
-/// A sweep expanded into jobs.
-#[derive(Debug, Clone)]
-pub struct Plan {
+/// A sweep expanded into jobs, computed on the fly: job `i` is replicate
+/// `i % replicates` of cell `i / replicates`, and a cell's values are the
+/// mixed-radix digits of its index over the factors. A plan holds the axes'
+/// canonical values and nothing per job, so its memory does not depend on
+/// the number of jobs.
+#[derive(Clone)]
+pub struct Plan<'m> {
     pub name: String,
     pub factors: Vec<Factor>,
     pub replicates: u32,
     pub master_seed: u64,
-    pub jobs: Vec<JobSpec>,
     /// Swept paths in column order, and the paths given as multiples.
     pub swept: Vec<String>,
     pub multiple_paths: Vec<(String, String)>,
     pub trace_every: usize,
+    canon: CanonicalValues,
+    dims: Vec<usize>,
+    cells: usize,
+    output: OutputSpec,
+    /// The model that checked the values (it computes the multiples of a cell).
+    model: &'m dyn Model,
+}
+
+impl std::fmt::Debug for Plan<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Plan")
+            .field("name", &self.name)
+            .field("swept", &self.swept)
+            .field("cells", &self.cells)
+            .field("replicates", &self.replicates)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The seed of replicate `r`: SplitMix64 of the master seed and `r`, kept
@@ -159,7 +180,7 @@ pub fn check_job_count(spec: &SweepSpec, yes: bool) -> Result<usize, PlanError> 
 
 /// Every axis's values, checked and in the model's canonical form (the
 /// multipliers of a `multiples_of` axis as written), by factor and axis.
-type CanonicalValues = Vec<Vec<Vec<toml::Value>>>;
+pub(crate) type CanonicalValues = Vec<Vec<Vec<toml::Value>>>;
 
 fn canonical_values(factors: &[Factor], model: &dyn Model) -> Result<CanonicalValues, PlanError> {
     let mut canon = Vec::new();
@@ -200,7 +221,7 @@ fn digits(cell: usize, dims: &[usize]) -> Vec<usize> {
 
 /// The swept values of one cell, in the column order of `swept`, and the
 /// multipliers of its `multiples_of` axes.
-type CellValues = (Vec<(String, toml::Value)>, Vec<(String, f64)>);
+pub type CellValues = (Vec<(String, toml::Value)>, Vec<(String, f64)>);
 
 fn expand_cell(
     factors: &[Factor],
@@ -266,13 +287,25 @@ fn traced(output: &OutputSpec, r: u32, assignments: &[(String, toml::Value)]) ->
     }
 }
 
-/// Refuses two jobs with one id, naming the first job (in plan order) that repeats an earlier one.
-fn check_unique(jobs: &[JobSpec]) -> Result<(), PlanError> {
-    let mut seen = std::collections::HashSet::with_capacity(jobs.len());
-    let Some(job) = jobs.iter().find(|j| !seen.insert(j.id.as_str())) else {
-        return Ok(());
-    };
-    Err(PlanError::DuplicateJobs { job: describe(job) })
+/// The first cell (in plan order) whose swept values repeat an earlier
+/// cell's, found per factor: two cells have the same values exactly when,
+/// in some factor, two of its rows (the values of its axes at one index)
+/// are the same. The first such cell is the second of the earliest pair of
+/// equal rows of one factor, every other factor at its first row. For
+/// sweeps without `multiples_of` axes only (a multiple's value depends on
+/// the cell).
+fn first_repeated_cell(canon: &CanonicalValues, dims: &[usize]) -> Option<usize> {
+    let mut first: Option<usize> = None;
+    let mut stride = 1usize;
+    for k in (0..dims.len()).rev() {
+        let mut seen = std::collections::HashSet::with_capacity(dims[k]);
+        let row = |d: usize| canon[k].iter().map(|values| canonical_text(&values[d])).collect::<Vec<_>>();
+        if let Some(d) = (0..dims[k]).find(|&d| !seen.insert(row(d))) {
+            first = Some(first.map_or(d * stride, |c| c.min(d * stride)));
+        }
+        stride *= dims[k];
+    }
+    first
 }
 
 /// A job's swept values and replicate, as a message names it.
@@ -282,69 +315,179 @@ fn describe(job: &JobSpec) -> String {
     parts.join(", ")
 }
 
-impl Plan {
+/// The id of a job as a number: its 16 hex digits (`None` for an id that
+/// no plan makes). The sets of finished and planned jobs are kept as
+/// these, 8 bytes a job.
+pub fn id_key(id: &str) -> Option<u64> {
+    if id.len() != 16 {
+        return None;
+    }
+    u64::from_str_radix(id, 16).ok().filter(|_| id.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)))
+}
+
+impl<'m> Plan<'m> {
     /// Plans a loaded spec, refusing more than [`MAX_JOBS_WITHOUT_YES`] jobs
     /// unless `yes`; errors are located at the spec file.
-    pub fn of_loaded(loaded: &LoadedSpec, model: &dyn Model, yes: bool) -> Result<Plan, Located<PlanError>> {
+    pub fn of_loaded(loaded: &LoadedSpec, model: &'m dyn Model, yes: bool) -> Result<Plan<'m>, Located<PlanError>> {
         let at = |e| Located::new(loaded.path.display().to_string(), e);
         check_job_count(&loaded.spec, yes).map_err(at)?;
         let plan = Plan::new(&loaded.spec, model).map_err(at)?;
-        if let Some(job) = plan.jobs.iter().find(|j| j.traced) {
-            let refused = |source| at(PlanError::JobRefused { job: describe(job), source });
-            model.check(job, Some(plan.trace_every)).map_err(refused)?;
+        if let Some(job) = plan.first_traced() {
+            let refused = |source| at(PlanError::JobRefused { job: describe(&job), source });
+            model.check(&job, Some(plan.trace_every)).map_err(refused)?;
         }
         Ok(plan)
     }
 
-    /// Expands `spec` into jobs, checking every axis value against the model.
-    pub fn new(spec: &SweepSpec, model: &dyn Model) -> Result<Plan, PlanError> {
+    /// Plans `spec`, checking every axis value (and every cell's multiples)
+    /// against the model, and refusing two jobs with the same parameters.
+    pub fn new(spec: &SweepSpec, model: &'m dyn Model) -> Result<Plan<'m>, PlanError> {
         let factors = factors(spec)?;
         let canon = canonical_values(&factors, model)?;
         let dims: Vec<usize> = factors.iter().map(|f| f.len()).collect();
         let cells: usize = dims.iter().try_fold(1usize, |acc, n| acc.checked_mul(*n)).ok_or(PlanError::Uncountable)?;
-        let total = cells.checked_mul(spec.replicates as usize).ok_or(PlanError::Uncountable)?;
+        cells.checked_mul(spec.replicates as usize).ok_or(PlanError::Uncountable)?;
         let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
         let multiple_paths: Vec<(String, String)> = factors
             .iter()
             .flat_map(|f| f.axes.iter().filter_map(|a| a.multiples_of.clone().map(|m| (a.path.clone(), m))))
             .collect();
-        let mut jobs = Vec::with_capacity(total);
-        for cell in 0..cells {
-            let (assignments, multipliers) = expand_cell(&factors, &canon, &digits(cell, &dims), &swept, model)?;
-            for r in 0..spec.replicates {
-                jobs.push(JobSpec {
-                    index: jobs.len(),
-                    id: job_id(&assignments, r),
-                    replicate: r,
-                    seed: replicate_seed(spec.seed, r),
-                    assignments: assignments.clone(),
-                    multipliers: multipliers.clone(),
-                    traced: traced(&spec.output, r, &assignments),
-                });
-            }
-        }
-        check_unique(&jobs)?;
-        Ok(Plan {
+        let plan = Plan {
             name: spec.name.clone(),
             factors,
             replicates: spec.replicates,
             master_seed: spec.seed,
-            jobs,
             swept,
             multiple_paths,
             trace_every: spec.output.trace_every,
+            canon,
+            dims,
+            cells,
+            output: spec.output.clone(),
+            model,
+        };
+        let repeated = if plan.multiple_paths.is_empty() {
+            first_repeated_cell(&plan.canon, &plan.dims)
+        } else {
+            plan.check_multiples()?
+        };
+        match repeated {
+            Some(cell) => Err(PlanError::DuplicateJobs { job: describe(&plan.job(cell * plan.replicates as usize)) }),
+            None => Ok(plan),
+        }
+    }
+
+    /// With `multiples_of` axes: computes every cell's multiples (refusing
+    /// the first the model refuses, in plan order) and returns the first
+    /// cell whose values repeat an earlier cell's. This is the one check
+    /// that keeps something per cell: 8 bytes of its id.
+    fn check_multiples(&self) -> Result<Option<usize>, PlanError> {
+        let mut seen = std::collections::HashSet::new();
+        let mut repeated = None;
+        for cell in 0..self.cells {
+            let (assignments, _) = self.try_cell(cell)?;
+            let key = id_key(&job_id(&assignments, 0)).expect("ids are 16 hex digits");
+            if !seen.insert(key) && repeated.is_none() {
+                repeated = Some(cell);
+            }
+        }
+        Ok(repeated)
+    }
+
+    fn try_cell(&self, cell: usize) -> Result<CellValues, PlanError> {
+        expand_cell(&self.factors, &self.canon, &digits(cell, &self.dims), &self.swept, self.model)
+    }
+
+    /// The swept values and multipliers of cell `cell` (checked when planned).
+    pub fn cell(&self, cell: usize) -> CellValues {
+        self.try_cell(cell).expect("every cell was checked when planned")
+    }
+
+    /// The jobs of a cell whose values are `values`: one per replicate.
+    fn cell_jobs(&self, cell: usize, values: CellValues) -> impl Iterator<Item = JobSpec> + '_ {
+        let (assignments, multipliers) = values;
+        let replicates = self.replicates;
+        (0..replicates).map(move |r| JobSpec {
+            index: cell * replicates as usize + r as usize,
+            id: job_id(&assignments, r),
+            replicate: r,
+            seed: replicate_seed(self.master_seed, r),
+            traced: traced(&self.output, r, &assignments),
+            assignments: assignments.clone(),
+            multipliers: multipliers.clone(),
         })
+    }
+
+    /// Job `index` of the plan (0-based, below [`Plan::len`]).
+    pub fn job(&self, index: usize) -> JobSpec {
+        assert!(index < self.len(), "job {index} of a plan of {} jobs", self.len());
+        let per = self.replicates as usize;
+        let mut jobs = self.cell_jobs(index / per, self.cell(index / per));
+        jobs.nth(index % per).expect("replicate below the count")
+    }
+
+    /// Every job, in plan order, computed as it is taken.
+    pub fn jobs(&self) -> impl Iterator<Item = JobSpec> + '_ {
+        (0..self.cells).flat_map(move |c| self.cell_jobs(c, self.cell(c)))
+    }
+
+    /// The number of jobs.
+    pub fn len(&self) -> usize {
+        self.cells * self.replicates as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Number of parameter cells (jobs / replicates).
     pub fn cells(&self) -> usize {
-        self.jobs.len() / self.replicates.max(1) as usize
+        self.cells
+    }
+
+    /// The ids of every job as numbers ([`id_key`]), sorted: 8 bytes a job.
+    pub fn id_keys(&self) -> Vec<u64> {
+        let mut keys = Vec::with_capacity(self.len());
+        for c in 0..self.cells {
+            let (assignments, _) = self.cell(c);
+            keys.extend((0..self.replicates).map(|r| id_key(&job_id(&assignments, r)).expect("16 hex digits")));
+        }
+        keys.sort_unstable();
+        keys
+    }
+
+    /// How many jobs keep their trace (without making the jobs).
+    pub fn traced_jobs(&self) -> usize {
+        match self.output.traces {
+            TraceMode::None => 0,
+            TraceMode::All => self.len(),
+            TraceMode::Subset => {
+                let replicates = (0..self.replicates)
+                    .filter(|r| self.output.trace_replicates.as_ref().is_none_or(|rs| rs.contains(r)))
+                    .count();
+                let matching = (0..self.cells).filter(|&c| matches_where(&self.output.trace_where, &self.cell(c).0));
+                matching.count() * replicates
+            }
+        }
+    }
+
+    /// The first job that keeps its trace, if any.
+    pub fn first_traced(&self) -> Option<JobSpec> {
+        match self.output.traces {
+            TraceMode::None => None,
+            _ => self.jobs().find(|j| j.traced),
+        }
     }
 
     /// The jobs of shard `i` of `n` (1-based): every n-th job, a balanced
     /// and deterministic split.
-    pub fn shard(&self, shard: Shard) -> impl Iterator<Item = &JobSpec> {
-        self.jobs.iter().filter(move |j| j.index % shard.count == shard.index - 1)
+    pub fn shard(&self, shard: Shard) -> impl Iterator<Item = JobSpec> + '_ {
+        (shard.index - 1..self.len()).step_by(shard.count).map(move |i| self.job(i))
+    }
+
+    /// How many jobs shard `shard` holds.
+    pub fn shard_len(&self, shard: Shard) -> usize {
+        self.len().saturating_sub(shard.index - 1).div_ceil(shard.count)
     }
 }
 
@@ -512,11 +655,11 @@ mod tests {
     fn multiples_take_the_cell_value_or_the_base_value() {
         let p = Plan::new(&spec("[grid]\nn = [4]\na = { values = [0.5], multiples_of = \"n\" }\n"), &Toy).unwrap();
         assert_eq!(
-            p.jobs[0].assignments,
+            p.job(0).assignments,
             [("n".to_string(), toml::Value::Integer(4)), ("a".to_string(), toml::Value::Float(2.0))]
         );
         let p = Plan::new(&spec("[grid]\na = { values = [0.5], multiples_of = \"n\" }\n"), &Toy).unwrap();
-        assert_eq!(p.jobs[0].assignments, [("a".to_string(), toml::Value::Float(1.0))]);
-        assert_eq!(p.jobs[0].multipliers, [("a".to_string(), 0.5)]);
+        assert_eq!(p.job(0).assignments, [("a".to_string(), toml::Value::Float(1.0))]);
+        assert_eq!(p.job(0).multipliers, [("a".to_string(), 0.5)]);
     }
 }

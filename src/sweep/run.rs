@@ -1,18 +1,16 @@
 //! Running a sweep: the plan's jobs in parallel (rayon), results journaled
 //! as they finish, resumable, sharded, and merged at the end.
 
-use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::Instant;
 
-use super::plan::{Plan, PlanError, hex16};
+use super::merge::{MergeReport, Wanted, merge};
+use super::plan::{Plan, PlanError, hex16, id_key};
 use super::spec::{LoadedSpec, SpecError, apply_overrides};
-use super::store::{
-    Locks, Manifest, MergeReport, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision, merge,
-};
+use super::store::{Locks, Manifest, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision};
 use super::{
     Blame, Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Located, Model, ModelError, Shard, Status, cell_of,
     kind_of,
@@ -87,6 +85,8 @@ impl Blame for RunError {
 
 /// Most worker threads per core of the machine.
 pub const MAX_THREADS_PER_CORE: usize = 64;
+/// Finished jobs the writer's queue holds per worker before workers wait.
+pub const IN_FLIGHT_PER_THREAD: usize = 4;
 /// Most worker threads on any machine.
 pub const MAX_THREADS: usize = 4096;
 
@@ -149,11 +149,9 @@ pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
         ColumnSpec::new("seed", ColumnKind::I64),
     ];
     for path in &plan.swept {
-        let kind = plan
-            .jobs
-            .first()
-            .and_then(|j| j.assignments.iter().find(|(p, _)| p == path))
-            .map_or(ColumnKind::F64, |(_, v)| kind_of(v));
+        let first = (!plan.is_empty()).then(|| plan.cell(0).0);
+        let kind =
+            first.as_ref().and_then(|a| a.iter().find(|(p, _)| p == path)).map_or(ColumnKind::F64, |(_, v)| kind_of(v));
         s.push(ColumnSpec::new(path.clone(), kind));
     }
     for (path, of) in &plan.multiple_paths {
@@ -206,7 +204,7 @@ pub fn manifest(loaded: &LoadedSpec, plan: &Plan, model: &dyn Model) -> Manifest
         spec_path: loaded.path.display().to_string(),
         overrides: loaded.overrides.clone(),
         base_config: model.base_description(),
-        jobs: plan.jobs.len(),
+        jobs: plan.len(),
         schema: summary_schema(plan, model),
         version: env!("CARGO_PKG_VERSION").to_string(),
         git_revision: git_revision().to_string(),
@@ -229,11 +227,11 @@ fn run_one(model: &dyn Model, job: &JobSpec, trace_every: usize, columns: usize)
 }
 
 /// What the workers send the writer: a finished job, or the error of writing its trace.
-type Finished<'p> = (&'p JobSpec, Result<JobOutput, StoreError>);
+type Finished = (JobSpec, Result<JobOutput, StoreError>);
 
 /// What the writer thread and the workers share.
 struct Shared<'a> {
-    plan: &'a Plan,
+    plan: &'a Plan<'a>,
     model: &'a dyn Model,
     store: &'a Store,
     opts: &'a RunOptions,
@@ -260,11 +258,11 @@ pub fn run(
     }
     let store = Store::new(&opts.out);
     let claimed = claim_jobs(loaded, &plan, model, &store, opts)?;
-    let already_done = claimed.in_shard - claimed.pending.len();
+    let already_done = claimed.already_done;
     progress.start(claimed.in_shard, already_done);
     let mut writer = PartWriter::new(&store, part_stem(opts.shard), claimed.manifest.schema.clone());
     let mut report = RunReport {
-        jobs_in_plan: plan.jobs.len(),
+        jobs_in_plan: plan.len(),
         jobs_in_shard: claimed.in_shard,
         already_done,
         ran: 0,
@@ -278,45 +276,51 @@ pub fn run(
         work: 0,
     };
     let shared = Shared { plan: &plan, model, store: &store, opts, stop, failed: AtomicBool::new(false) };
-    let written = run_pending(&shared, &claimed.pending, &mut writer, &mut report, progress);
+    let written = run_pending(&shared, &claimed.done, &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
     written?;
     compacted?;
     report.interrupted = report.already_done + report.ran < report.jobs_in_shard;
     if !report.interrupted && opts.shard == Shard::ALL {
-        let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
-        report.merged = Some(merge(&store, &claimed.manifest, &ids)?);
+        drop(claimed.done);
+        report.merged = Some(merge(&store, &claimed.manifest, &Wanted::plan(&plan))?);
     }
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
 }
 
 /// An output folder claimed for a run: its locks, the manifest written, and
-/// the jobs of the shard that are not done yet.
-struct Claimed<'p> {
+/// the jobs finished in it (their ids as [`id_key`]s, sorted: the one thing
+/// a run keeps per job, 8 bytes each).
+struct Claimed {
     _locks: Locks,
     manifest: Manifest,
     in_shard: usize,
-    pending: Vec<&'p JobSpec>,
+    already_done: usize,
+    done: Vec<u64>,
     skipped: Vec<SkippedLine>,
 }
 
+/// Whether job `id` is among the sorted keys `done`.
+fn is_done(done: &[u64], id: &str) -> bool {
+    id_key(id).is_some_and(|k| done.binary_search(&k).is_ok())
+}
+
 /// Creates and locks the folder, claims it for this sweep and finds what is left to do.
-fn claim_jobs<'p>(
+fn claim_jobs(
     loaded: &LoadedSpec,
-    plan: &'p Plan,
+    plan: &Plan,
     model: &dyn Model,
     store: &Store,
     opts: &RunOptions,
-) -> Result<Claimed<'p>, RunError> {
+) -> Result<Claimed, RunError> {
     let manifest = manifest(loaded, plan, model);
-    let (locks, stored) =
-        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_stored(&manifest.schema))?;
-    let done: HashSet<String> = stored.rows.into_iter().map(|r| r.id).collect();
-    let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
-    let pending = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
-    Ok(Claimed { _locks: locks, manifest, in_shard: in_shard.len(), pending, skipped: stored.skipped })
+    let (locks, (done, skipped)) =
+        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_done(&manifest.schema))?;
+    let already_done = plan.shard(opts.shard).filter(|j| is_done(&done, &j.id)).count();
+    let in_shard = plan.shard_len(opts.shard);
+    Ok(Claimed { _locks: locks, manifest, in_shard, already_done, done, skipped })
 }
 
 /// The name of this run's journal and parts: shard, process and start time.
@@ -334,7 +338,7 @@ fn part_stem(shard: Shard) -> String {
 /// records the results as they finish.
 fn run_pending(
     shared: &Shared,
-    pending: &[&JobSpec],
+    done: &[u64],
     writer: &mut PartWriter,
     report: &mut RunReport,
     progress: &mut (dyn Progress + Send),
@@ -344,10 +348,11 @@ fn run_pending(
         .num_threads(threads)
         .build()
         .map_err(|source| RunError::Threads { threads, source })?;
-    let (tx, rx) = std::sync::mpsc::channel::<Finished>();
+    // Bounded: workers wait for the writer rather than pile up finished rows.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Finished>(IN_FLIGHT_PER_THREAD * threads);
     std::thread::scope(|scope| {
         let handle = scope.spawn(|| record(shared, rx, writer, report, progress));
-        pool.install(|| work(shared, pending, tx));
+        pool.install(|| work(shared, done, tx));
         handle.join().expect("writer thread does not panic")
     })?;
     Ok(())
@@ -373,7 +378,7 @@ fn record(
         };
         let row = StoredRow {
             id: job.id.clone(),
-            row: row_of(shared.plan, job, &out),
+            row: row_of(shared.plan, &job, &out),
             wall_seconds: out.wall_seconds,
             work: out.work,
         };
@@ -395,16 +400,24 @@ fn record(
     Ok(())
 }
 
-/// The workers (on the current rayon pool): run each job, write its trace
-/// part, and send the result to the writer; none starts once stopped.
-fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) {
+/// The workers (on the current rayon pool): make each job of the shard that
+/// is not done, run it, write its trace part, and send the result to the
+/// writer; none starts once stopped. Jobs are made as they are taken: what
+/// is held is the jobs in flight and the writer's bounded queue.
+fn work(shared: &Shared, done: &[u64], tx: SyncSender<Finished>) {
     use rayon::prelude::*;
     let columns = shared.model.columns().len();
-    pending.par_iter().for_each_with(tx, |tx, job| {
+    let shard = shared.opts.shard;
+    let positions = 0..shared.plan.shard_len(shard);
+    positions.into_par_iter().for_each_with(tx, |tx, k| {
         if shared.stop.load(Ordering::SeqCst) || shared.failed.load(Ordering::SeqCst) {
             return;
         }
-        let mut out = run_one(shared.model, job, shared.plan.trace_every, columns);
+        let job = shared.plan.job(shard.index - 1 + k * shard.count);
+        if is_done(done, &job.id) {
+            return;
+        }
+        let mut out = run_one(shared.model, &job, shared.plan.trace_every, columns);
         let result = match out.trace.take() {
             Some(t) => {
                 let p = shared.store.trace_part(&job.id);
@@ -481,8 +494,7 @@ pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(Merg
     let mut spec = super::spec::parse(&m.spec, &m.spec_path)?;
     apply_overrides(&mut spec, &m.overrides)?;
     let plan = Plan::new(&spec, model.as_ref()).map_err(|e| Located::new(&m.spec_path, e))?;
-    let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
-    Ok((merge(&store, &m, &ids)?, m))
+    Ok((merge(&store, &m, &Wanted::plan(&plan))?, m))
 }
 
 #[cfg(test)]

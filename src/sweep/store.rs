@@ -16,16 +16,14 @@ use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde::{Deserialize, Serialize};
 
+use super::plan::id_key;
 use super::{Cell, ColumnKind, ColumnSpec, Shard, rows_to_table};
-use crate::export::{Column, Staged, Table, stage, stage_parquet, write_atomic, write_parquet};
+use crate::export::{Column, Table, write_atomic, write_parquet};
 
 /// Version of the folder layout.
 pub const FORMAT: u32 = 1;
@@ -143,18 +141,8 @@ fn ours_before_the_manifest(name: &str) -> bool {
     name.starts_with(".lock") || name == "parts" || name.starts_with(".manifest.json.tmp-")
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
+pub(super) fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
     move |source| StoreError::Io { path: path.display().to_string(), source }
-}
-
-/// The [`StoreError`] carried through an I/O error (out of a closure that
-/// can only return `std::io::Error`), or the I/O error at `path`.
-fn unwrap_store_error(e: std::io::Error, path: &Path) -> StoreError {
-    if e.get_ref().is_some_and(|inner| inner.is::<StoreError>()) {
-        let inner = e.into_inner().expect("checked above");
-        return *inner.downcast::<StoreError>().expect("checked above");
-    }
-    io(path)(e)
 }
 
 /// The git revision this binary was built from.
@@ -323,30 +311,45 @@ impl Store {
     pub fn read_stored(&self, schema: &[ColumnSpec]) -> Result<StoredRows, StoreError> {
         let mut seen = HashSet::new();
         let mut out = StoredRows::default();
-        let dir = self.parts();
-        if !dir.is_dir() {
-            return Ok(out);
-        }
-        let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .map_err(io(&dir))?
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.is_file() && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')))
-            .collect();
-        names.sort();
-        for p in names {
-            let rows = match p.extension().and_then(|e| e.to_str()) {
-                Some("parquet") => read_part(&p, schema)?,
-                Some("jsonl") => read_journal(&p, schema, &mut out.skipped)?,
-                _ => continue,
-            };
-            for r in rows {
+        for p in self.part_files()? {
+            for r in read_source(&p, schema, &mut out.skipped)? {
                 if seen.insert(r.id.clone()) {
                     out.rows.push(r);
                 }
             }
         }
         Ok(out)
+    }
+
+    /// The jobs finished in this folder, as sorted [`id_key`]s (8 bytes a
+    /// job; ids no plan makes are left out), and the journal lines skipped.
+    /// One part or journal is read at a time.
+    pub fn read_done(&self, schema: &[ColumnSpec]) -> Result<(Vec<u64>, Vec<SkippedLine>), StoreError> {
+        let mut keys = Vec::new();
+        let mut skipped = Vec::new();
+        for p in self.part_files()? {
+            keys.extend(read_source(&p, schema, &mut skipped)?.iter().filter_map(|r| id_key(&r.id)));
+        }
+        keys.sort_unstable();
+        keys.dedup();
+        Ok((keys, skipped))
+    }
+
+    /// The parts and journals in `parts/`, in name order (none without `parts/`).
+    pub(super) fn part_files(&self) -> Result<Vec<PathBuf>, StoreError> {
+        let dir = self.parts();
+        if !dir.is_dir() {
+            return Ok(Vec::new());
+        }
+        let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(io(&dir))?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.is_file() && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')))
+            .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("parquet" | "jsonl")))
+            .collect();
+        names.sort();
+        Ok(names)
     }
 
     /// Where a job's trace part goes.
@@ -408,7 +411,7 @@ impl PartWriter {
     }
 }
 
-fn part_table(schema: &[ColumnSpec], rows: &[StoredRow]) -> Table {
+pub(super) fn part_table(schema: &[ColumnSpec], rows: &[StoredRow]) -> Table {
     let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
     let mut t = rows_to_table(schema, &cells);
     t.push("_wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
@@ -481,17 +484,38 @@ fn read_journal(p: &Path, schema: &[ColumnSpec], skipped: &mut Vec<SkippedLine>)
     Ok(out)
 }
 
-fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, StoreError> {
+pub(super) fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, StoreError> {
     let f = File::open(p).map_err(io(p))?;
     let bad = |source| StoreError::UnreadablePart { path: p.display().to_string(), source };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(bad)?.build().map_err(bad)?;
     reader.collect::<Result<Vec<_>, _>>().map_err(|e| bad(e.into()))
 }
 
+/// The rows of one part or journal (`p`'s extension says which).
+pub(super) fn read_source(
+    p: &Path,
+    schema: &[ColumnSpec],
+    skipped: &mut Vec<SkippedLine>,
+) -> Result<Vec<StoredRow>, StoreError> {
+    match p.extension().and_then(|e| e.to_str()) {
+        Some("jsonl") => read_journal(p, schema, skipped),
+        _ => read_part(p, schema),
+    }
+}
+
 fn read_part(p: &Path, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
-    let mismatch = |column: &str| StoreError::PartColumn { path: p.display().to_string(), column: column.to_string() };
     let mut out = Vec::new();
     for batch in read_batches(p)? {
+        out.extend(batch_rows(p, &batch, schema)?);
+    }
+    Ok(out)
+}
+
+/// The rows of one record batch of a part at `p`, checked against `schema`.
+pub(super) fn batch_rows(p: &Path, batch: &RecordBatch, schema: &[ColumnSpec]) -> Result<Vec<StoredRow>, StoreError> {
+    let mismatch = |column: &str| StoreError::PartColumn { path: p.display().to_string(), column: column.to_string() };
+    let mut out = Vec::with_capacity(batch.num_rows());
+    {
         let col = |name: &str| batch.column_by_name(name).ok_or_else(|| mismatch(name));
         let mut columns = Vec::new();
         for s in schema {
@@ -543,168 +567,16 @@ pub fn table_metadata(m: &Manifest) -> Vec<(String, String)> {
     ]
 }
 
-/// What a merge produced.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MergeReport {
-    pub rows: usize,
-    pub missing: usize,
-    pub traces: usize,
-    /// Journal lines skipped as damaged (their jobs count as missing).
-    pub skipped: Vec<SkippedLine>,
-}
-
-/// The job ids a merged table at `path` holds, if it is there and readable
-/// (an unreadable one holds nothing a merge could lose, and is rewritten).
-fn merged_ids(path: &Path) -> HashSet<String> {
-    let read = || -> Option<HashSet<String>> {
-        let f = File::open(path).ok()?;
-        let builder = ParquetRecordBatchReaderBuilder::try_new(f).ok()?;
-        let at = builder.schema().index_of("job_id").ok()?;
-        let mask = parquet::arrow::ProjectionMask::roots(builder.parquet_schema(), [at]);
-        let mut ids = HashSet::new();
-        for batch in builder.with_projection(mask).build().ok()? {
-            let batch = batch.ok()?;
-            let col = batch.column(0).as_any().downcast_ref::<StringArray>()?;
-            ids.extend(col.iter().flatten().map(str::to_string));
-        }
-        Some(ids)
-    };
-    read().unwrap_or_default()
-}
-
-/// Refuses to replace the merged table at `path` if it holds a job of
-/// `wanted` that the new one (`new`) would not.
-fn check_no_loss(path: &Path, wanted: &HashSet<&str>, new: &HashSet<&str>) -> Result<(), StoreError> {
-    let mut lost: Vec<String> =
-        merged_ids(path).into_iter().filter(|id| wanted.contains(id.as_str()) && !new.contains(id.as_str())).collect();
-    lost.sort();
-    match lost.first() {
-        None => Ok(()),
-        Some(example) => {
-            Err(StoreError::WouldLose { path: path.display().to_string(), lost: lost.len(), example: example.clone() })
-        }
-    }
-}
-
-/// Compacts the parts into `summary.parquet`, `timings.parquet` and
-/// `traces/traces.parquet`, keeping the jobs of `ids` (the current plan),
-/// sorted by job id: the bytes depend only on the finished jobs' results.
-///
-/// The three are written as one set: each under a temporary name, renamed
-/// into place only once all are complete. A merge never replaces a merged
-/// table with one that lacks a job of the plan it held (parts/ deleted or
-/// damaged): it refuses, and leaves every file as it was.
-pub fn merge(store: &Store, manifest: &Manifest, ids: &[String]) -> Result<MergeReport, StoreError> {
-    if !store.parts().is_dir() {
-        return Err(StoreError::NoParts { dir: store.dir.display().to_string() });
-    }
-    let wanted: HashSet<&str> = ids.iter().map(String::as_str).collect();
-    let stored = store.read_stored(&manifest.schema)?;
-    let mut rows: Vec<StoredRow> = stored.rows.into_iter().filter(|r| wanted.contains(r.id.as_str())).collect();
-    rows.sort_by(|a, b| a.id.cmp(&b.id));
-    let new: HashSet<&str> = rows.iter().map(|r| r.id.as_str()).collect();
-    check_no_loss(&store.summary_path(), &wanted, &new)?;
-    let traced: Vec<(&str, PathBuf)> =
-        rows.iter().map(|r| (r.id.as_str(), store.trace_part(&r.id))).filter(|(_, p)| p.exists()).collect();
-    let new_traces: HashSet<&str> = traced.iter().map(|(id, _)| *id).collect();
-    check_no_loss(&store.traces_path(), &wanted, &new_traces)?;
-
-    let meta = table_metadata(manifest);
-    let cells: Vec<Vec<Cell>> = rows.iter().map(|r| r.row.clone()).collect();
-    let sp = store.summary_path();
-    let summary = stage_parquet(&sp, &rows_to_table(&manifest.schema, &cells), &meta).map_err(io(&sp))?;
-    let tp = store.timings_path();
-    let timings = stage_parquet(&tp, &timings_table(&rows), &meta).map_err(io(&tp))?;
-    let traces = stage_traces(store, &traced, &meta)?;
-    for staged in [Some(summary), Some(timings), traces].into_iter().flatten() {
-        let p = staged.path().to_path_buf();
-        staged.commit().map_err(io(&p))?;
-    }
-    let old_traces = store.traces_path();
-    if traced.is_empty() && old_traces.exists() {
-        // Its jobs are not in the plan any more (checked above): it would disagree with the summary.
-        std::fs::remove_file(&old_traces).map_err(io(&old_traces))?;
-    }
-    Ok(MergeReport {
-        rows: rows.len(),
-        missing: ids.len().saturating_sub(rows.len()),
-        traces: traced.len(),
-        skipped: stored.skipped,
-    })
-}
-
-fn timings_table(rows: &[StoredRow]) -> Table {
-    let mut timings = Table::default();
-    timings.push("job_id", Column::Str(rows.iter().map(|r| r.id.clone()).collect()));
-    timings.push("wall_seconds", Column::F64(rows.iter().map(|r| r.wall_seconds).collect()));
-    timings.push("strides", Column::I64(rows.iter().map(|r| r.work as i64).collect()));
-    timings.push(
-        "us_per_stride",
-        Column::F64(
-            rows.iter().map(|r| if r.work > 0 { r.wall_seconds * 1e6 / r.work as f64 } else { f64::NAN }).collect(),
-        ),
-    );
-    timings
-}
-
-/// The merged traces of `parts` (job id and trace part), staged; none without traces.
-fn stage_traces(
-    store: &Store,
-    parts: &[(&str, PathBuf)],
-    meta: &[(String, String)],
-) -> Result<Option<Staged>, StoreError> {
-    let out = store.traces_path();
-    if parts.is_empty() {
-        return Ok(None);
-    }
-    std::fs::create_dir_all(out.parent().expect("has parent")).map_err(io(&out))?;
-    let props = parquet::file::properties::WriterProperties::builder()
-        .set_compression(parquet::basic::Compression::UNCOMPRESSED)
-        .set_key_value_metadata(Some(
-            meta.iter().map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone())).collect(),
-        ))
-        .set_created_by(format!("gaitsweep {}", env!("CARGO_PKG_VERSION")))
-        .build();
-    let staged = stage(&out, |file| {
-        let mut writer: Option<ArrowWriter<File>> = None;
-        let mut first: Option<Arc<Schema>> = None;
-        for (id, p) in parts {
-            for batch in read_batches(p).map_err(std::io::Error::other)? {
-                // Prepend the job id; one row group per job.
-                let mut fields = vec![Arc::new(Field::new("job_id", DataType::Utf8, false))];
-                fields.extend(batch.schema().fields().iter().cloned());
-                let schema = Arc::new(Schema::new(fields));
-                let mut cols: Vec<Arc<dyn Array>> = vec![Arc::new(StringArray::from(vec![*id; batch.num_rows()]))];
-                cols.extend(batch.columns().iter().cloned());
-                let b = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
-                if first.as_ref().is_some_and(|f| f.fields() != schema.fields()) {
-                    return Err(std::io::Error::other(StoreError::TraceColumns { path: p.display().to_string() }));
-                }
-                if writer.is_none() {
-                    writer = Some(
-                        ArrowWriter::try_new(file.try_clone()?, schema.clone(), Some(props.clone()))
-                            .map_err(std::io::Error::other)?,
-                    );
-                    first = Some(schema);
-                }
-                let w = writer.as_mut().expect("created");
-                w.write(&b).map_err(std::io::Error::other)?;
-                w.flush().map_err(std::io::Error::other)?;
-            }
-        }
-        if let Some(w) = writer.take() {
-            w.close().map_err(std::io::Error::other)?;
-        }
-        Ok(())
-    })
-    .map_err(|e| unwrap_store_error(e, &out))?;
-    Ok(Some(staged))
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::Blame;
+    use super::super::merge::{MergeReport, Wanted};
     use super::*;
+
+    /// Merges the jobs of `ids`.
+    fn merge(store: &Store, m: &Manifest, ids: &[String]) -> Result<MergeReport, StoreError> {
+        super::super::merge::merge(store, m, &Wanted::ids(ids))
+    }
 
     /// A fresh folder, removed with its contents when dropped (also on panic).
     fn scratch(name: &str) -> tempfile::TempDir {
@@ -842,12 +714,6 @@ mod tests {
     fn io_errors_name_the_path_and_are_failures() {
         let e = io(Path::new("/x/summary.parquet"))(std::io::Error::other("disk full"));
         assert_eq!((e.to_string(), e.is_input()), ("/x/summary.parquet: disk full".into(), false));
-        // An I/O error that carries a store error is that error.
-        let inner = std::io::Error::other(StoreError::TraceColumns { path: "p".into() });
-        let e = unwrap_store_error(inner, Path::new("/x"));
-        assert_eq!(e.to_string(), "p: trace columns differ from the other jobs'");
-        let e = unwrap_store_error(std::io::Error::other("disk full"), Path::new("/x"));
-        assert_eq!(e.to_string(), "/x: disk full");
     }
 
     #[test]
