@@ -168,6 +168,26 @@ fn simulate_cases() -> Vec<Case> {
                 &["unknown setting `learner.x`"],
             )
         },
+        Case {
+            not: &["did you mean"],
+            ..case(
+                "a phase past the last",
+                none,
+                &["simulate", "--set", "protocol.phases.9.ramp=1"],
+                2,
+                &["unknown setting `protocol.phases.9.ramp`: `protocol.phases` has 4 entries, numbered 0 to 3"],
+            )
+        },
+        Case {
+            not: &["did you mean"],
+            ..case(
+                "a set-point past the last",
+                none,
+                &["simulate", "--set", "learner.initial_set_points.8=0"],
+                2,
+                &["`learner.initial_set_points` has 8 entries, numbered 0 to 7"],
+            )
+        },
         case(
             "typo of a setting",
             none,
@@ -252,7 +272,27 @@ fn simulate_cases() -> Vec<Case> {
             2,
             &["--strides must be at least 1 and at most 10000000 (got 0)"],
         ),
-        case("--strides 1e12", none, &["simulate", "--strides", "1e12"], 2, &["invalid value '1e12'", "--strides"]),
+        case(
+            "--strides 1e12",
+            none,
+            &["simulate", "--strides", "1e12"],
+            2,
+            &["--strides must be at least 1 and at most 10000000 (got 1000000000000)"],
+        ),
+        case(
+            "--strides not a number",
+            none,
+            &["simulate", "--strides", "lots"],
+            2,
+            &["invalid value 'lots' for '--strides <STRIDES>': a whole number is needed, like 3950 or 4e3"],
+        ),
+        case(
+            "--learn-strides 1e12",
+            none,
+            &["optimum", "--learn-strides", "1e12"],
+            2,
+            &["--learn-strides 1000000000000: at most 10000000 (0: no learning run)"],
+        ),
         case(
             "unknown protocol",
             none,
@@ -720,6 +760,50 @@ fn spec_cases() -> Vec<Case> {
             2,
             &["axis `noise.state`: multiples_of `noise.nope` is not a setting"],
         ),
+        case(
+            "trace_where of a value the axis does not have",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_where = { \"learner.learning_rate\" = 3e-4 }";
+                write(d, "tw.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["run", "{d}/tw.toml", "--out", "{d}/out"],
+            2,
+            &["tw.toml: `output.trace_where` `learner.learning_rate` = 0.0003: matches no value", "0.0001, 0.0002"],
+        ),
+        case(
+            "trace_where of the wrong type",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_where = { \"learner.learning_rate\" = \"1e-4\" }";
+                write(d, "tt.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["plan", "{d}/tt.toml"],
+            2,
+            &["`learner.learning_rate` = \"1e-4\": matches no value of the axis"],
+        ),
+        case(
+            "trace_replicates past the last replicate",
+            |d| {
+                let subset = "traces = \"subset\"\ntrace_replicates = [1]";
+                write(d, "tr.toml", &SPEC.replace("traces = \"all\"", subset))
+            },
+            &["run", "{d}/tr.toml", "--out", "{d}/out"],
+            2,
+            &["tr.toml: `output.trace_replicates` = [1]: replicates are 0 to 0 (`replicates` = 1)"],
+        ),
+        case(
+            "replicates a fraction",
+            |d| write(d, "rf.toml", &SPEC.replace("seed = 3", "seed = 3\nreplicates = 2.5")),
+            &["plan", "{d}/rf.toml"],
+            2,
+            &["rf.toml: `replicates` = 2.5: must be an integer"],
+        ),
+        case(
+            "strides beyond any integer setting",
+            none,
+            &["plan", "{d}/s.toml", "--set", "protocol.strides=1e300"],
+            2,
+            &["`protocol.strides` = 1e300: must be an integer of magnitude below 9e15"],
+        ),
     ]
 }
 
@@ -1026,6 +1110,27 @@ fn folder_cases() -> Vec<Case> {
         ),
         case("optimum a nan belt", none, &["optimum", "--belt2", "nan"], 2, &["belt 2 speed NaN"]),
         case(
+            "optimum a landscape without points",
+            none,
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/ls", "--landscape-points", "0"],
+            2,
+            &["--landscape-points 0: at least 1 and at most 100 per side"],
+        ),
+        case(
+            "optimum a landscape step of nan",
+            none,
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/ls", "--landscape-step", "nan"],
+            2,
+            &["--landscape-step NaN: a positive asymmetry spacing of at most 0.2"],
+        ),
+        case(
+            "optimum a landscape into a file",
+            |d| write(d, "taken", "x"),
+            &["optimum", "--learn-strides", "0", "--landscape", "{d}/taken"],
+            2,
+            &["/taken: exists and is not a folder"],
+        ),
+        case(
             "optimum a bad setting",
             none,
             &["optimum", "--set", "noise.state=-1"],
@@ -1220,6 +1325,24 @@ fn files_named(dir: &Path, name: &str) -> Vec<PathBuf> {
 /// nothing else: a stand-in binary records the arguments it got, which must
 /// be exactly the shard's command, and no `pwned` file appears; then the
 /// real binary runs the shard from it.
+#[test]
+fn output_into_a_closed_pipe_ends_quietly_not_in_a_panic() {
+    let t = TempDir::new().unwrap();
+    std::fs::write(t.path().join("s.toml"), SPEC).unwrap();
+    for args in [&["plan", "s.toml"][..], &["simulate", "--strides", "20"], &["run", "s.toml", "--out", "out"]] {
+        // The reader is gone before gaitsweep writes its first line (`... | head -0`).
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(bin()).args(args).current_dir(t.path()).stdout(writer).output().unwrap();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A run that could not print its report has recorded its jobs: the same command finishes the sweep.
+    ok(&gaitsweep_in(t.path(), &["run", "s.toml", "--out", "out"]));
+    assert!(t.path().join("out/summary.parquet").is_file());
+}
+
 #[test]
 fn the_sbatch_script_runs_gaitsweep_and_nothing_else() {
     let t = tempfile::Builder::new().prefix("sbatch").tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();

@@ -9,6 +9,7 @@ use crate::config::{Config, ConfigError, Recipe};
 use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::export::write_parquet;
 use crate::job::{Job, JobResult, Observer, Recorder};
+use crate::landscape::{LandscapeError, LandscapeRequest};
 use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
 use crate::optimum::{Comparison, OptimumError, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
@@ -107,7 +108,7 @@ struct RunArgs {
     /// Discard this folder's results and start over.
     #[arg(long)]
     fresh: bool,
-    /// Stop cleanly after about this many jobs (the rest on the next run).
+    /// Stop cleanly after this many jobs (the rest on the next run).
     #[arg(long, value_name = "N")]
     max_jobs: Option<usize>,
 }
@@ -162,7 +163,7 @@ struct OptimumArgs {
     #[arg(long, default_value_t = -0.35, allow_hyphen_values = true)]
     belt2: f64,
     /// Strides of the comparison learning run at these speeds (0: none).
-    #[arg(long, default_value_t = 20000)]
+    #[arg(long, default_value_t = 20000, value_parser = whole_number)]
     learn_strides: usize,
     /// Seed of the comparison learning run.
     #[arg(long, default_value_t = 1)]
@@ -173,6 +174,16 @@ struct OptimumArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// Also walk the cost landscape through the optimum (docs/model.md §10.1) and
+    /// write DIR/landscape.parquet and its two charts (SVG + PNG).
+    #[arg(long, value_name = "DIR")]
+    landscape: Option<std::path::PathBuf>,
+    /// Landscape points on each side of the optimum, per asymmetry.
+    #[arg(long, default_value_t = 10)]
+    landscape_points: usize,
+    /// Spacing of the landscape's asymmetry targets.
+    #[arg(long, default_value_t = 0.02)]
+    landscape_step: f64,
 }
 
 #[derive(Args)]
@@ -183,7 +194,7 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Strides to walk (default: the protocol's run-length rule).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_number)]
     strides: Option<usize>,
     /// Write the per-stride records as Parquet.
     #[arg(long, value_name = "OUT.parquet")]
@@ -217,6 +228,7 @@ impl From<ConfigError> for CliError {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    die_on_closed_stdout();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate(a),
@@ -236,6 +248,40 @@ pub fn main() -> ExitCode {
             ExitCode::from(e.code)
         }
     }
+}
+
+/// A count given on the command line as a TOML file would write it: `3950`
+/// or `4e3` (a whole float below 9e15, as a dotted-path setting takes); the
+/// command checks its range and names the limit.
+fn whole_number(text: &str) -> Result<usize, String> {
+    if let Ok(n) = text.parse::<usize>() {
+        return Ok(n);
+    }
+    match text.parse::<f64>() {
+        Ok(f) if f.fract() == 0.0 && (0.0..9.0e15).contains(&f) => Ok(f as usize),
+        _ => Err("a whole number is needed, like 3950 or 4e3".into()),
+    }
+}
+
+/// The exit code of a process that wrote into a closed pipe (128 + SIGPIPE).
+const CLOSED_STDOUT: i32 = 141;
+
+/// Ends gaitsweep quietly when its output is piped into a reader that stops
+/// early (`gaitsweep plan s.toml | head`), as SIGPIPE ends any Unix tool,
+/// instead of a panic and a backtrace at the next `println!` (the Rust
+/// runtime ignores SIGPIPE, and unsafe code, which restoring it would take,
+/// is forbidden here). std's message is the only way to tell that panic
+/// apart; every other panic reaches the default hook. A run ended so
+/// resumes as after any interruption.
+fn die_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info.payload().downcast_ref::<String>().map_or("", String::as_str);
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(CLOSED_STDOUT);
+        }
+        default(info);
+    }));
 }
 
 /// Refuses a path the user gives for gaitsweep to write (a folder or file
@@ -446,13 +492,55 @@ fn optimum(a: OptimumArgs) -> Result<(), CliError> {
         seed: a.seed,
         max_iters: a.max_iters,
     };
+    let walk = LandscapeRequest { points: a.landscape_points, step: a.landscape_step, max_iters: a.max_iters };
+    if let Some(dir) = &a.landscape {
+        walk.validate_for(dir)?;
+    }
     let c = crate::optimum::compare(&config, &req)?;
+    let landscape = match &a.landscape {
+        Some(dir) => {
+            let l = crate::landscape::through(&config, &c, &walk)?;
+            Some((l.write(dir)?, l))
+        }
+        None => None,
+    };
     if a.json {
-        println!("{}", optimum_json(&c));
+        let mut v = optimum_json(&c);
+        if let Some((files, l)) = &landscape {
+            v["landscape"] = serde_json::json!({
+                "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
+                "points": l.points.len(), "files": files,
+            });
+        }
+        println!("{v}");
     } else {
         print_optimum(&c);
+        if let Some((files, l)) = &landscape {
+            print_landscape(l, files);
+        }
     }
     Ok(())
+}
+
+fn print_landscape(l: &crate::landscape::Landscape, files: &[std::path::PathBuf]) {
+    let k = |c: Option<f64>| c.map_or("-".into(), |v| format!("{v:.4}"));
+    println!("landscape: {} points; curvature d2J/da2 at the optimum:", l.points.len());
+    println!("  along step length asymmetry {}, along step time asymmetry {}", k(l.curvature[0]), k(l.curvature[1]));
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+}
+
+impl From<LandscapeError> for CliError {
+    fn from(e: LandscapeError) -> Self {
+        match e {
+            LandscapeError::Points(_) | LandscapeError::Step(_) | LandscapeError::NotAFolder(_) => {
+                CliError::input(e.to_string())
+            }
+            LandscapeError::Optimum(o) => o.into(),
+            _ => CliError::failure(e.to_string()),
+        }
+    }
 }
 
 fn gait_json(g: &crate::model::steady::SteadyGait, p: &crate::model::SetPoints) -> serde_json::Value {

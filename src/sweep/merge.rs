@@ -108,6 +108,7 @@ fn merge_in_runs(
     let [summary, timings, staged_traces] = out.finish()?;
     drop(scratch);
     check_no_loss(&store.summary_path(), summary.as_ref().map(Staged::temporary), wanted)?;
+    check_no_loss(&store.timings_path(), timings.as_ref().map(Staged::temporary), wanted)?;
     check_no_loss(&store.traces_path(), staged_traces.as_ref().map(Staged::temporary), wanted)?;
     for staged in [summary, timings, staged_traces].into_iter().flatten() {
         let p = staged.path().to_path_buf();

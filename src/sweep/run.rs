@@ -3,7 +3,7 @@
 
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::Instant;
 
@@ -239,6 +239,8 @@ struct Shared<'a> {
     stop: &'a AtomicBool,
     /// Set by the writer when it cannot record a job.
     failed: AtomicBool,
+    /// Jobs the workers have started: at most `max_jobs`.
+    started: AtomicUsize,
 }
 
 /// Runs (or resumes) a sweep into `opts.out`. `stop` set by a signal
@@ -275,7 +277,15 @@ pub fn run(
         wall_seconds: 0.0,
         work: 0,
     };
-    let shared = Shared { plan: &plan, model, store: &store, opts, stop, failed: AtomicBool::new(false) };
+    let shared = Shared {
+        plan: &plan,
+        model,
+        store: &store,
+        opts,
+        stop,
+        failed: AtomicBool::new(false),
+        started: AtomicUsize::new(0),
+    };
     let written = run_pending(&shared, &claimed.done, &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
@@ -402,8 +412,9 @@ fn record(
 
 /// The workers (on the current rayon pool): make each job of the shard that
 /// is not done, run it, write its trace part, and send the result to the
-/// writer; none starts once stopped. Jobs are made as they are taken: what
-/// is held is the jobs in flight and the writer's bounded queue.
+/// writer; none starts once stopped, nor beyond `max_jobs`. Jobs are made as
+/// they are taken: what is held is the jobs in flight and the writer's
+/// bounded queue.
 fn work(shared: &Shared, done: &[u64], tx: SyncSender<Finished>) {
     use rayon::prelude::*;
     let columns = shared.model.columns().len();
@@ -415,6 +426,9 @@ fn work(shared: &Shared, done: &[u64], tx: SyncSender<Finished>) {
         }
         let job = shared.plan.job(shard.index - 1 + k * shard.count);
         if is_done(done, &job.id) {
+            return;
+        }
+        if shared.opts.max_jobs.is_some_and(|m| shared.started.fetch_add(1, Ordering::SeqCst) >= m) {
             return;
         }
         let mut out = run_one(shared.model, &job, shared.plan.trace_every, columns);
@@ -553,6 +567,22 @@ mod tests {
         let (merged, _) = merge_dir(&d.join("shards"), &toy_model).unwrap();
         assert_eq!(merged.rows, 4);
         assert_eq!(summary("shards"), summary("one"));
+    }
+
+    #[test]
+    fn max_jobs_runs_that_many_jobs_and_no_more_on_any_number_of_threads() {
+        let tmp = scratch("max-jobs");
+        let out = tmp.path().join("out");
+        let l = loaded(SPEC);
+        for (max, ran, done) in [(1, 1, 0), (2, 2, 1), (5, 1, 3)] {
+            let o = RunOptions { max_jobs: Some(max), ..options(&out, 4) };
+            let r = run_toy(&l, &o).unwrap();
+            assert_eq!((r.already_done, r.ran), (done, ran), "--max-jobs {max}");
+        }
+        let whole = tmp.path().join("whole");
+        run_toy(&l, &options(&whole, 1)).unwrap();
+        let summary = |d: &Path| std::fs::read(d.join("summary.parquet")).unwrap();
+        assert_eq!(summary(&out), summary(&whole));
     }
 
     #[test]
