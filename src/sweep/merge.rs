@@ -99,9 +99,11 @@ fn merge_in_runs(
     if !store.parts().is_dir() {
         return Err(StoreError::NoParts { dir: store.dir.display().to_string() });
     }
+    let platforms = super::platforms::check_parts(store)?;
     let scratch = Scratch::new(store)?;
     let (runs, skipped) = sorted_runs(store, &manifest.schema, wanted, &scratch, run_rows)?;
-    let meta = table_metadata(manifest);
+    let mut meta = table_metadata(manifest);
+    meta.extend(super::platforms::merged_metadata(&platforms));
     let mut out = Outputs::stage(store, &manifest.schema, &meta)?;
     merge_runs(&runs, &manifest.schema, |row| out.push(row))?;
     let (rows, traces) = (out.rows, out.traces);
@@ -529,7 +531,7 @@ mod tests {
         for i in (0..n).step_by(97) {
             let mut t = Table::default();
             t.push("stride", Column::I64((0..3).map(|s| s + i as i64).collect()));
-            write_parquet(&store.trace_part(&row(i).id), &t, &[]).unwrap();
+            write_parquet(&store.trace_part(&row(i).id), &t, &super::super::platforms::with_platform(&[])).unwrap();
         }
         (tmp, store)
     }
@@ -560,11 +562,13 @@ mod tests {
         let mut rows: Vec<StoredRow> = (0..n).map(first).collect();
         rows.sort_by(|a, b| a.id.cmp(&b.id));
         let cells: Vec<_> = rows.iter().map(|r| r.row.clone()).collect();
+        let mut meta = table_metadata(&m);
+        meta.extend(super::super::platforms::merged_metadata(&super::super::platforms::check_parts(&store).unwrap()));
         let whole = store.dir.join("whole.parquet");
-        write_parquet(&whole, &rows_to_table(&m.schema, &cells), &table_metadata(&m)).unwrap();
+        write_parquet(&whole, &rows_to_table(&m.schema, &cells), &meta).unwrap();
         assert!(std::fs::read(&whole).unwrap() == reference[0], "the summary differs from the whole table");
         let timings = store.dir.join("timings-whole.parquet");
-        write_parquet(&timings, &timings_table(&rows), &table_metadata(&m)).unwrap();
+        write_parquet(&timings, &timings_table(&rows), &meta).unwrap();
         assert!(std::fs::read(&timings).unwrap() == reference[1], "the timings differ from the whole table");
         // No scratch left behind.
         let left: Vec<_> =

@@ -10,6 +10,7 @@
 
 pub mod merge;
 pub mod plan;
+pub mod platforms;
 pub mod run;
 pub mod spec;
 pub mod store;
