@@ -213,7 +213,15 @@ impl Store {
             return Ok(Some(m));
         }
         let entries = std::fs::read_dir(&self.dir).map_err(io(&self.dir))?;
-        if entries.filter_map(Result::ok).any(|e| !ours_before_the_manifest(&e.file_name().to_string_lossy())) {
+        let names: Vec<String> =
+            entries.filter_map(Result::ok).map(|e| e.file_name().to_string_lossy().into()).collect();
+        if names.iter().any(|n| n == "manifest.json") {
+            // Renamed into place since it was read: another starter racing into this folder.
+            if let Some(m) = self.read_manifest()? {
+                return Ok(Some(m));
+            }
+        }
+        if names.iter().any(|n| !ours_before_the_manifest(n)) {
             return Err(StoreError::Foreign { dir: self.dir.display().to_string() });
         }
         Ok(None)
