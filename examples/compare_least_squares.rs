@@ -127,7 +127,13 @@ fn main() -> Result<(), String> {
     let (a, b) =
         (BipedModel::new(config_a).map_err(|e| e.to_string())?, BipedModel::new(config_b).map_err(|e| e.to_string())?);
     let plan = Plan::new(&loaded.spec, &a).map_err(|e| e.to_string())?;
-    let outputs: Vec<(JobOutput, JobOutput)> = plan.jobs.par_iter().map(|j| (a.run(j, None), b.run(j, None))).collect();
+    let outputs: Vec<(JobOutput, JobOutput)> = (0..plan.len())
+        .into_par_iter()
+        .map(|i| {
+            let j = plan.job(i);
+            (a.run(&j, None), b.run(&j, None))
+        })
+        .collect();
     let seconds = |pick: fn(&(JobOutput, JobOutput)) -> f64| outputs.iter().map(pick).sum::<f64>();
     println!(
         "{}: {} jobs; job time A {:.2} s, B {:.2} s",
