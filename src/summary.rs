@@ -318,19 +318,36 @@ impl Model for BipedModel {
     }
 
     fn estimate(&self, spec: &JobSpec) -> Estimate {
-        const CALIBRATION_STRIDES: usize = 300;
+        // A job of up to FULL_STRIDES strides (the shipped protocols' 400 to
+        // 4000, ~0.1 s) is timed whole: its phases cost differently (tied
+        // baseline, split with learning, pulse quadrature), so the first 300
+        // strides underestimated the pulse protocol by a quarter. A longer
+        // one is timed on its first SHORT_STRIDES and scaled.
+        const FULL_STRIDES: usize = 20_000;
+        const SHORT_STRIDES: usize = 300;
         let Ok(mut config) = self.config_for(spec) else {
             return Estimate { seconds: 0.0, trace_rows: 0, trace_row_bytes: 0 };
         };
+        // Either way with what `run` does besides walking: the phase metrics
+        // and the summary's fits (timing the walk alone predicted half the
+        // time of sweeps/savings.toml's jobs).
         let full = Job::new(config.clone()).map(|j| j.strides).unwrap_or(0);
-        let short = full.min(CALIBRATION_STRIDES);
-        config.protocol.strides = Some(short.max(1));
-        let seconds = match Job::new(config) {
-            Ok(job) => {
-                let r = job.run(spec.seed, &mut []);
-                r.wall_seconds * full as f64 / r.strides_walked.max(1) as f64
+        let seconds = if full <= FULL_STRIDES {
+            let started = std::time::Instant::now();
+            let _ = self.run(spec, None);
+            started.elapsed().as_secs_f64()
+        } else {
+            config.protocol.strides = Some(SHORT_STRIDES);
+            match Job::new(config) {
+                Ok(job) => {
+                    let started = std::time::Instant::now();
+                    let mut metrics = PhaseMetrics::of(&job);
+                    let r = job.run(spec.seed, &mut [&mut metrics]);
+                    let _ = self.values(&r, &metrics.stats());
+                    started.elapsed().as_secs_f64() * full as f64 / r.strides_walked.max(1) as f64
+                }
+                Err(_) => 0.0,
             }
-            Err(_) => 0.0,
         };
         // ~110 columns of 8 bytes, uncompressed.
         Estimate { seconds, trace_rows: full as u64, trace_row_bytes: 900 }

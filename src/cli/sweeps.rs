@@ -81,23 +81,15 @@ fn human_seconds(s: f64) -> String {
     }
 }
 
-/// Jobs `plan` times (each on a short run) to estimate the sweep's run time.
-const CALIBRATION_JOBS: usize = 16;
-
 pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
     let (loaded, model) = load(spec, set)?;
     let plan = Plan::of_loaded(&loaded, &model, yes)?;
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
-    // Calibrate on up to CALIBRATION_JOBS jobs spread evenly over the plan
-    // (three, first, middle and last, missed the costlier half of sweeps
-    // whose last factor turns the learner on and off: periodic_exo ran 26 %
-    // longer than its estimate).
     let n = plan.len();
-    let k = n.min(CALIBRATION_JOBS);
-    let samples: Vec<usize> = (0..k).map(|i| i * n / k.max(1)).collect();
-    let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.job(i))).collect();
-    let per_job = est.iter().map(|e| e.seconds).sum::<f64>() / est.len().max(1) as f64;
+    let calibration = crate::sweep::run::calibrate(&plan, &model, threads)?;
+    let est = &calibration.jobs;
+    let per_job = calibration.per_job();
     let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
     let traced = plan.traced_jobs();
     let columns = summary_schema(&plan, &model).len();
@@ -105,7 +97,7 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
         + traced as f64
             * (rows_per_trace / plan.trace_every as f64).ceil()
             * est.first().map_or(0.0, |e| e.trace_row_bytes as f64);
-    let seconds = per_job * n as f64 / threads as f64;
+    let seconds = calibration.seconds(&plan, threads);
     if json {
         let axes: Vec<_> = plan
             .factors

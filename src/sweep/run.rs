@@ -97,6 +97,95 @@ pub fn cores() -> usize {
 
 /// Refuses 0 threads and thread counts far beyond the machine: at most
 /// [`MAX_THREADS_PER_CORE`] per core, and [`MAX_THREADS`] in all.
+/// Jobs a calibration times first (each with [`Model::estimate`]).
+pub const CALIBRATION_JOBS: usize = 16;
+
+/// Jobs it times in all when they fit in [`CALIBRATION_SECONDS`].
+pub const CALIBRATION_JOBS_MAX: usize = 64;
+
+/// The wall time the jobs beyond the first [`CALIBRATION_JOBS`] may take.
+pub const CALIBRATION_SECONDS: f64 = 1.0;
+
+/// The estimates of sampled jobs of `plan`, timed on `threads` workers at
+/// once, as `run` would run them (so the estimate includes what the
+/// threads cost each other: timed one at a time, jobs predicted a 2-thread
+/// run 1.3 to 1.6 times too fast).
+///
+/// The jobs are a stratified sample: one from each of `k` equal stretches
+/// of the plan, at a fixed pseudo-random place within it (evenly spaced
+/// jobs fell in step with the plan's inner axes and timed a few learner
+/// variants only; first, middle and last missed the costlier half of
+/// sweeps whose last factor turns the learner on). First
+/// [`CALIBRATION_JOBS`]; then, where they say that
+/// [`CALIBRATION_JOBS_MAX`] would take at most [`CALIBRATION_SECONDS`]
+/// more, that many (a costlier spread of jobs needs more of them).
+pub fn calibrate(plan: &Plan, model: &dyn Model, threads: usize) -> Result<Calibration, RunError> {
+    use rayon::prelude::*;
+    let n = plan.len();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| RunError::Threads { threads, source })?;
+    let time = |k: usize| -> Vec<super::Estimate> {
+        let samples = stratified(n, k);
+        pool.install(|| samples.par_iter().map(|&i| model.estimate(&plan.job(i))).collect())
+    };
+    let first = time(n.min(CALIBRATION_JOBS));
+    let k = n.min(CALIBRATION_JOBS_MAX);
+    let mean = first.iter().map(|e| e.seconds).sum::<f64>() / first.len().max(1) as f64;
+    let jobs = if k > first.len() && mean * k as f64 / threads as f64 <= CALIBRATION_SECONDS { time(k) } else { first };
+    // A traced job records every stride and writes its trace: timed once, whole.
+    let traced_seconds = plan.first_traced().map(|job| {
+        let started = Instant::now();
+        let out = model.run(&job, Some(plan.trace_every));
+        let table = out.trace.map(|t| t.to_batch());
+        drop(table);
+        started.elapsed().as_secs_f64()
+    });
+    Ok(Calibration { jobs, traced_seconds })
+}
+
+/// What [`calibrate`] measured.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The sampled jobs' estimates.
+    pub jobs: Vec<super::Estimate>,
+    /// One traced job's time with its trace, if the plan traces any.
+    pub traced_seconds: Option<f64>,
+}
+
+impl Calibration {
+    /// The mean seconds of a job.
+    pub fn per_job(&self) -> f64 {
+        self.jobs.iter().map(|e| e.seconds).sum::<f64>() / self.jobs.len().max(1) as f64
+    }
+
+    /// The estimated wall time of `plan` on `threads` workers.
+    pub fn seconds(&self, plan: &Plan, threads: usize) -> f64 {
+        let traced = plan.traced_jobs();
+        let untraced = plan.len() - traced;
+        let traced_each = self.traced_seconds.unwrap_or_else(|| self.per_job());
+        (self.per_job() * untraced as f64 + traced_each * traced as f64) / threads as f64
+    }
+}
+
+/// `k` job indices of `0..n`, one in each of `k` equal stretches, at a
+/// place fixed by a SplitMix64 sequence (the same sample every time).
+fn stratified(n: usize, k: usize) -> Vec<usize> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    (0..k)
+        .map(|i| {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            let u = (z ^ (z >> 31)) as f64 / 2f64.powi(64);
+            let (lo, hi) = (i * n / k, (i + 1) * n / k);
+            (lo + ((hi - lo) as f64 * u) as usize).min(hi.saturating_sub(1)).max(lo)
+        })
+        .collect()
+}
+
 pub fn check_threads(threads: usize) -> Result<(), RunError> {
     let cores = cores();
     let max = (MAX_THREADS_PER_CORE * cores).min(MAX_THREADS);
@@ -516,6 +605,22 @@ pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(Merg
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_stratified_sample_has_one_job_in_each_stretch() {
+        for (n, k) in [(972, 16), (972, 64), (16, 16), (5, 5), (1_000_000, 64)] {
+            let s = super::stratified(n, k);
+            assert_eq!(s.len(), k);
+            for (i, &j) in s.iter().enumerate() {
+                assert!(i * n / k <= j && j < (i + 1) * n / k, "{n} {k}: job {j} of stretch {i}");
+            }
+            assert_eq!(s, super::stratified(n, k), "the same sample every time");
+        }
+        // Not in step with an inner axis of 3 replicates x 9 conditions (27 jobs a variant).
+        let s = super::stratified(972, 64);
+        let offsets: std::collections::BTreeSet<usize> = s.iter().map(|j| j % 27).collect();
+        assert!(offsets.len() > 20, "{offsets:?}");
+    }
+
     use std::path::Path;
 
     use super::super::Toy;
