@@ -223,15 +223,15 @@ impl Cursor {
 
     /// The next row's id (reading the next batch if need be).
     fn peek(&mut self, schema: &[ColumnSpec]) -> Result<Option<&str>, StoreError> {
-        if self.rows.is_empty() {
-            if let Some(batch) = self.reader.next() {
-                let bad = |e: arrow_schema::ArrowError| StoreError::UnreadablePart {
-                    path: self.path.display().to_string(),
-                    source: e.into(),
-                };
-                let batch = batch.map_err(bad)?;
-                self.rows.extend(batch_rows(&self.path, &batch, schema)?);
-            }
+        // A loop: an empty batch is not the end of the run.
+        while self.rows.is_empty() {
+            let Some(batch) = self.reader.next() else { break };
+            let bad = |e: arrow_schema::ArrowError| StoreError::UnreadablePart {
+                path: self.path.display().to_string(),
+                source: e.into(),
+            };
+            let batch = batch.map_err(bad)?;
+            self.rows.extend(batch_rows(&self.path, &batch, schema)?);
         }
         Ok(self.rows.front().map(|r| r.id.as_str()))
     }
@@ -506,8 +506,8 @@ mod tests {
     fn row(i: u64) -> StoredRow {
         use super::super::Cell;
         let id = format!("{:016x}", i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        let x = if i % 7 == 0 { Cell::F64(f64::NAN) } else { Cell::F64(i as f64 / 3.0) };
-        let n = if i % 5 == 0 { Cell::Null } else { Cell::I64(i as i64) };
+        let x = if i.is_multiple_of(7) { Cell::F64(f64::NAN) } else { Cell::F64(i as f64 / 3.0) };
+        let n = if i.is_multiple_of(5) { Cell::Null } else { Cell::I64(i as i64) };
         let row = vec![Cell::Str(id.clone()), x, n, Cell::Str(["ok", "fell"][(i % 2) as usize].into())];
         StoredRow { id, row, wall_seconds: i as f64 * 1e-3, work: i }
     }
