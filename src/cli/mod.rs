@@ -257,15 +257,21 @@ pub fn main() -> ExitCode {
 /// A count given on the command line as a TOML file would write it: `3950`
 /// or `4e3` (a whole float below 9e15, as a dotted-path setting takes); the
 /// command checks its range and names the limit.
-fn whole_number(text: &str) -> Result<usize, String> {
+fn whole_number(text: &str) -> Result<usize, NotWhole> {
     if let Ok(n) = text.parse::<usize>() {
         return Ok(n);
     }
     match text.parse::<f64>() {
         Ok(f) if f.fract() == 0.0 && (0.0..9.0e15).contains(&f) => Ok(f as usize),
-        _ => Err("a whole number is needed, like 3950 or 4e3".into()),
+        _ => Err(NotWhole),
     }
 }
+
+/// A command-line count that is not a whole number (clap prefixes the
+/// option and the value).
+#[derive(Debug, thiserror::Error)]
+#[error("a whole number is needed, like 3950 or 4e3")]
+pub struct NotWhole;
 
 /// The exit code of a process that wrote into a closed pipe (128 + SIGPIPE).
 const CLOSED_STDOUT: i32 = 141;
