@@ -487,19 +487,7 @@ mod tests {
     }
 
     fn manifest() -> Manifest {
-        Manifest {
-            format: super::super::store::FORMAT,
-            name: "t".into(),
-            identity: "0123456789abcdef".into(),
-            spec: "name = \"t\"\n".into(),
-            spec_path: "t.toml".into(),
-            overrides: vec![],
-            base_config: String::new(),
-            jobs: 1,
-            schema: schema(),
-            version: "0".into(),
-            git_revision: "unknown".into(),
-        }
+        super::super::store::tests::manifest(schema())
     }
 
     /// Job `i`: a 16-hex id scattered over the key space, and values of every kind (some null).

@@ -580,7 +580,7 @@ pub fn table_metadata(m: &Manifest) -> Vec<(String, String)> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::super::Blame;
     use super::super::merge::{MergeReport, Wanted};
     use super::*;
@@ -595,7 +595,8 @@ mod tests {
         tempfile::Builder::new().prefix(&format!("gaitsweep-store-{name}-")).tempdir().unwrap()
     }
 
-    fn manifest(schema: Vec<ColumnSpec>) -> Manifest {
+    /// A manifest of `schema` for tests (the merge's too).
+    pub(in crate::sweep) fn manifest(schema: Vec<ColumnSpec>) -> Manifest {
         Manifest {
             format: FORMAT,
             name: "t".into(),
