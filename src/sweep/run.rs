@@ -134,13 +134,14 @@ pub fn calibrate(plan: &Plan, model: &dyn Model, threads: usize) -> Result<Calib
     let k = n.min(CALIBRATION_JOBS_MAX);
     let mean = first.iter().map(|e| e.seconds).sum::<f64>() / first.len().max(1) as f64;
     let jobs = if k > first.len() && mean * k as f64 / threads as f64 <= CALIBRATION_SECONDS { time(k) } else { first };
-    // A traced job records every stride and writes its trace: timed once, whole.
+    // A traced job also records its strides and builds the trace's record
+    // batch (what writing it costs besides the disk): timed once, whole.
     let traced_seconds = plan.first_traced().map(|job| {
         let started = Instant::now();
-        let out = model.run(&job, Some(plan.trace_every));
-        let table = out.trace.map(|t| t.to_batch());
-        drop(table);
-        started.elapsed().as_secs_f64()
+        let batch = model.run(&job, Some(plan.trace_every)).trace.map(|t| t.to_batch());
+        let seconds = started.elapsed().as_secs_f64();
+        drop(batch);
+        seconds
     });
     Ok(Calibration { jobs, traced_seconds })
 }
@@ -648,6 +649,19 @@ mod tests {
 
     fn toy_model(_: &Manifest) -> Result<Box<dyn Model>, ModelError> {
         Ok(Box::new(Toy))
+    }
+
+    #[test]
+    fn an_estimate_counts_traced_jobs_at_the_traced_jobs_time() {
+        let est = |s: f64| super::super::Estimate { seconds: s, trace_rows: 0, trace_row_bytes: 0 };
+        let c = Calibration { jobs: vec![est(1.0), est(3.0)], traced_seconds: Some(10.0) };
+        assert_eq!(c.per_job(), 2.0);
+        let none = loaded(SPEC);
+        assert_eq!(c.seconds(&Plan::new(&none.spec, &Toy).unwrap(), 2), 2.0 * 4.0 / 2.0);
+        let half = loaded(&format!("{SPEC}[output]\ntraces = \"subset\"\ntrace_replicates = [0]\n"));
+        assert_eq!(c.seconds(&Plan::new(&half.spec, &Toy).unwrap(), 2), (2.0 * 2.0 + 10.0 * 2.0) / 2.0);
+        let untimed = Calibration { traced_seconds: None, ..c };
+        assert_eq!(untimed.seconds(&Plan::new(&half.spec, &Toy).unwrap(), 1), 8.0);
     }
 
     #[test]
