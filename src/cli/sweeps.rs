@@ -86,19 +86,18 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
     let plan = Plan::of_loaded(&loaded, &model, yes)?;
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
-    // Calibrate on up to three jobs spread over the plan.
-    let n = plan.jobs.len();
-    let samples: Vec<usize> = if n <= 3 { (0..n).collect() } else { vec![0, n / 2, n - 1] };
-    let est: Vec<_> = samples.iter().map(|&i| model.estimate(&plan.jobs[i])).collect();
-    let per_job = est.iter().map(|e| e.seconds).sum::<f64>() / est.len().max(1) as f64;
+    let n = plan.len();
+    let calibration = crate::sweep::run::calibrate(&plan, &model, threads)?;
+    let est = &calibration.jobs;
+    let per_job = calibration.per_job();
     let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
-    let traced = plan.jobs.iter().filter(|j| j.traced).count();
+    let traced = plan.traced_jobs();
     let columns = summary_schema(&plan, &model).len();
     let bytes = n as f64 * (columns as f64 * 9.0 + 40.0)
         + traced as f64
             * (rows_per_trace / plan.trace_every as f64).ceil()
             * est.first().map_or(0.0, |e| e.trace_row_bytes as f64);
-    let seconds = per_job * n as f64 / threads as f64;
+    let seconds = calibration.seconds(&plan, threads);
     if json {
         let axes: Vec<_> = plan
             .factors

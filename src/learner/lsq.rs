@@ -1,27 +1,83 @@
-//! The learner's windowed least squares (MODEL.md §5 items 8–10): a linear
+//! The learner's windowed least squares (docs/model.md §5 items 8–10): a linear
 //! model of the body's stride-to-stride dynamics and of the measured cost,
 //! over the last `N` strides, and the steady-state gradient derived from it.
+//!
+//! Two solvers give the same model: the direct QR of the whole window every
+//! stride (the reference path) and a factor updated as the window slides
+//! ([`super::updating`], the default); [`LeastSquares`] chooses, set by
+//! `learner.direct_least_squares` (a boolean, not a string enum, because
+//! `--set` and sweep axes take only numbers and booleans).
+//!
+//! # Chosen, and measured
+//!
+//! The updating path slides a QR factor (Givens rotations in, LINPACK
+//! `dchdd` downdates out, a successor of updates only taking over every `N`
+//! slides) and defers to the direct QR wherever the window is near rank
+//! deficiency, so rank deficiency is detected and counted exactly as
+//! before (why this over a Gram matrix: [`super::updating`]).
+//!
+//! Speed, criterion medians of one run (`cargo bench --bench model --
+//! 'job/classic-split|lsq/'`) on the shared 2-core VM at a load of about
+//! 21, so absolute times are 7-8x those of a quiet machine and only the
+//! ratios carry over: one push and fit of a window of 30, direct 23.1 us,
+//! updating 3.58 us (6.4x); the whole `classic-split` job (3950 strides),
+//! direct 144.7 ms, updating 49.8 ms (2.9x). A quieter min-of-many timing
+//! of push and fit gave direct 4.6-4.9 us, updating 0.92-0.95 us (5x).
+//! On an idle machine (one run of `cargo bench --bench model -- job/`), the
+//! whole job: direct 25.1 ms, updating 12.1 ms (2.1x; the walker, the
+//! noise and the rest of the learner now take most of the time: README,
+//! "Speed and memory").
+//!
+//! Accuracy: per fit, about 1e-13 relative to the direct QR (1e-10 at
+//! worst, see [`super::updating`]); the golden case replays with the same
+//! worst fractions of tolerance on either path (10.9 % at most, every
+//! column within 0.1 % of the direct path's figure). A whole job's summary
+//! is not the direct path's to 1e-9: the learner's closed loop amplifies
+//! the rounding difference, as it amplifies one unit in the last place of
+//! the initial `p`. Over `sweeps/quick.toml` (36 jobs) and 20 seeds of
+//! `classic-split`, no fall, status or rank decision differs, and every
+//! summary column differs between the paths by as much as between the
+//! direct path and itself with `p0[0]` one ulp higher (for example
+//! `washout.sla_late` 1.95e-1 against 2.15e-1, `split.sla_late` 1.8e-2
+//! against 2.3e-2, `split.energy_reduction_rel` 7.3e-3 against 8.6e-3, the
+//! largest relative differences in `quick`), with paired mean differences
+//! at most 2.2 standard errors from zero (2.6 for the one-ulp nudge;
+//! `examples/compare_least_squares.rs`).
 
 use std::collections::VecDeque;
 
 use nalgebra::{Matrix4, SMatrix, Vector4};
+
+use super::updating::UpdatingFactor;
 
 /// Number of regressors besides the intercept: `s[2..5]` (4) and `p` (8).
 pub const REGRESSORS: usize = 12;
 /// Optional extra inputs of the internal model (the pulse phase features of
 /// the time-periodic exoskeleton), at most this many.
 pub const MAX_EXTRA: usize = 2;
-const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
-/// Columns of the full regression, intercept included (MODEL.md §5 item 9).
-pub const COLUMNS: usize = REGRESSORS + 1;
+pub(crate) const MAX_COLS: usize = REGRESSORS + MAX_EXTRA;
 /// Outputs: `s_{i+1}[2..5]` (4) and `J_hat` (1).
-const OUTPUTS: usize = 5;
+pub(crate) const OUTPUTS: usize = 5;
+
+/// One stride in the window: regressors `(s_i[2..5], p_i, extra)` and
+/// outputs `(s_{i+1}[2..5], J_hat_i)`.
+pub(crate) type Row = ([f64; MAX_COLS], [f64; OUTPUTS]);
+
+/// How the window's least squares is solved (docs/model.md §5 item 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeastSquares {
+    /// A Householder QR of the whole window every fit: the reference path.
+    Direct,
+    /// A factor updated and downdated as the window slides, rebuilt now and
+    /// then, with the direct QR wherever the window is near rank deficiency.
+    Updating,
+}
 
 /// Relative size below which a column's distance from the span of the
 /// others (its scaled `|R_kk|`) counts as rank deficiency.
 pub const RANK_TOLERANCE: f64 = 1e-9;
 
-/// `A` (4 x 4), `B` (4 x 8), `F` (1 x 4), `H` (1 x 8) of MODEL.md §5 item 9:
+/// `A` (4 x 4), `B` (4 x 8), `F` (1 x 4), `H` (1 x 8) of docs/model.md §5 item 9:
 /// `s_{i+1} ~ A s_i + B p_i + c`, `J_hat_i ~ F s_i + H p_i + d`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearModel {
@@ -44,6 +100,9 @@ pub enum FitFailure {
     RankDeficient { column: usize },
     /// `I - A` is singular: no steady state exists for the fitted dynamics.
     SingularDynamics,
+    /// The finite-horizon gradient overflows: the fitted dynamics diverge
+    /// over that many strides (docs/model.md §5.8).
+    DivergingHorizon { horizon: usize },
 }
 
 impl std::fmt::Display for FitFailure {
@@ -54,21 +113,30 @@ impl std::fmt::Display for FitFailure {
                 write!(f, "rank-deficient regression ({name} is not resolved from the others)")
             }
             FitFailure::SingularDynamics => write!(f, "fitted dynamics have no steady state (I - A singular)"),
+            FitFailure::DivergingHorizon { horizon } => {
+                write!(f, "fitted dynamics diverge over the gradient horizon of {horizon} strides")
+            }
         }
     }
 }
 
-/// The last `N` strides: regressors `(s_i[2..5], p_i)` and outputs
-/// `(s_{i+1}[2..5], J_hat_i)`, and the work space of their fit.
+/// The last `N` strides: regressors `(s_i[2..5], p_i)` and the extra
+/// inputs, outputs `(s_{i+1}[2..5], J_hat_i)`, and the work space of their
+/// fit.
 #[derive(Debug, Clone)]
 pub struct Window {
     capacity: usize,
     /// Regressors besides `(s, p)`: 0, or [`MAX_EXTRA`] with the phase input.
     extra: usize,
-    rows: VecDeque<([f64; MAX_COLS], [f64; OUTPUTS])>,
-    /// Column-major `N x 12` regressors and `N x 5` outputs, reused every fit.
+    rows: VecDeque<Row>,
+    /// The direct QR's column-major `N x (12 + extra)` regressors and
+    /// `N x 5` outputs, reused every fit.
     x: Vec<f64>,
     y: Vec<f64>,
+    /// The sliding factor, with [`LeastSquares::Updating`].
+    updating: Option<UpdatingFactor>,
+    /// Which solver gave the last fit.
+    solved_by: Option<LeastSquares>,
 }
 
 impl Window {
@@ -80,6 +148,11 @@ impl Window {
     /// A window whose model also takes `extra` exogenous inputs (at most
     /// [`MAX_EXTRA`]; `N` must exceed `13 + extra`).
     pub fn with_extra(capacity: usize, extra: usize) -> Self {
+        Window::with_solver(capacity, extra, LeastSquares::Updating)
+    }
+
+    /// [`Window::with_extra`] solved by `solver`.
+    pub fn with_solver(capacity: usize, extra: usize, solver: LeastSquares) -> Self {
         assert!(extra <= MAX_EXTRA);
         Window {
             capacity,
@@ -87,16 +160,22 @@ impl Window {
             rows: VecDeque::with_capacity(capacity + 1),
             x: vec![0.0; capacity * MAX_COLS],
             y: vec![0.0; capacity * OUTPUTS],
+            updating: match solver {
+                LeastSquares::Direct => None,
+                LeastSquares::Updating => Some(UpdatingFactor::new(extra)),
+            },
+            solved_by: None,
         }
     }
 
-    /// Adds stride `i`, dropping the oldest beyond `N`. `extra` holds the
-    /// window's extra inputs (ignored beyond its count).
+    /// Adds stride `i`, dropping the oldest beyond `N` (a window without
+    /// extra inputs).
     pub fn push(&mut self, before: &[f64; 4], p: &[f64; 8], after: &[f64; 4], j_hat: f64) {
         self.push_with(before, p, &[], after, j_hat);
     }
 
-    /// [`Window::push`] with the extra inputs of this stride.
+    /// [`Window::push`] with the extra inputs of this stride: `extra` holds
+    /// the window's extra inputs (ignored beyond its count).
     pub fn push_with(&mut self, before: &[f64; 4], p: &[f64; 8], extra: &[f64], after: &[f64; 4], j_hat: f64) {
         let mut x = [0.0; MAX_COLS];
         x[..4].copy_from_slice(before);
@@ -106,13 +185,10 @@ impl Window {
         }
         let y = [after[0], after[1], after[2], after[3], j_hat];
         self.rows.push_back((x, y));
-        if self.rows.len() > self.capacity {
-            self.rows.pop_front();
+        let leaving = if self.rows.len() > self.capacity { self.rows.pop_front() } else { None };
+        if let Some(f) = self.updating.as_mut() {
+            f.slide(&(x, y), leaving.as_ref(), self.rows.len());
         }
-    }
-
-    pub fn is_full(&self) -> bool {
-        self.rows.len() == self.capacity
     }
 
     pub fn len(&self) -> usize {
@@ -123,7 +199,26 @@ impl Window {
         self.rows.is_empty()
     }
 
-    /// Least squares over the window with an intercept (MODEL.md §5 item 9).
+    /// Least squares over the window with an intercept (docs/model.md §5 item 9),
+    /// by the window's [`LeastSquares`] solver.
+    pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
+        if let Some(f) = self.updating.as_mut()
+            && let Some(s) = f.solve(&self.rows)
+        {
+            self.solved_by = Some(LeastSquares::Updating);
+            return Ok(LinearModel::from_solution(&s.beta, &s.ss, self.rows.len()));
+        }
+        self.solved_by = Some(LeastSquares::Direct);
+        self.fit_direct()
+    }
+
+    /// Which solver gave the last fit: with [`LeastSquares::Updating`], the
+    /// direct QR wherever the window is near rank deficiency.
+    pub fn solved_by(&self) -> Option<LeastSquares> {
+        self.solved_by
+    }
+
+    /// [`Window::fit`] by the direct QR.
     ///
     /// Householder QR on the mean-centred regressors with unit-norm columns:
     /// the same solution as the reference's QR on the raw 13-column matrix
@@ -133,7 +228,7 @@ impl Window {
     /// nalgebra's dynamic QR because it runs every stride: it works in place
     /// in buffers allocated once, with no heap traffic (the test checks it
     /// against nalgebra's QR).
-    pub fn fit(&mut self) -> Result<LinearModel, FitFailure> {
+    fn fit_direct(&mut self) -> Result<LinearModel, FitFailure> {
         let n = self.rows.len();
         let cols = REGRESSORS + self.extra;
         let mut xm = [0.0; MAX_COLS];
@@ -206,22 +301,28 @@ impl Window {
             row.iter_mut().for_each(|b| *b /= scale[j]);
         }
         // The rows of Q^T y below R hold the residuals.
+        let ss: [f64; OUTPUTS] = std::array::from_fn(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum());
+        Ok(LinearModel::from_solution(&beta, &ss, n))
+    }
+}
+
+impl LinearModel {
+    /// The model from the coefficients `beta[regressor][output]` and the
+    /// outputs' residual sums of squares over `n` strides.
+    fn from_solution(beta: &[[f64; OUTPUTS]; MAX_COLS], ss: &[f64; OUTPUTS], n: usize) -> Self {
         let rms = |outputs: std::ops::Range<usize>| {
             let width = outputs.len();
-            let ss: f64 = outputs.map(|c| y[c * n + cols..(c + 1) * n].iter().map(|v| v * v).sum::<f64>()).sum();
-            (ss / (n * width) as f64).sqrt()
+            (ss[outputs].iter().sum::<f64>() / (n * width) as f64).sqrt()
         };
         let a = Matrix4::from_fn(|i, j| beta[j][i]);
         let b = SMatrix::<f64, 4, 8>::from_fn(|i, k| beta[4 + k][i]);
         let f = SMatrix::<f64, 1, 4>::from_fn(|_, j| beta[j][4]);
         let h = SMatrix::<f64, 1, 8>::from_fn(|_, k| beta[4 + k][4]);
-        Ok(LinearModel { a, b, f, h, cost_residual: rms(4..5), dynamics_residual: rms(0..4) })
+        LinearModel { a, b, f, h, cost_residual: rms(4..5), dynamics_residual: rms(0..4) }
     }
-}
 
-impl LinearModel {
     /// The steady-state cost gradient `g = (F (I - A)^-1 B + H)^T`
-    /// (MODEL.md §5 item 10); without the internal model, `g = H^T`.
+    /// (docs/model.md §5 item 10); without the internal model, `g = H^T`.
     pub fn gradient(&self, internal_model: bool) -> Result<[f64; 8], FitFailure> {
         let mut g = [0.0; 8];
         if internal_model {

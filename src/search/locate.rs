@@ -6,9 +6,10 @@
 //! What this uses of the engine, and nothing else: `Plan::new` once, for
 //! the cells (their canonical values and multipliers); `job_id` and
 //! `replicate_seed` for every probe job (so a probe is the job a grid with
-//! that value would have); the folder claim, manifest, journal
-//! (`PartWriter`) and `merge` of the store; and [`run::execute`], the
-//! executor, handed each round's job list. Every result is read back from
+//! that value would have); the folder claim, manifest and journal
+//! (`PartWriter`) of the store; the engine's `merge` (sorted by job id,
+//! with the platforms' metadata); and [`run::execute`], the executor,
+//! handed each round's job list (the planned cells are never run). Every result is read back from
 //! the store before a decision, so that a resumed search decides on the
 //! same (journaled) values as an uninterrupted one.
 
@@ -23,7 +24,9 @@ use crate::diagnostics::{did_you_mean, nearest};
 use crate::export::write_parquet;
 use crate::report::measures::split_phase;
 use crate::summary::{metric, phase_column};
+use crate::sweep::merge::{Wanted, merge};
 use crate::sweep::plan::{job_id, replicate_seed};
+use crate::sweep::platforms::{check_parts, merged_metadata};
 use crate::sweep::run::{RunError, RunOptions, check_threads, claim_folder, execute, manifest, summary_schema};
 use crate::sweep::store::{Manifest, PartWriter, Store, StoreError, table_metadata};
 use crate::sweep::{
@@ -133,9 +136,11 @@ struct Search<'a> {
     origin: String,
     locate: LocateSpec,
     model: &'a dyn Model,
-    plan: Plan,
+    plan: Plan<'a>,
     reading: Reading,
     status_at: usize,
+    /// The column kind of the searched axis's values.
+    axis_kind: Option<ColumnKind>,
 }
 
 /// Runs (or resumes) the search of `loaded` into `opts.out`: writes
@@ -152,8 +157,7 @@ pub fn locate(
     check_threads(opts.threads)?;
     let (search, mut cells) = Search::new(loaded, model)?;
     let store = Store::new(&opts.out);
-    let mut m = manifest(loaded, &search.plan, model);
-    m.jobs = 0;
+    let m = search.manifest(loaded);
     let (_locks, stored) =
         claim_folder(&store, &m, opts.fresh, Shard::ALL, || store.read_stored(&m.schema)).map_err(LocateError::Run)?;
     let mut rows: HashMap<String, Vec<Cell>> = stored.rows.into_iter().map(|r| (r.id, r.row)).collect();
@@ -198,9 +202,9 @@ pub fn locate(
     writer.compact()?;
     if !report.interrupted {
         let ids: Vec<String> = cells.iter().flat_map(|c| c.probes.iter().flat_map(|(_, ids)| ids.clone())).collect();
-        m.jobs = ids.len();
+        let m = Manifest { jobs: ids.len(), ..m };
         store.write_manifest(&m)?;
-        crate::sweep::store::merge(&store, &m, &ids)?;
+        merge(&store, &m, &Wanted::ids(&ids))?;
         report.jobs = ids.len();
         report.thresholds = cells.into_iter().map(CellSearch::threshold).collect();
         write_thresholds(&store, &m, &search, &report.thresholds)?;
@@ -214,6 +218,18 @@ fn nanos() -> u128 {
 }
 
 impl<'a> Search<'a> {
+    /// The folder's manifest: the sweep's, with the searched axis among the
+    /// swept paths (typed by its values) and no planned job count until the
+    /// search is done.
+    fn manifest(&self, loaded: &LoadedSpec) -> Manifest {
+        let mut m = manifest(loaded, &self.plan, self.model);
+        m.jobs = 0;
+        if let (Some(kind), Some(c)) = (self.axis_kind, m.schema.iter_mut().find(|c| c.name == self.locate.axis)) {
+            c.kind = kind;
+        }
+        m
+    }
+
     /// The search of `loaded`: its `[locate]` table checked, its cells
     /// planned, the measure found among the model's columns, and the plan
     /// of its probes (the cells' swept paths, then the searched one).
@@ -223,15 +239,10 @@ impl<'a> Search<'a> {
         let mut one = loaded.spec.clone();
         one.replicates = 1;
         let mut plan = Plan::new(&one, model).map_err(|e| Located::new(&origin, e))?;
-        let cells: Vec<CellSearch> = plan
-            .jobs
-            .drain(..)
-            .map(|j| CellSearch {
-                assignments: j.assignments,
-                multipliers: j.multipliers,
-                probes: Vec::new(),
-                next: first_round(&locate),
-                done: None,
+        let cells: Vec<CellSearch> = (0..plan.cells())
+            .map(|c| {
+                let (assignments, multipliers) = plan.cell(c);
+                CellSearch { assignments, multipliers, probes: Vec::new(), next: first_round(&locate), done: None }
             })
             .collect();
         plan.swept.push(locate.axis.clone());
@@ -243,16 +254,17 @@ impl<'a> Search<'a> {
         let columns = model.columns();
         let offset = summary_schema(&plan, model).len() - columns.len();
         let reading = reading(&origin, &locate.measure, &columns, offset)?;
-        let mut search = Search { origin, locate, model, plan, reading, status_at: offset - 3 };
+        let mut search = Search { origin, locate, model, plan, reading, status_at: offset - 3, axis_kind: None };
         // Every cell's values at level 0 and both bounds are checked before anything is written.
         for c in &cells {
             for level in [0.0, search.locate.low, search.locate.high] {
                 search.job(c, level, 0)?;
             }
         }
-        // One job of the plan types the summary's swept columns.
+        // The first cell's job at level 0 types the searched axis's column
+        // (the plan's cells do not hold it).
         let template = search.job(&cells[0], 0.0, 0)?;
-        search.plan.jobs = vec![template];
+        search.axis_kind = template.assignments.iter().find(|(p, _)| *p == search.locate.axis).map(|(_, v)| kind_of(v));
         Ok((search, cells))
     }
 
@@ -402,7 +414,9 @@ fn threshold_schema(search: &Search, first: &Threshold) -> Vec<ColumnSpec> {
     s
 }
 
-/// Writes `thresholds.parquet` with the sweep's metadata and the `[locate]` table.
+/// Writes `thresholds.parquet` with the sweep's metadata (the spec, with
+/// its `[locate]` table, and the platforms that computed the probes, as
+/// the merged summary has them).
 fn write_thresholds(store: &Store, m: &Manifest, search: &Search, rows: &[Threshold]) -> Result<(), LocateError> {
     let Some(first) = rows.first() else { return Ok(()) };
     let schema = threshold_schema(search, first);
@@ -418,7 +432,8 @@ fn write_thresholds(store: &Store, m: &Manifest, search: &Search, rows: &[Thresh
             row
         })
         .collect();
-    let meta = table_metadata(m);
+    let mut meta = table_metadata(m);
+    meta.extend(merged_metadata(&check_parts(store)?));
     let path = thresholds_path(store);
     write_parquet(&path, &rows_to_table(&schema, &cells), &meta)
         .map_err(|source| LocateError::Io { path: path.display().to_string(), source })

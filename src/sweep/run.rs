@@ -1,18 +1,16 @@
 //! Running a sweep: the plan's jobs in parallel (rayon), results journaled
 //! as they finish, resumable, sharded, and merged at the end.
 
-use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::Instant;
 
-use super::plan::{Plan, PlanError, hex16};
+use super::merge::{MergeReport, Wanted, merge};
+use super::plan::{Plan, PlanError, hex16, id_key};
 use super::spec::{LoadedSpec, SpecError, apply_overrides};
-use super::store::{
-    Locks, Manifest, MergeReport, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision, merge,
-};
+use super::store::{Locks, Manifest, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision};
 use super::{
     Blame, Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Located, Model, ModelError, Shard, Status, cell_of,
     kind_of,
@@ -87,6 +85,8 @@ impl Blame for RunError {
 
 /// Most worker threads per core of the machine.
 pub const MAX_THREADS_PER_CORE: usize = 64;
+/// Finished jobs the writer's queue holds per worker before workers wait.
+pub const IN_FLIGHT_PER_THREAD: usize = 4;
 /// Most worker threads on any machine.
 pub const MAX_THREADS: usize = 4096;
 
@@ -97,6 +97,96 @@ pub fn cores() -> usize {
 
 /// Refuses 0 threads and thread counts far beyond the machine: at most
 /// [`MAX_THREADS_PER_CORE`] per core, and [`MAX_THREADS`] in all.
+/// Jobs a calibration times first (each with [`Model::estimate`]).
+pub const CALIBRATION_JOBS: usize = 16;
+
+/// Jobs it times in all when they fit in [`CALIBRATION_SECONDS`].
+pub const CALIBRATION_JOBS_MAX: usize = 64;
+
+/// The wall time the jobs beyond the first [`CALIBRATION_JOBS`] may take.
+pub const CALIBRATION_SECONDS: f64 = 1.0;
+
+/// The estimates of sampled jobs of `plan`, timed on `threads` workers at
+/// once, as `run` would run them (so the estimate includes what the
+/// threads cost each other: timed one at a time, jobs predicted a 2-thread
+/// run 1.3 to 1.6 times too fast).
+///
+/// The jobs are a stratified sample: one from each of `k` equal stretches
+/// of the plan, at a fixed pseudo-random place within it (evenly spaced
+/// jobs fell in step with the plan's inner axes and timed a few learner
+/// variants only; first, middle and last missed the costlier half of
+/// sweeps whose last factor turns the learner on). First
+/// [`CALIBRATION_JOBS`]; then, where they say that
+/// [`CALIBRATION_JOBS_MAX`] would take at most [`CALIBRATION_SECONDS`]
+/// more, that many (a costlier spread of jobs needs more of them).
+pub fn calibrate(plan: &Plan, model: &dyn Model, threads: usize) -> Result<Calibration, RunError> {
+    use rayon::prelude::*;
+    let n = plan.len();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| RunError::Threads { threads, source })?;
+    let time = |k: usize| -> Vec<super::Estimate> {
+        let samples = stratified(n, k);
+        pool.install(|| samples.par_iter().map(|&i| model.estimate(&plan.job(i))).collect())
+    };
+    let first = time(n.min(CALIBRATION_JOBS));
+    let k = n.min(CALIBRATION_JOBS_MAX);
+    let mean = first.iter().map(|e| e.seconds).sum::<f64>() / first.len().max(1) as f64;
+    let jobs = if k > first.len() && mean * k as f64 / threads as f64 <= CALIBRATION_SECONDS { time(k) } else { first };
+    // A traced job also records its strides and builds the trace's record
+    // batch (what writing it costs besides the disk): timed once, whole.
+    let traced_seconds = plan.first_traced().map(|job| {
+        let started = Instant::now();
+        let batch = model.run(&job, Some(plan.trace_every)).trace.map(|t| t.to_batch());
+        let seconds = started.elapsed().as_secs_f64();
+        drop(batch);
+        seconds
+    });
+    Ok(Calibration { jobs, traced_seconds })
+}
+
+/// What [`calibrate`] measured.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The sampled jobs' estimates.
+    pub jobs: Vec<super::Estimate>,
+    /// One traced job's time with its trace, if the plan traces any.
+    pub traced_seconds: Option<f64>,
+}
+
+impl Calibration {
+    /// The mean seconds of a job.
+    pub fn per_job(&self) -> f64 {
+        self.jobs.iter().map(|e| e.seconds).sum::<f64>() / self.jobs.len().max(1) as f64
+    }
+
+    /// The estimated wall time of `plan` on `threads` workers.
+    pub fn seconds(&self, plan: &Plan, threads: usize) -> f64 {
+        let traced = plan.traced_jobs();
+        let untraced = plan.len() - traced;
+        let traced_each = self.traced_seconds.unwrap_or_else(|| self.per_job());
+        (self.per_job() * untraced as f64 + traced_each * traced as f64) / threads as f64
+    }
+}
+
+/// `k` job indices of `0..n`, one in each of `k` equal stretches, at a
+/// place fixed by a SplitMix64 sequence (the same sample every time).
+fn stratified(n: usize, k: usize) -> Vec<usize> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    (0..k)
+        .map(|i| {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            let u = (z ^ (z >> 31)) as f64 / 2f64.powi(64);
+            let (lo, hi) = (i * n / k, (i + 1) * n / k);
+            (lo + ((hi - lo) as f64 * u) as usize).min(hi.saturating_sub(1)).max(lo)
+        })
+        .collect()
+}
+
 pub fn check_threads(threads: usize) -> Result<(), RunError> {
     let cores = cores();
     let max = (MAX_THREADS_PER_CORE * cores).min(MAX_THREADS);
@@ -149,11 +239,9 @@ pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
         ColumnSpec::new("seed", ColumnKind::I64),
     ];
     for path in &plan.swept {
-        let kind = plan
-            .jobs
-            .first()
-            .and_then(|j| j.assignments.iter().find(|(p, _)| p == path))
-            .map_or(ColumnKind::F64, |(_, v)| kind_of(v));
+        let first = (!plan.is_empty()).then(|| plan.cell(0).0);
+        let kind =
+            first.as_ref().and_then(|a| a.iter().find(|(p, _)| p == path)).map_or(ColumnKind::F64, |(_, v)| kind_of(v));
         s.push(ColumnSpec::new(path.clone(), kind));
     }
     for (path, of) in &plan.multiple_paths {
@@ -206,7 +294,7 @@ pub fn manifest(loaded: &LoadedSpec, plan: &Plan, model: &dyn Model) -> Manifest
         spec_path: loaded.path.display().to_string(),
         overrides: loaded.overrides.clone(),
         base_config: model.base_description(),
-        jobs: plan.jobs.len(),
+        jobs: plan.len(),
         schema: summary_schema(plan, model),
         version: env!("CARGO_PKG_VERSION").to_string(),
         git_revision: git_revision().to_string(),
@@ -229,11 +317,11 @@ fn run_one(model: &dyn Model, job: &JobSpec, trace_every: usize, columns: usize)
 }
 
 /// What the workers send the writer: a finished job, or the error of writing its trace.
-type Finished<'p> = (&'p JobSpec, Result<JobOutput, StoreError>);
+type Finished = (JobSpec, Result<JobOutput, StoreError>);
 
 /// What the writer thread and the workers share.
 struct Shared<'a> {
-    plan: &'a Plan,
+    plan: &'a Plan<'a>,
     model: &'a dyn Model,
     store: &'a Store,
     opts: &'a RunOptions,
@@ -262,11 +350,11 @@ pub fn run(
     }
     let store = Store::new(&opts.out);
     let claimed = claim_jobs(loaded, &plan, model, &store, opts)?;
-    let already_done = claimed.in_shard - claimed.pending.len();
+    let already_done = claimed.already_done;
     progress.start(claimed.in_shard, already_done);
     let mut writer = PartWriter::new(&store, part_stem(opts.shard), claimed.manifest.schema.clone());
     let mut report = RunReport {
-        jobs_in_plan: plan.jobs.len(),
+        jobs_in_plan: plan.len(),
         jobs_in_shard: claimed.in_shard,
         already_done,
         ran: 0,
@@ -288,15 +376,15 @@ pub fn run(
         failed: AtomicBool::new(false),
         started: AtomicUsize::new(0),
     };
-    let written = run_pending(&shared, &claimed.pending, &mut writer, &mut report, progress);
+    let written = run_pending(&shared, Source::Shard(&claimed.done), &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
     written?;
     compacted?;
     report.interrupted = report.already_done + report.ran < report.jobs_in_shard;
     if !report.interrupted && opts.shard == Shard::ALL {
-        let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
-        report.merged = Some(merge(&store, &claimed.manifest, &ids)?);
+        drop(claimed.done);
+        report.merged = Some(merge(&store, &claimed.manifest, &Wanted::plan(&plan))?);
     }
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
@@ -305,8 +393,8 @@ pub fn run(
 /// Runs `jobs` (a list the caller built: a search's round) through the
 /// executor of [`run`]: `opts.threads` workers, each result journaled by
 /// `writer` as it finishes, rows laid out as [`summary_schema`] of `plan`
-/// (its swept paths; its `jobs` are not read). Stops cleanly when `stop` is
-/// set; returns the counts of what ran.
+/// (its swept paths and multiples; none of its own jobs is run). Stops
+/// cleanly when `stop` is set; returns the counts of what ran.
 pub fn execute(
     plan: &Plan,
     model: &dyn Model,
@@ -333,37 +421,43 @@ pub fn execute(
     };
     let shared =
         Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false), started: AtomicUsize::new(0) };
-    run_pending(&shared, jobs, writer, &mut report, &mut Silent)?;
+    run_pending(&shared, Source::List(jobs), writer, &mut report, &mut Silent)?;
     report.interrupted = report.ran < jobs.len();
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
 }
 
 /// An output folder claimed for a run: its locks, the manifest written, and
-/// the jobs of the shard that are not done yet.
-struct Claimed<'p> {
+/// the jobs finished in it (their ids as [`id_key`]s, sorted: the one thing
+/// a run keeps per job, 8 bytes each).
+struct Claimed {
     _locks: Locks,
     manifest: Manifest,
     in_shard: usize,
-    pending: Vec<&'p JobSpec>,
+    already_done: usize,
+    done: Vec<u64>,
     skipped: Vec<SkippedLine>,
 }
 
+/// Whether job `id` is among the sorted keys `done`.
+fn is_done(done: &[u64], id: &str) -> bool {
+    id_key(id).is_some_and(|k| done.binary_search(&k).is_ok())
+}
+
 /// Creates and locks the folder, claims it for this sweep and finds what is left to do.
-fn claim_jobs<'p>(
+fn claim_jobs(
     loaded: &LoadedSpec,
-    plan: &'p Plan,
+    plan: &Plan,
     model: &dyn Model,
     store: &Store,
     opts: &RunOptions,
-) -> Result<Claimed<'p>, RunError> {
+) -> Result<Claimed, RunError> {
     let manifest = manifest(loaded, plan, model);
-    let (locks, stored) =
-        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_stored(&manifest.schema))?;
-    let done: HashSet<String> = stored.rows.into_iter().map(|r| r.id).collect();
-    let in_shard: Vec<&JobSpec> = plan.shard(opts.shard).collect();
-    let pending = in_shard.iter().copied().filter(|j| !done.contains(&j.id)).collect();
-    Ok(Claimed { _locks: locks, manifest, in_shard: in_shard.len(), pending, skipped: stored.skipped })
+    let (locks, (done, skipped)) =
+        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_done(&manifest.schema))?;
+    let already_done = plan.shard(opts.shard).filter(|j| is_done(&done, &j.id)).count();
+    let in_shard = plan.shard_len(opts.shard);
+    Ok(Claimed { _locks: locks, manifest, in_shard, already_done, done, skipped })
 }
 
 /// The name of this run's journal and parts: shard, process and start time.
@@ -377,11 +471,20 @@ fn part_stem(shard: Shard) -> String {
     )
 }
 
-/// Runs `pending` on a pool of `opts.threads` workers while one thread
-/// records the results as they finish.
+/// The jobs the workers take: those of the run's shard of the plan that
+/// are not among the sorted keys `done` (made as they are taken), or a list
+/// the caller made ([`execute`]).
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    Shard(&'a [u64]),
+    List(&'a [&'a JobSpec]),
+}
+
+/// Runs the jobs of `source` on a pool of `opts.threads` workers while one
+/// thread records the results as they finish.
 fn run_pending(
     shared: &Shared,
-    pending: &[&JobSpec],
+    source: Source,
     writer: &mut PartWriter,
     report: &mut RunReport,
     progress: &mut (dyn Progress + Send),
@@ -391,10 +494,11 @@ fn run_pending(
         .num_threads(threads)
         .build()
         .map_err(|source| RunError::Threads { threads, source })?;
-    let (tx, rx) = std::sync::mpsc::channel::<Finished>();
+    // Bounded: workers wait for the writer rather than pile up finished rows.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Finished>(IN_FLIGHT_PER_THREAD * threads);
     std::thread::scope(|scope| {
         let handle = scope.spawn(|| record(shared, rx, writer, report, progress));
-        pool.install(|| work(shared, pending, tx));
+        pool.install(|| work(shared, source, tx));
         handle.join().expect("writer thread does not panic")
     })?;
     Ok(())
@@ -420,7 +524,7 @@ fn record(
         };
         let row = StoredRow {
             id: job.id.clone(),
-            row: row_of(shared.plan, job, &out),
+            row: row_of(shared.plan, &job, &out),
             wall_seconds: out.wall_seconds,
             work: out.work,
         };
@@ -442,24 +546,41 @@ fn record(
     Ok(())
 }
 
-/// The workers (on the current rayon pool): run each job, write its trace
-/// part, and send the result to the writer; none starts once stopped, nor
-/// beyond `max_jobs`.
-fn work<'p>(shared: &Shared, pending: &[&'p JobSpec], tx: Sender<Finished<'p>>) {
+/// The workers (on the current rayon pool): take each job of `source` (of
+/// a shard: those not done), run it, write its trace part, and send the
+/// result to the writer; none starts once stopped, nor beyond `max_jobs`.
+/// A shard's jobs are made as they are taken: what is held is the jobs in
+/// flight and the writer's bounded queue.
+fn work(shared: &Shared, source: Source, tx: SyncSender<Finished>) {
     use rayon::prelude::*;
     let columns = shared.model.columns().len();
-    pending.par_iter().for_each_with(tx, |tx, job| {
+    let shard = shared.opts.shard;
+    let count = match source {
+        Source::Shard(_) => shared.plan.shard_len(shard),
+        Source::List(jobs) => jobs.len(),
+    };
+    (0..count).into_par_iter().for_each_with(tx, |tx, k| {
         if shared.stop.load(Ordering::SeqCst) || shared.failed.load(Ordering::SeqCst) {
             return;
         }
+        let job = match source {
+            Source::Shard(done) => {
+                let job = shared.plan.job(shard.index - 1 + k * shard.count);
+                if is_done(done, &job.id) {
+                    return;
+                }
+                job
+            }
+            Source::List(jobs) => jobs[k].clone(),
+        };
         if shared.opts.max_jobs.is_some_and(|m| shared.started.fetch_add(1, Ordering::SeqCst) >= m) {
             return;
         }
-        let mut out = run_one(shared.model, job, shared.plan.trace_every, columns);
+        let mut out = run_one(shared.model, &job, shared.plan.trace_every, columns);
         let result = match out.trace.take() {
             Some(t) => {
                 let p = shared.store.trace_part(&job.id);
-                write_parquet(&p, &t, &out.trace_metadata)
+                write_parquet(&p, &t, &super::platforms::with_platform(&out.trace_metadata))
                     .map(|_| out)
                     .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
             }
@@ -500,6 +621,9 @@ pub fn claim_folder<T>(
         Some(old) => same_sweep(store, &old, m, fresh)?,
         None => {}
     }
+    if !fresh {
+        super::platforms::check_claim(store)?;
+    }
     let read = read()?;
     store.write_manifest(m)?;
     store.create_parts()?;
@@ -532,12 +656,27 @@ pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(Merg
     let mut spec = super::spec::parse(&m.spec, &m.spec_path)?;
     apply_overrides(&mut spec, &m.overrides)?;
     let plan = Plan::new(&spec, model.as_ref()).map_err(|e| Located::new(&m.spec_path, e))?;
-    let ids: Vec<String> = plan.jobs.iter().map(|j| j.id.clone()).collect();
-    Ok((merge(&store, &m, &ids)?, m))
+    Ok((merge(&store, &m, &Wanted::plan(&plan))?, m))
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_stratified_sample_has_one_job_in_each_stretch() {
+        for (n, k) in [(972, 16), (972, 64), (16, 16), (5, 5), (1_000_000, 64)] {
+            let s = super::stratified(n, k);
+            assert_eq!(s.len(), k);
+            for (i, &j) in s.iter().enumerate() {
+                assert!(i * n / k <= j && j < (i + 1) * n / k, "{n} {k}: job {j} of stretch {i}");
+            }
+            assert_eq!(s, super::stratified(n, k), "the same sample every time");
+        }
+        // Not in step with an inner axis of 3 replicates x 9 conditions (27 jobs a variant).
+        let s = super::stratified(972, 64);
+        let offsets: std::collections::BTreeSet<usize> = s.iter().map(|j| j % 27).collect();
+        assert!(offsets.len() > 20, "{offsets:?}");
+    }
+
     use std::path::Path;
 
     use super::super::Toy;
@@ -565,6 +704,19 @@ mod tests {
 
     fn toy_model(_: &Manifest) -> Result<Box<dyn Model>, ModelError> {
         Ok(Box::new(Toy))
+    }
+
+    #[test]
+    fn an_estimate_counts_traced_jobs_at_the_traced_jobs_time() {
+        let est = |s: f64| super::super::Estimate { seconds: s, trace_rows: 0, trace_row_bytes: 0 };
+        let c = Calibration { jobs: vec![est(1.0), est(3.0)], traced_seconds: Some(10.0) };
+        assert_eq!(c.per_job(), 2.0);
+        let none = loaded(SPEC);
+        assert_eq!(c.seconds(&Plan::new(&none.spec, &Toy).unwrap(), 2), 2.0 * 4.0 / 2.0);
+        let half = loaded(&format!("{SPEC}[output]\ntraces = \"subset\"\ntrace_replicates = [0]\n"));
+        assert_eq!(c.seconds(&Plan::new(&half.spec, &Toy).unwrap(), 2), (2.0 * 2.0 + 10.0 * 2.0) / 2.0);
+        let untimed = Calibration { traced_seconds: None, ..c };
+        assert_eq!(untimed.seconds(&Plan::new(&half.spec, &Toy).unwrap(), 1), 8.0);
     }
 
     #[test]
