@@ -13,9 +13,11 @@
 //! the bracket to a fraction `1 / (2 (k + 1))` and a poor one still to at
 //! most three quarters. The 95 % range of the level is where the 95 %
 //! confidence band of the mean over replicates crosses the target (the
-//! band crossing `report` uses): it is a Student-t band, written by hand
-//! because the interpolation is the only step and `report::stats` has the
-//! band.
+//! band crossing `report` uses, a Student-t band from `report::stats`),
+//! widened to the bracket: between the two probes around the crossing the
+//! measure's shape is not known, and the band's crossing there is an
+//! interpolation as the level is (after round 0, a bracket of two decades
+//! with a tight band would otherwise pass for a precise answer).
 //!
 //! A search stops when the range is within `precision` of the level
 //! ("found"), when the bracket is itself that narrow (more probes in it
@@ -166,6 +168,9 @@ pub fn assess(spec: &LocateSpec, reference: &Probe, probes: &[Probe], jobs: usiz
         let f = y(a) / (y(a) - y(b));
         let u = ua + f * (ub - ua);
         let (low, high) = band(spec, sign, &pts[..first_unusable(&pts)]);
+        // Never narrower than the bracket (a side that never crosses stays unknown).
+        let widen = |x: f64, to: f64, f: fn(f64, f64) -> f64| if x.is_nan() { x } else { f(x, to) };
+        let (low, high) = (widen(low, a.level, f64::min), widen(high, b.level, f64::max));
         let estimate = Estimate { level: spec.scale.from_u(u), low, high };
         if precise(spec, &estimate) || narrow {
             return (estimate, Next::Done(Outcome::Found));
@@ -297,7 +302,7 @@ mod tests {
         let low = |l: f64| Probe { level: l, values: vec![0.1; 4] };
         let probes: Vec<Probe> = first_round(&s)[1..].iter().map(|&l| low(l)).collect();
         assert_eq!(assess(&s, &reference, &probes, 16).1, Next::Done(Outcome::Below(1e-3)));
-        assert_eq!(Outcome::Below(1e-5).status(), "below 1.00e-5");
+        assert_eq!(Outcome::Below(1e-5).status(), "below 1e-5");
         let fell = Probe { level: 0.0, values: vec![f64::NAN, f64::NAN, f64::NAN, 1.0] };
         assert_eq!(assess(&s, &fell, &probes, 16).1, Next::Done(Outcome::TooManyFalls));
         assert_eq!(Outcome::MaxJobs.status(), "max_jobs reached");
