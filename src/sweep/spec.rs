@@ -721,12 +721,12 @@ mod tests {
             (
                 named("replicate = 2\n"),
                 "s.toml: unknown top-level key `replicate` (did you mean `replicates`?); valid keys: name, description, \
-                 base, set, grid, zip, replicates, seed, output",
+                 base, set, grid, zip, replicates, seed, output, locate",
             ),
             (
                 named("qqqqqq = 2\n"),
                 "s.toml: unknown top-level key `qqqqqq`; valid keys: name, description, base, set, grid, zip, \
-                 replicates, seed, output",
+                 replicates, seed, output, locate",
             ),
             (named("[grid\n"), "s.toml: TOML parse error at line 2, column 6 unclosed table, expected `]`"),
             (
