@@ -5,6 +5,7 @@ pub mod cli;
 pub mod config;
 pub mod diagnostics;
 pub mod export;
+pub mod fit;
 pub mod job;
 pub mod learner;
 pub mod metrics;

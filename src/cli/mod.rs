@@ -14,6 +14,7 @@ use crate::optimum::{Comparison, OptimumError, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
 use crate::summary::MAX_TRACE_ROWS;
 
+mod fit;
 mod progress;
 mod slurm;
 mod sweeps;
@@ -51,6 +52,8 @@ enum Command {
     Slurm(SlurmArgs),
     /// The set-points minimising the steady-state cost at constant belt speeds (docs/model.md §10), compared with where learning ends.
     Optimum(OptimumArgs),
+    /// Calibrate free parameters so the model's mean time course matches a measured one.
+    Fit(fit::FitArgs),
     /// Statistics and figures of a sweep's results, into DIR/report/.
     Report {
         /// The sweep's output folder (with summary.parquet).
@@ -227,6 +230,7 @@ pub fn main() -> ExitCode {
         Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves } => report(&dir, noise, rate, &curves),
         Command::Optimum(a) => optimum(a),
+        Command::Fit(a) => fit::fit(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

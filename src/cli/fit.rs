@@ -1,0 +1,96 @@
+//! `gaitsweep fit`: parses the arguments, runs `fit::fit`, prints the answer.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{CliError, ConfigArgs, check_path_text};
+use crate::fit::{Budget, FitRequest, FitResult, parse_free};
+
+#[derive(Args)]
+pub struct FitArgs {
+    /// The measured time course (CSV): `stride` or `phase` + `stride_in_phase`, measure columns named like trace columns, optional `<column>_sd`.
+    pub data: PathBuf,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// A free parameter and its search bounds, e.g. learner.learning_rate=1e-5..1e-3 (repeatable; positive bounds are searched on a log scale).
+    #[arg(long = "free", value_name = "PATH=LO..HI")]
+    pub free: Vec<String>,
+    /// Replicates of the model per evaluation (their mean is fitted; the same seeds at every evaluation).
+    #[arg(long, default_value_t = 8)]
+    pub replicates: u32,
+    /// Master seed of the replicates' seeds (as a sweep's `seed`).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Points of the coarse start (a grid for one free parameter, a Latin hypercube for more).
+    #[arg(long, default_value_t = Budget::default().start_points)]
+    pub start_points: usize,
+    /// Nelder-Mead iterations of each local search at most.
+    #[arg(long, default_value_t = Budget::default().iterations)]
+    pub max_iters: u64,
+    /// Write fit.json, fit.parquet (the fitted mean trace) and fit.svg / fit.png into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the answer as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Most points of the coarse start.
+const MAX_START_POINTS: usize = 10_000;
+
+pub fn fit(a: FitArgs) -> Result<(), CliError> {
+    let config = a.config.resolve()?;
+    let free = a.free.iter().map(|s| parse_free(s)).collect::<Result<Vec<_>, _>>();
+    let free = free.map_err(|e| CliError::input(e.to_string()))?;
+    if let Some(dir) = &a.out {
+        check_path_text("--out", dir)?;
+    }
+    if !(1..=MAX_START_POINTS).contains(&a.start_points) {
+        return Err(CliError::input(format!(
+            "--start-points {}: must be at least 1 and at most {MAX_START_POINTS}",
+            a.start_points
+        )));
+    }
+    let budget = Budget { start_points: a.start_points, iterations: a.max_iters, ..Budget::default() };
+    let req = FitRequest { config, data: a.data, free, replicates: a.replicates, seed: a.seed, budget };
+    let r = crate::fit::fit(&req).map_err(|e| CliError::input(e.to_string()))?;
+    let files = match &a.out {
+        Some(dir) => crate::fit::output::write(dir, &r).map_err(|e| CliError::failure(e.to_string()))?,
+        None => Vec::new(),
+    };
+    if a.json {
+        println!("{}", crate::fit::output::fit_json(&r));
+    } else {
+        print_fit(&r);
+        for f in &files {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+fn print_fit(r: &FitResult) {
+    let num = crate::report::format::number;
+    println!("fit to {} ({} values, {} replicates, seed {})", r.data.file.display(), r.values, r.replicates, r.seed);
+    for p in &r.parameters {
+        let side = |v: f64, at: bool| if at { format!("{} (the bound)", num(v)) } else { num(v) };
+        println!(
+            "  {} = {}  (95 % range {} .. {})",
+            p.free.path,
+            num(p.value),
+            side(p.low, p.low_at_bound),
+            side(p.high, p.high_at_bound)
+        );
+    }
+    println!(
+        "objective {} (best start {}), profile threshold +{}",
+        num(r.objective),
+        num(r.start_objective),
+        num(r.threshold)
+    );
+    for (m, rms) in &r.residual_rms {
+        println!("  residual RMS {m}: {}", num(*rms));
+    }
+    println!("{} evaluations, {} jobs", r.evaluations, r.jobs);
+}

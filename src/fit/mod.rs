@@ -1,0 +1,282 @@
+//! Fitting the model to a measured time course (issue 10): free
+//! configuration paths are calibrated so that the mean of R replicates of
+//! the model (docs/model.md §5 with the noise of §6) matches the gait
+//! metrics of docs/model.md §8 a user measured, stride by stride.
+//!
+//! * `data`: DATA.csv read, checked and placed on the protocol's strides;
+//! * `objective`: the weighted sum of squares against the mean of R
+//!   replicates under common random numbers (deterministic);
+//! * `search`: a coarse parallel start over the bounds (log scale for
+//!   positive parameters), then Nelder–Mead from its best points;
+//! * `ci`: the 95 % range of each parameter from the objective's profile;
+//! * `output`: fit.json, the fitted mean trace (fit.parquet) and a figure of
+//!   data and fit.
+
+pub mod ci;
+pub mod data;
+pub mod objective;
+pub mod output;
+pub mod search;
+
+use std::path::PathBuf;
+
+pub use data::{Data, DataError};
+pub use objective::{Free, Objective};
+pub use search::Budget;
+
+use crate::config::{Config, ConfigError};
+use crate::job::Job;
+
+/// Most replicates per evaluation.
+pub const MAX_REPLICATES: u32 = 1000;
+
+/// Why a fit cannot start; `Display` is what the user reads.
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("no free parameter: give at least one --free PATH=LO..HI, e.g. learner.learning_rate=1e-5..1e-3")]
+    NoFree,
+    #[error("--free `{0}`: expected PATH=LO..HI, e.g. learner.learning_rate=1e-5..1e-3")]
+    FreeSyntax(String),
+    #[error("--free {path}: `{text}` is not a number")]
+    FreeNumber { path: String, text: String },
+    #[error("--free {path}={low}..{high}: the lower bound must be below the upper one")]
+    FreeOrder { path: String, low: f64, high: f64 },
+    #[error("--free {path}: unknown setting{hint}")]
+    FreeUnknown { path: String, hint: String },
+    #[error("--free {path}: the setting is {kind}, not a real number; only real-valued settings can be fitted")]
+    FreeNotReal { path: String, kind: &'static str },
+    #[error("--free {path} is given twice")]
+    FreeTwice { path: String },
+    #[error("--free {path}: the bound {value} is not a valid value: {source}")]
+    FreeBound { path: String, value: f64, source: Box<ConfigError> },
+    #[error("--replicates {0}: must be at least 1 and at most {MAX_REPLICATES}")]
+    Replicates(u32),
+    #[error("{}: {values} values for {free} free parameters: a fit needs more values than parameters", file.display())]
+    TooFewValues { file: PathBuf, values: usize, free: usize },
+}
+
+/// Parses `PATH=LO..HI`.
+pub fn parse_free(spec: &str) -> Result<Free, FitError> {
+    let syntax = || FitError::FreeSyntax(spec.to_string());
+    let (path, range) = spec.split_once('=').ok_or_else(syntax)?;
+    let (lo, hi) = range.split_once("..").ok_or_else(syntax)?;
+    let path = path.trim().to_string();
+    if path.is_empty() {
+        return Err(syntax());
+    }
+    let num = |t: &str| match t.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(FitError::FreeNumber { path: path.clone(), text: t.trim().to_string() }),
+    };
+    let (low, high) = (num(lo)?, num(hi)?);
+    if !(low < high) {
+        return Err(FitError::FreeOrder { path, low, high });
+    }
+    Ok(Free { path, low, high })
+}
+
+/// Checks the free parameters against the configuration: known, real,
+/// given once, and valid at both bounds.
+fn check_free(config: &Config, free: &[Free]) -> Result<(), FitError> {
+    if free.is_empty() {
+        return Err(FitError::NoFree);
+    }
+    for (i, f) in free.iter().enumerate() {
+        if free[..i].iter().any(|g| g.path == f.path) {
+            return Err(FitError::FreeTwice { path: f.path.clone() });
+        }
+        let kind = match config.get(&f.path) {
+            None => {
+                let paths = config.paths();
+                let hint = crate::diagnostics::nearest(&f.path, paths.iter().map(String::as_str))
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                return Err(FitError::FreeUnknown { path: f.path.clone(), hint });
+            }
+            Some(toml::Value::Float(_)) => None,
+            Some(toml::Value::Integer(_)) => Some("an integer"),
+            Some(toml::Value::Boolean(_)) => Some("a boolean"),
+            Some(toml::Value::String(_)) => Some("a string"),
+            Some(_) => Some("a table or list"),
+        };
+        if let Some(kind) = kind {
+            return Err(FitError::FreeNotReal { path: f.path.clone(), kind });
+        }
+        check_bounds(config, f)?;
+    }
+    Ok(())
+}
+
+/// A real setting: the configuration must be valid at both bounds.
+fn check_bounds(config: &Config, f: &Free) -> Result<(), FitError> {
+    for value in [f.low, f.high] {
+        let mut c = config.clone();
+        let bad = |source: ConfigError| FitError::FreeBound { path: f.path.clone(), value, source: Box::new(source) };
+        c.set(&f.path, toml::Value::Float(value)).map_err(bad)?;
+        c.validate().map_err(bad)?;
+    }
+    Ok(())
+}
+
+/// What a fit is asked to do.
+#[derive(Debug, Clone)]
+pub struct FitRequest {
+    pub config: Config,
+    pub data: PathBuf,
+    pub free: Vec<Free>,
+    pub replicates: u32,
+    pub seed: u64,
+    pub budget: Budget,
+}
+
+/// One fitted parameter with its 95 % range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fitted {
+    pub free: Free,
+    pub value: f64,
+    pub low: f64,
+    pub high: f64,
+    /// The range reaches the search bound on that side (the data do not
+    /// bound the parameter there).
+    pub low_at_bound: bool,
+    pub high_at_bound: bool,
+}
+
+/// A fit's answer.
+#[derive(Debug, Clone)]
+pub struct FitResult {
+    pub parameters: Vec<Fitted>,
+    /// The weighted sum of squares at the fit, and the best of the start.
+    pub objective: f64,
+    pub start_objective: f64,
+    /// The rise of the objective that bounds the 95 % ranges.
+    pub threshold: f64,
+    /// Residual RMS per measure (data - model mean, in the measure's units).
+    pub residual_rms: Vec<(String, f64)>,
+    /// Values fitted, objective evaluations, jobs run (evaluations × R).
+    pub values: usize,
+    pub evaluations: usize,
+    pub jobs: usize,
+    pub replicates: u32,
+    pub seed: u64,
+    pub data: Data,
+    /// The configuration at the fitted values (full protocol).
+    pub config: Config,
+    /// The model's mean at every data point of each measure.
+    pub model: Vec<Vec<f64>>,
+}
+
+/// Fits `req.free` to the data.
+pub fn fit(req: &FitRequest) -> Result<FitResult, FitError> {
+    if !(1..=MAX_REPLICATES).contains(&req.replicates) {
+        return Err(FitError::Replicates(req.replicates));
+    }
+    check_free(&req.config, &req.free)?;
+    let job = Job::new(req.config.clone())?;
+    let data = data::load(&req.data, &job)?;
+    let k = req.free.len();
+    if data.len() <= k {
+        return Err(FitError::TooFewValues { file: req.data.clone(), values: data.len(), free: k });
+    }
+    let objective = Objective::new(req.config.clone(), &req.free, &data, req.replicates, req.seed, job.strides);
+    let searched = search::search(&objective, &req.budget, req.seed);
+    let best = searched.best;
+    let rise = ci::threshold(best.sse, data.len(), k);
+    let sides = ci::ranges(&objective, &best, rise);
+    let parameters = req
+        .free
+        .iter()
+        .zip(&sides)
+        .zip(&best.u)
+        .map(|((f, (lo, hi)), &u)| Fitted {
+            free: f.clone(),
+            value: f.value(u),
+            low: f.value(lo.u),
+            high: f.value(hi.u),
+            low_at_bound: lo.at_bound,
+            high_at_bound: hi.at_bound,
+        })
+        .collect::<Vec<_>>();
+    let x: Vec<f64> = parameters.iter().map(|p| p.value).collect();
+    let nan_model = || data.measures.iter().map(|m| vec![f64::NAN; m.points.len()]).collect();
+    let model = objective.model_means(&x).unwrap_or_else(nan_model);
+    let residual_rms = residual_rms(&data, &model);
+    let mut config = objective.config_at(&x, job.strides)?;
+    config.protocol.strides = req.config.protocol.strides;
+    let evaluations = objective.evaluations();
+    let start_objective = searched.starts.iter().map(|s| s.sse).fold(f64::INFINITY, f64::min);
+    Ok(FitResult {
+        parameters,
+        objective: best.sse,
+        start_objective,
+        threshold: rise,
+        residual_rms,
+        values: data.len(),
+        evaluations,
+        jobs: evaluations * req.replicates as usize,
+        replicates: req.replicates,
+        seed: req.seed,
+        data,
+        config,
+        model,
+    })
+}
+
+/// The RMS of data - model per measure.
+fn residual_rms(data: &Data, model: &[Vec<f64>]) -> Vec<(String, f64)> {
+    data.measures
+        .iter()
+        .zip(model)
+        .map(|(m, y)| {
+            let ss: f64 = m.points.iter().zip(y).map(|(p, y)| (p.value - y) * (p.value - y)).sum();
+            (m.column.clone(), (ss / m.points.len() as f64).sqrt())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_parameters_parse_and_bad_ones_say_why() {
+        let f = parse_free("learner.learning_rate=1e-5..1e-3").unwrap();
+        assert_eq!(f, Free { path: "learner.learning_rate".into(), low: 1e-5, high: 1e-3 });
+        assert!(f.log());
+        assert!((f.value(0.5) - 1e-4).abs() < 1e-12);
+        let lin = parse_free("a.b=-1..1").unwrap();
+        assert!(!lin.log());
+        assert_eq!(lin.value(0.75), 0.5);
+        let msg = |s: &str| parse_free(s).unwrap_err().to_string();
+        assert_eq!(
+            msg("learner.learning_rate"),
+            "--free `learner.learning_rate`: expected PATH=LO..HI, e.g. learner.learning_rate=1e-5..1e-3"
+        );
+        assert_eq!(msg("a=1..x"), "--free a: `x` is not a number");
+        assert_eq!(msg("a=2..1"), "--free a=2..1: the lower bound must be below the upper one");
+        let c = Config::default();
+        let check = |s: &str| check_free(&c, &[parse_free(s).unwrap()]).unwrap_err().to_string();
+        assert_eq!(
+            check("learner.learning_rat=1..2"),
+            "--free learner.learning_rat: unknown setting (did you mean `learner.learning_rate`?)"
+        );
+        assert_eq!(
+            check("learner.memory_length=13..40"),
+            "--free learner.memory_length: the setting is an integer, not a real number; only real-valued settings can be fitted"
+        );
+        assert!(
+            check("learner.exploration_std=-1..1")
+                .starts_with("--free learner.exploration_std: the bound -1 is not a valid value: ")
+        );
+        let twice = [parse_free("a.b=1..2").unwrap(), parse_free("a.b=1..3").unwrap()];
+        assert_eq!(check_free(&c, &twice).unwrap_err().to_string(), "--free a.b is given twice");
+        assert_eq!(
+            check_free(&c, &[]).unwrap_err().to_string(),
+            "no free parameter: give at least one --free PATH=LO..HI, e.g. learner.learning_rate=1e-5..1e-3"
+        );
+    }
+}
