@@ -104,6 +104,7 @@ fn the_learning_rate_alone_is_recovered_within_ten_percent() {
     let data = synthetic(&config(&[("learner.learning_rate", truth)]), &[("step_length_asymmetry", 0.005)], 16);
     let file = write(&dir, "data.csv", &data);
     let r = fit(&request(c, file, &["learner.learning_rate=3e-5..3e-3"])).unwrap();
+    eprintln!("{:#}", gaitsweep::fit::output::fit_json(&r));
     let p = &r.parameters[0];
     assert_within("learning rate", p.value, truth, 0.10);
     assert!(p.low < p.value && p.value < p.high, "{p:?}");
@@ -122,6 +123,13 @@ fn learning_rate_and_exploration_together_are_recovered_within_ten_percent() {
     let mut req = request(config(&[]), file, &free);
     req.budget = Budget { start_points: 10, local_searches: 1, iterations: 40 };
     let r = fit(&req).unwrap();
+    let files = gaitsweep::fit::output::write(&dir.join("out"), &r).unwrap();
+    eprintln!("{:#}", gaitsweep::fit::output::fit_json(&r));
+    // GAITSWEEP_FIT_EXAMPLE=1 keeps this fit's figure as the README's example.
+    if std::env::var_os("GAITSWEEP_FIT_EXAMPLE").is_some() {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
+        std::fs::copy(&files[3], docs.join("fit_example.png")).unwrap();
+    }
     assert_within("learning rate", r.parameters[0].value, rate, 0.10);
     assert_within("exploration", r.parameters[1].value, exploration, 0.10);
 }
@@ -138,31 +146,70 @@ fn bad_data_files_say_what_is_wrong_and_where() {
     let dir = common::scratch("fit_bad");
     let cases = [
         ("", "bad.csv: the file has no rows of data"),
-        ("step_length_asymmetry\n0.1\n", "bad.csv: no `stride` column, nor `phase` with `stride_in_phase`: one of them says which stride each row is"),
-        ("stride,phase,step_length_asymmetry\n1,split,0.1\n", "bad.csv: both `stride` and `phase` columns: give one way of saying which stride each row is"),
-        ("phase,step_length_asymmetry\nsplit,0.1\n", "bad.csv: column `phase` needs a `stride_in_phase` column (1-based stride within the phase)"),
-        ("stride,step_lenght_asymmetry\n1,0.1\n", "bad.csv: column `step_lenght_asymmetry` is not a trace column (did you mean `step_length_asymmetry`?); measures are the float columns of a trace (e.g. step_length_asymmetry, step_time_asymmetry, energy_rate)"),
-        ("stride,energy_rate_sd\n1,0.1\n", "bad.csv: column `energy_rate_sd` is a weight of `energy_rate`, which is not a column of the file"),
+        (
+            "step_length_asymmetry\n0.1\n",
+            "bad.csv: no `stride` column, nor `phase` with `stride_in_phase`: one of them says which stride each row is",
+        ),
+        (
+            "stride,phase,step_length_asymmetry\n1,split,0.1\n",
+            "bad.csv: both `stride` and `phase` columns: give one way of saying which stride each row is",
+        ),
+        (
+            "phase,step_length_asymmetry\nsplit,0.1\n",
+            "bad.csv: column `phase` needs a `stride_in_phase` column (1-based stride within the phase)",
+        ),
+        (
+            "stride,step_lenght_asymmetry\n1,0.1\n",
+            "bad.csv: column `step_lenght_asymmetry` is not a trace column (did you mean `step_length_asymmetry`?); measures are the float columns of a trace (e.g. step_length_asymmetry, step_time_asymmetry, energy_rate)",
+        ),
+        (
+            "stride,energy_rate_sd\n1,0.1\n",
+            "bad.csv: column `energy_rate_sd` is a weight of `energy_rate`, which is not a column of the file",
+        ),
         ("stride\n1\n", "bad.csv: no measure column: name one like a trace column (e.g. step_length_asymmetry)"),
         ("stride,energy_rate,energy_rate\n1,0.1,0.1\n", "bad.csv: column `energy_rate` appears twice in the header"),
         ("stride,energy_rate\n1,0.1\n2,abc\n", "bad.csv: row 3, column `energy_rate`: `abc` is not a number"),
         ("stride,energy_rate\n1,inf\n", "bad.csv: row 2, column `energy_rate`: `inf` is not a finite number"),
-        ("stride,energy_rate\n0,0.1\n", "bad.csv: row 2, column `stride`: `0` is not a stride number (an integer from 1)"),
-        ("stride,energy_rate\n1.5,0.1\n", "bad.csv: row 2, column `stride`: `1.5` is not a stride number (an integer from 1)"),
-        ("stride,energy_rate\n99999,0.1\n", "bad.csv: row 2, column `stride`: stride 99999 is beyond the protocol's 200 strides"),
-        ("phase,stride_in_phase,energy_rate\nsplitt,1,0.1\n", "bad.csv: row 2, column `phase`: `splitt` is not a phase of the protocol; its phases: baseline, split"),
-        ("phase,stride_in_phase,energy_rate\nbaseline,500,0.1\n", "bad.csv: row 2, column `stride_in_phase`: phase `baseline` has 18 strides, not 500"),
-        ("stride,energy_rate,energy_rate_sd\n1,0.1,0\n", "bad.csv: row 2, column `energy_rate_sd`: the sd 0 must be positive"),
+        (
+            "stride,energy_rate\n0,0.1\n",
+            "bad.csv: row 2, column `stride`: `0` is not a stride number (an integer from 1)",
+        ),
+        (
+            "stride,energy_rate\n1.5,0.1\n",
+            "bad.csv: row 2, column `stride`: `1.5` is not a stride number (an integer from 1)",
+        ),
+        (
+            "stride,energy_rate\n99999,0.1\n",
+            "bad.csv: row 2, column `stride`: stride 99999 is beyond the protocol's 200 strides",
+        ),
+        (
+            "phase,stride_in_phase,energy_rate\nsplitt,1,0.1\n",
+            "bad.csv: row 2, column `phase`: `splitt` is not a phase of the protocol; its phases: baseline, split",
+        ),
+        (
+            "phase,stride_in_phase,energy_rate\nbaseline,500,0.1\n",
+            "bad.csv: row 2, column `stride_in_phase`: phase `baseline` has 18 strides, not 500",
+        ),
+        (
+            "stride,energy_rate,energy_rate_sd\n1,0.1,0\n",
+            "bad.csv: row 2, column `energy_rate_sd`: the sd 0 must be positive",
+        ),
         ("stride,energy_rate\n1,0.1\n2,0.1\n1,0.2\n", "bad.csv: rows 2 and 4 are both stride 1"),
         ("stride,energy_rate\n1,\n2,NA\n", "bad.csv: column `energy_rate` has no values (every cell is missing)"),
         ("stride,energy_rate\n1,0.1,3\n", "bad.csv: row 2: 3 fields, but the header has 2"),
-        ("stride,energy_rate\n1,0.1\n", "bad.csv: 1 values for 1 free parameters: a fit needs more values than parameters"),
+        (
+            "stride,energy_rate\n1,0.1\n",
+            "bad.csv: 1 values for 1 free parameters: a fit needs more values than parameters",
+        ),
     ];
     for (text, expected) in cases {
         assert_eq!(data_error(&dir, text), expected, "for {text:?}");
     }
     let missing = fit(&request(config(&[]), dir.join("none.csv"), &["learner.learning_rate=1e-5..1e-3"])).unwrap_err();
-    assert!(missing.to_string().starts_with(&format!("{}: cannot read: ", dir.join("none.csv").display())), "{missing}");
+    assert!(
+        missing.to_string().starts_with(&format!("{}: cannot read: ", dir.join("none.csv").display())),
+        "{missing}"
+    );
 }
 
 #[test]
@@ -173,9 +220,23 @@ fn the_cli_prints_json_and_writes_the_fit_files() {
     let file = write(&dir, "data.csv", &data);
     let out = dir.join("out");
     let args = [
-        "fit", file.to_str().unwrap(), "--protocol", proto.to_str().unwrap(), "--set", "learner.trust_region=0",
-        "--free", "learner.learning_rate=3e-5..3e-3", "--replicates", "2", "--start-points", "5", "--max-iters", "10",
-        "--out", out.to_str().unwrap(), "--json",
+        "fit",
+        file.to_str().unwrap(),
+        "--protocol",
+        proto.to_str().unwrap(),
+        "--set",
+        "learner.trust_region=0",
+        "--free",
+        "learner.learning_rate=3e-5..3e-3",
+        "--replicates",
+        "2",
+        "--start-points",
+        "5",
+        "--max-iters",
+        "10",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
     ];
     let o = common::gaitsweep(&args);
     common::ok(&o);

@@ -25,9 +25,9 @@ use super::search::{Found, UnitCost, nelder_mead};
 /// First step out from the optimum, in unit coordinates; steps double.
 const FIRST_STEP: f64 = 0.01;
 /// Bisections of the step that crossed the threshold.
-const BISECTIONS: usize = 5;
+const BISECTIONS: usize = 4;
 /// Nelder–Mead iterations re-optimizing the other parameters at each step.
-const INNER_ITERATIONS: u64 = 25;
+const INNER_ITERATIONS: u64 = 15;
 
 /// One side of a parameter's range, in unit coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,12 +52,12 @@ pub fn threshold(sse: f64, n: usize, k: usize) -> f64 {
 /// The profile at `u` of parameter `j`: the objective minimised over the
 /// other parameters from `others` (their unit values); the minimum and
 /// where the others went.
-fn profile(objective: &Objective, j: usize, u: f64, others: &[f64]) -> (f64, Vec<f64>) {
+fn profile(objective: &Objective, j: usize, u: f64, others: &[f64], tolerance: f64) -> (f64, Vec<f64>) {
     let cost = UnitCost { objective, fixed: Some((j, u)) };
     if others.is_empty() {
         return (cost.at(&[u]), Vec::new());
     }
-    let Found { u: full, sse } = nelder_mead(cost, others, 0.05, INNER_ITERATIONS, 0.0);
+    let Found { u: full, sse } = nelder_mead(cost, others, 0.05, INNER_ITERATIONS, tolerance);
     let mut rest = full;
     rest.remove(j);
     (sse, rest)
@@ -68,6 +68,8 @@ fn profile(objective: &Objective, j: usize, u: f64, others: &[f64]) -> (f64, Vec
 /// bisection of the last one, the crossing interpolated linearly.
 pub fn side(objective: &Objective, best: &Found, j: usize, dir: f64, rise: f64) -> Side {
     let level = best.sse + rise;
+    // The re-optimization stops once its simplex differs by a hundredth of the rise.
+    let tolerance = 0.01 * rise;
     let u0 = best.u[j];
     let mut others: Vec<f64> = best.u.iter().enumerate().filter(|&(i, _)| i != j).map(|(_, &v)| v).collect();
     let (mut inside, mut inside_f) = (0.0, best.sse);
@@ -78,7 +80,7 @@ pub fn side(objective: &Objective, best: &Found, j: usize, dir: f64, rise: f64) 
     }
     let (mut outside, mut outside_f) = loop {
         let t_now = t.min(bound);
-        let (f, rest) = profile(objective, j, u0 + dir * t_now, &others);
+        let (f, rest) = profile(objective, j, u0 + dir * t_now, &others, tolerance);
         if f > level {
             break (t_now, f);
         }
@@ -90,7 +92,7 @@ pub fn side(objective: &Objective, best: &Found, j: usize, dir: f64, rise: f64) 
     };
     for _ in 0..BISECTIONS {
         let mid = 0.5 * (inside + outside);
-        let (f, rest) = profile(objective, j, u0 + dir * mid, &others);
+        let (f, rest) = profile(objective, j, u0 + dir * mid, &others, tolerance);
         if f > level {
             (outside, outside_f) = (mid, f);
         } else {

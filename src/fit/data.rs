@@ -226,6 +226,9 @@ fn read_raw(file: &Path) -> Result<Raw, DataError> {
         .iter()
         .map(|s| s.trim().to_string())
         .collect();
+    if names.iter().all(String::is_empty) {
+        return Err(DataError::Empty { file: file.into() });
+    }
     let h = header(file, &names)?;
     let mut raw = Raw {
         keys: Vec::new(),
