@@ -7,6 +7,7 @@ pub mod diagnostics;
 pub mod export;
 pub mod fit;
 pub mod job;
+pub mod landscape;
 pub mod learner;
 pub mod metrics;
 pub mod model;
