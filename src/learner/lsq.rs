@@ -23,6 +23,10 @@
 //! updating 3.58 us (6.4x); the whole `classic-split` job (3950 strides),
 //! direct 144.7 ms, updating 49.8 ms (2.9x). A quieter min-of-many timing
 //! of push and fit gave direct 4.6-4.9 us, updating 0.92-0.95 us (5x).
+//! On an idle machine (one run of `cargo bench --bench model -- job/`), the
+//! whole job: direct 25.1 ms, updating 12.1 ms (2.1x; the walker, the
+//! noise and the rest of the learner now take most of the time: README,
+//! "Speed and memory").
 //!
 //! Accuracy: per fit, about 1e-13 relative to the direct QR (1e-10 at
 //! worst, see [`super::updating`]); the golden case replays with the same
@@ -96,6 +100,9 @@ pub enum FitFailure {
     RankDeficient { column: usize },
     /// `I - A` is singular: no steady state exists for the fitted dynamics.
     SingularDynamics,
+    /// The finite-horizon gradient overflows: the fitted dynamics diverge
+    /// over that many strides (docs/model.md §5.8).
+    DivergingHorizon { horizon: usize },
 }
 
 impl std::fmt::Display for FitFailure {
@@ -106,6 +113,9 @@ impl std::fmt::Display for FitFailure {
                 write!(f, "rank-deficient regression ({name} is not resolved from the others)")
             }
             FitFailure::SingularDynamics => write!(f, "fitted dynamics have no steady state (I - A singular)"),
+            FitFailure::DivergingHorizon { horizon } => {
+                write!(f, "fitted dynamics diverge over the gradient horizon of {horizon} strides")
+            }
         }
     }
 }
