@@ -188,7 +188,7 @@ fn bad_data_files_say_what_is_wrong_and_where() {
         ),
         (
             "phase,stride_in_phase,energy_rate\nbaseline,500,0.1\n",
-            "bad.csv: row 2, column `stride_in_phase`: phase `baseline` has 18 strides, not 500",
+            "bad.csv: row 2, column `stride_in_phase`: phase `baseline` has 19 strides, not 500",
         ),
         (
             "stride,energy_rate,energy_rate_sd\n1,0.1,0\n",
