@@ -18,7 +18,7 @@ use rand_distr::{Distribution, Normal};
 
 mod common;
 
-/// A short split: 20 s tied, 200 s split (10 s ramps), about 200 strides.
+/// A short split: 20 s tied, 600 s split (10 s ramps), about 590 strides.
 const SHORT_SPLIT: &str = r#"
 name = "short-split"
 transition = 10.0
@@ -29,17 +29,19 @@ belt1 = -0.375
 belt2 = -0.375
 [[phases]]
 label = "split"
-duration = 200.0
+duration = 600.0
 belt1 = -0.5
 belt2 = -0.25
 "#;
 
-/// The short split with the trust region off (the learning rate sets the
-/// pace, docs/model.md §5.6) and `set` applied.
+/// The short split with `set` applied. The trust region stays on: without
+/// it some replicates fall within 40 strides of the split at these rates,
+/// and a fall makes the objective infinite. The rates fitted are below
+/// ~1e-4, where the learning rate, not the trust region, sets the pace
+/// (docs/model.md §5.6).
 fn config(set: &[(&str, f64)]) -> Config {
     let mut c = Config::default();
     c.protocol = toml::from_str::<Protocol>(SHORT_SPLIT).unwrap();
-    c.set("learner.trust_region", toml::Value::Float(0.0)).unwrap();
     for (p, v) in set {
         c.set(p, toml::Value::Float(*v)).unwrap();
     }
@@ -60,7 +62,10 @@ fn synthetic(c: &Config, columns: &[(&str, f64)], replicates: u64) -> String {
     }
     out.push('\n');
     let first = runs[0].iter().position(|r| r.t_start >= split.start).unwrap();
-    let n = runs.iter().map(|run| run.len()).min().unwrap() - first;
+    // The first 500 strides of the split: how many strides a phase holds
+    // depends on the gait (about 560 to 580 here), and data past the model's
+    // phase are refused.
+    let n = (runs.iter().map(|run| run.len()).min().unwrap() - first).min(500);
     for k in 0..n {
         write!(out, "split,{}", k + 1).unwrap();
         for (name, sd) in columns {
@@ -99,11 +104,11 @@ fn assert_within(what: &str, got: f64, truth: f64, tolerance: f64) {
 #[test]
 fn the_learning_rate_alone_is_recovered_within_ten_percent() {
     let dir = common::scratch("fit_rate");
-    let truth = 3e-4;
+    let truth = 6e-5;
     let c = config(&[]);
     let data = synthetic(&config(&[("learner.learning_rate", truth)]), &[("step_length_asymmetry", 0.005)], 16);
     let file = write(&dir, "data.csv", &data);
-    let r = fit(&request(c, file, &["learner.learning_rate=3e-5..3e-3"])).unwrap();
+    let r = fit(&request(c, file, &["learner.learning_rate=1e-5..1e-3"])).unwrap();
     eprintln!("{:#}", gaitsweep::fit::output::fit_json(&r));
     let p = &r.parameters[0];
     assert_within("learning rate", p.value, truth, 0.10);
@@ -115,11 +120,11 @@ fn the_learning_rate_alone_is_recovered_within_ten_percent() {
 #[test]
 fn learning_rate_and_exploration_together_are_recovered_within_ten_percent() {
     let dir = common::scratch("fit_both");
-    let (rate, exploration) = (3e-4, 4e-4);
+    let (rate, exploration) = (6e-5, 3e-4);
     let truth = config(&[("learner.learning_rate", rate), ("learner.exploration_std", exploration)]);
     let data = synthetic(&truth, &[("step_length_asymmetry", 0.005), ("energy_rate", 0.0005)], 16);
     let file = write(&dir, "data.csv", &data);
-    let free = ["learner.learning_rate=3e-5..3e-3", "learner.exploration_std=1e-4..1.6e-3"];
+    let free = ["learner.learning_rate=1e-5..1e-3", "learner.exploration_std=1e-4..1.6e-3"];
     let mut req = request(config(&[]), file, &free);
     req.budget = Budget { start_points: 10, local_searches: 1, iterations: 40 };
     let r = fit(&req).unwrap();
@@ -180,7 +185,7 @@ fn bad_data_files_say_what_is_wrong_and_where() {
         ),
         (
             "stride,energy_rate\n99999,0.1\n",
-            "bad.csv: row 2, column `stride`: stride 99999 is beyond the protocol's 200 strides",
+            "bad.csv: row 2, column `stride`: stride 99999 is beyond the protocol's 600 strides",
         ),
         (
             "phase,stride_in_phase,energy_rate\nsplitt,1,0.1\n",
@@ -227,7 +232,7 @@ fn the_cli_prints_json_and_writes_the_fit_files() {
         "--set",
         "learner.trust_region=0",
         "--free",
-        "learner.learning_rate=3e-5..3e-3",
+        "learner.learning_rate=1e-5..1e-3",
         "--replicates",
         "2",
         "--start-points",
