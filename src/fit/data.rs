@@ -123,11 +123,14 @@ impl Data {
     }
 }
 
+/// One measure's cells as read: per row `(value, sd)` (NaN where missing).
+type Cells = Vec<(f64, f64)>;
+
 /// The file as read: per row its number, stride key and the measure cells.
 struct Raw {
     keys: Vec<(u64, StrideKey)>,
-    /// Per measure: name, then per row `(value, sd)` (NaN where missing).
-    measures: Vec<(String, bool, Vec<(f64, f64)>)>,
+    /// Per measure: name, whether it has an sd column, its cells.
+    measures: Vec<(String, bool, Cells)>,
 }
 
 /// A missing value: an empty cell, `NA`, `NaN`, `nan`.
