@@ -12,12 +12,22 @@
 //! unknown variance: `SSE(θ) - SSE(θ̂) = χ²₁(0.95) · s²`, with `s² =
 //! SSE(θ̂) / (n - k)` the residual variance (n values, k free parameters),
 //! so that the range does not depend on whether the data's sds are in the
-//! right units. It does not include the model's own Monte Carlo error (the
-//! mean of R replicates under common random numbers); more replicates make
-//! that smaller.
+//! right units.
+//!
+//! The profile holds the model's random numbers fixed (the mean of R
+//! replicates under common random numbers), so it misses the fit's own
+//! Monte Carlo error: with other seeds the optimum moves. That part is
+//! measured, not assumed: the fit is repeated from its optimum under
+//! `SEED_REFITS` other sets of R replicates (`Objective::reseeded`), the
+//! spread of the S + 1 optima (sample sd, S degrees of freedom) times
+//! Student's t(0.975, S) is that error's 95 % half-width, and each side of
+//! the range is the profile's distance and that half-width added in
+//! quadrature (two independent errors: the data's noise and the model's),
+//! on the search scale (log for positive bounds). More replicates make the
+//! Monte Carlo part smaller.
 
 use rayon::prelude::*;
-use statrs::distribution::{ChiSquared, ContinuousCDF};
+use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
 
 use super::objective::Objective;
 use super::search::{Found, UnitCost, nelder_mead};
@@ -115,6 +125,61 @@ pub fn ranges(objective: &Objective, best: &Found, rise: f64) -> Vec<(Side, Side
     sides.chunks(2).map(|s| (s[0], s[1])).collect()
 }
 
+/// Sets of other seeds the fit is repeated under (docs/model.md §6: every
+/// noise source draws from the replicate's seed).
+pub const SEED_REFITS: u32 = 4;
+
+/// The fit repeated from `best` under each of the sets 1 to `SEED_REFITS`
+/// of other common random numbers, in parallel; each with the evaluations
+/// it took.
+pub fn refits(objective: &Objective, best: &Found, iterations: u64) -> Vec<(Found, usize)> {
+    let tolerance = 1e-6 * best.sse.abs().max(1e-12);
+    (1..=SEED_REFITS)
+        .into_par_iter()
+        .map(|set| {
+            let other = objective.reseeded(set);
+            let found = nelder_mead(UnitCost { objective: &other, fixed: None }, &best.u, 0.02, iterations, tolerance);
+            (found, other.evaluations())
+        })
+        .collect()
+}
+
+/// The 95 % half-width of the Monte Carlo error of each unit coordinate:
+/// t(0.975, S) times the sample sd of the fit's optimum `best` and the S
+/// refits' (refits whose objective is not finite are left out; NaN if
+/// fewer than two optima remain).
+pub fn monte_carlo(best: &Found, refits: &[Found]) -> Vec<f64> {
+    let optima: Vec<&Found> = std::iter::once(best).chain(refits.iter().filter(|f| f.sse.is_finite())).collect();
+    let n = optima.len();
+    if n < 2 {
+        return vec![f64::NAN; best.u.len()];
+    }
+    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).expect("positive degrees of freedom").inverse_cdf(0.975);
+    (0..best.u.len())
+        .map(|j| {
+            let mean = optima.iter().map(|f| f.u[j]).sum::<f64>() / n as f64;
+            let var = optima.iter().map(|f| (f.u[j] - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+            t * var.sqrt()
+        })
+        .collect()
+}
+
+/// A side of the range widened by the Monte Carlo half-width `mc`: the
+/// distance from the optimum `u0` and `mc` added in quadrature, within
+/// the cube (reaching its edge counts as reaching the bound). A NaN `mc`
+/// leaves the side as the profile found it.
+pub fn widened(u0: f64, side: Side, mc: f64) -> Side {
+    if !mc.is_finite() {
+        return side;
+    }
+    let d = (side.u - u0).abs().hypot(mc);
+    if side.u >= u0 {
+        Side { u: (u0 + d).min(1.0), at_bound: side.at_bound || u0 + d >= 1.0 }
+    } else {
+        Side { u: (u0 - d).max(0.0), at_bound: side.at_bound || u0 - d <= 0.0 }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,5 +188,22 @@ mod tests {
     fn the_threshold_is_chi_square_times_the_residual_variance() {
         assert!((threshold(10.0, 12, 2) - 3.841458820694124).abs() < 1e-9);
         assert!(threshold(1.0, 2, 2).is_nan());
+    }
+
+    #[test]
+    fn the_monte_carlo_part_is_t_times_the_optima_sd_added_in_quadrature() {
+        let at = |u: f64| Found { u: vec![u, 0.5], sse: 1.0 };
+        let best = at(0.4);
+        let refits = [at(0.5), at(0.3), at(0.4), Found { u: vec![0.9, 0.9], sse: f64::INFINITY }];
+        let mc = monte_carlo(&best, &refits);
+        // Optima 0.4, 0.5, 0.3, 0.4: sd sqrt(0.02 / 3), t(0.975, 3) = 3.182446.
+        assert!((mc[0] - 3.182446305284263 * (0.02f64 / 3.0).sqrt()).abs() < 1e-12, "{mc:?}");
+        assert_eq!(mc[1], 0.0);
+        assert!(monte_carlo(&best, &[]).iter().all(|v| v.is_nan()));
+        let low = widened(0.4, Side { u: 0.37, at_bound: false }, 0.04);
+        assert!((low.u - 0.35).abs() < 1e-12 && !low.at_bound, "{low:?}");
+        let high = widened(0.4, Side { u: 0.97, at_bound: false }, 0.5);
+        assert_eq!(high, Side { u: 1.0, at_bound: true });
+        assert_eq!(widened(0.4, Side { u: 0.3, at_bound: false }, f64::NAN), Side { u: 0.3, at_bound: false });
     }
 }

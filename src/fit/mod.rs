@@ -85,10 +85,14 @@ fn check_free(config: &Config, free: &[Free]) -> Result<(), FitError> {
     if free.is_empty() {
         return Err(FitError::NoFree);
     }
+    // A path given twice is said first: it is the mistake in the command
+    // line whatever the path is.
     for (i, f) in free.iter().enumerate() {
         if free[..i].iter().any(|g| g.path == f.path) {
             return Err(FitError::FreeTwice { path: f.path.clone() });
         }
+    }
+    for f in free {
         let kind = match config.get(&f.path) {
             None => {
                 let paths = config.paths();
@@ -133,7 +137,8 @@ pub struct FitRequest {
     pub budget: Budget,
 }
 
-/// One fitted parameter with its 95 % range.
+/// One fitted parameter with its 95 % range (the objective's profile and
+/// the fit's Monte Carlo error, `ci`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fitted {
     pub free: Free,
@@ -144,6 +149,9 @@ pub struct Fitted {
     /// bound the parameter there).
     pub low_at_bound: bool,
     pub high_at_bound: bool,
+    /// The fitted value under each of the `ci::SEED_REFITS` other sets of
+    /// seeds (their spread is the Monte Carlo part of the range).
+    pub refits: Vec<f64>,
 }
 
 /// A fit's answer.
@@ -186,19 +194,29 @@ pub fn fit(req: &FitRequest) -> Result<FitResult, FitError> {
     let searched = search::search(&objective, &req.budget, req.seed);
     let best = searched.best;
     let rise = ci::threshold(best.sse, data.len(), k);
-    let sides = ci::ranges(&objective, &best, rise);
+    let profile = ci::ranges(&objective, &best, rise);
+    let refits = ci::refits(&objective, &best, req.budget.iterations);
+    let refit_optima: Vec<search::Found> = refits.iter().map(|(f, _)| f.clone()).collect();
+    let mc = ci::monte_carlo(&best, &refit_optima);
+    let sides: Vec<(ci::Side, ci::Side)> = profile
+        .iter()
+        .enumerate()
+        .map(|(j, &(lo, hi))| (ci::widened(best.u[j], lo, mc[j]), ci::widened(best.u[j], hi, mc[j])))
+        .collect();
     let parameters = req
         .free
         .iter()
         .zip(&sides)
         .zip(&best.u)
-        .map(|((f, (lo, hi)), &u)| Fitted {
+        .enumerate()
+        .map(|(j, ((f, (lo, hi)), &u))| Fitted {
             free: f.clone(),
             value: f.value(u),
             low: f.value(lo.u),
             high: f.value(hi.u),
             low_at_bound: lo.at_bound,
             high_at_bound: hi.at_bound,
+            refits: refit_optima.iter().map(|o| f.value(o.u[j])).collect(),
         })
         .collect::<Vec<_>>();
     let x: Vec<f64> = parameters.iter().map(|p| p.value).collect();
@@ -207,7 +225,7 @@ pub fn fit(req: &FitRequest) -> Result<FitResult, FitError> {
     let residual_rms = residual_rms(&data, &model);
     let mut config = objective.config_at(&x, job.strides)?;
     config.protocol.strides = req.config.protocol.strides;
-    let evaluations = objective.evaluations();
+    let evaluations = objective.evaluations() + refits.iter().map(|(_, e)| e).sum::<usize>();
     let start_objective = searched.starts.iter().map(|s| s.sse).fold(f64::INFINITY, f64::min);
     Ok(FitResult {
         parameters,

@@ -65,6 +65,8 @@ pub struct Objective<'a> {
     pub free: &'a [Free],
     pub data: &'a Data,
     pub seeds: Vec<u64>,
+    /// The fit's seed (`reseeded` takes other replicates of it).
+    seed: u64,
     /// Strides each run walks.
     pub strides: usize,
     columns: Vec<&'static RecordColumn>,
@@ -73,7 +75,8 @@ pub struct Objective<'a> {
 }
 
 impl<'a> Objective<'a> {
-    /// `replicates` runs per evaluation with the seeds of `seed`.
+    /// `replicates` runs per evaluation with the seeds of `seed`: its
+    /// replicates 0 to R - 1, as a sweep's replicates would be.
     pub fn new(base: Config, free: &'a [Free], data: &'a Data, replicates: u32, seed: u64, strides: usize) -> Self {
         let columns = data
             .measures
@@ -85,8 +88,27 @@ impl<'a> Objective<'a> {
             free,
             data,
             seeds: (0..replicates).map(|r| replicate_seed(seed, r)).collect(),
+            seed,
             strides: strides.min(data.last_stride() + 1 + STRIDE_MARGIN),
             columns,
+            evaluations: AtomicUsize::new(0),
+            cache: Mutex::new(BTreeMap::new()),
+        }
+    }
+
+    /// The same objective under set `set` of other common random numbers:
+    /// replicates `set·R` to `set·R + R - 1` of the fit's seed (set 0 is
+    /// this one's), with its own cache and count.
+    pub fn reseeded(&self, set: u32) -> Objective<'a> {
+        let r = self.seeds.len() as u32;
+        Objective {
+            base: self.base.clone(),
+            free: self.free,
+            data: self.data,
+            seeds: (set * r..set * r + r).map(|i| replicate_seed(self.seed, i)).collect(),
+            seed: self.seed,
+            strides: self.strides,
+            columns: self.columns.clone(),
             evaluations: AtomicUsize::new(0),
             cache: Mutex::new(BTreeMap::new()),
         }

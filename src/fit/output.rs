@@ -42,6 +42,7 @@ pub fn fit_json(r: &FitResult) -> Value {
             json!({
                 "value": num(p.value), "low": num(p.low), "high": num(p.high),
                 "low_at_bound": p.low_at_bound, "high_at_bound": p.high_at_bound,
+                "refits": p.refits.iter().map(|&v| num(v)).collect::<Vec<_>>(),
                 "bounds": [p.free.low, p.free.high], "scale": if p.free.log() { "log" } else { "linear" },
             }),
         );
@@ -59,7 +60,10 @@ pub fn fit_json(r: &FitResult) -> Value {
         "jobs": r.jobs,
         "replicates": r.replicates,
         "seed": r.seed,
-        "range": "95 % profile: objective rise chi2_1(0.95) * SSE / (n - k)",
+        "range": format!(
+            "95 %: profile (objective rise chi2_1(0.95) * SSE / (n - k)) and Monte Carlo error (t(0.975, {s}) * sd of the optima under {s} other seed sets) added in quadrature",
+            s = crate::fit::ci::SEED_REFITS
+        ),
     })
 }
 
@@ -132,9 +136,11 @@ fn panel(m: &Measure, mean: &[f64], residual: bool) -> Panel {
         return Panel { y_label: format!("{} residual", m.column), series: vec![s] };
     }
     let y: Vec<f64> = pts.iter().map(|&i| data[i]).collect();
-    let band = m
-        .weighted
-        .then(|| (pts.iter().map(|&i| data[i] - sd[i]).collect(), pts.iter().map(|&i| data[i] + sd[i]).collect()));
+    // The legend calls the band a 95 % interval: the value ± 1.96 sd.
+    let z = 1.959964;
+    let band = m.weighted.then(|| {
+        (pts.iter().map(|&i| data[i] - z * sd[i]).collect(), pts.iter().map(|&i| data[i] + z * sd[i]).collect())
+    });
     let (y_low, y_high) = band.map_or((None, None), |(l, h)| (Some(l), Some(h)));
     let d = Series { label: "data".into(), x, y, y_low, y_high };
     let f = Series { label: "fit (mean of replicates)".into(), x: xs(mean), y: mean.to_vec(), ..Default::default() };
