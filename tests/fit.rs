@@ -40,8 +40,7 @@ belt2 = -0.25
 /// ~1e-4, where the learning rate, not the trust region, sets the pace
 /// (docs/model.md §5.6).
 fn config(set: &[(&str, f64)]) -> Config {
-    let mut c = Config::default();
-    c.protocol = toml::from_str::<Protocol>(SHORT_SPLIT).unwrap();
+    let mut c = Config { protocol: toml::from_str::<Protocol>(SHORT_SPLIT).unwrap(), ..Default::default() };
     for (p, v) in set {
         c.set(p, toml::Value::Float(*v)).unwrap();
     }
@@ -117,16 +116,23 @@ fn the_learning_rate_alone_is_recovered_within_ten_percent() {
     assert!(r.evaluations > 8 && r.jobs == 4 * r.evaluations);
 }
 
+/// Exploration 1.5e-4: where it limits how fast the learner learns, so
+/// the mean time course depends on it. Above about 2e-4 on this protocol it
+/// does not (README, "Fitting the model to data": what the time course
+/// identifies), and no fit of a mean course can recover it there.
 #[test]
 fn learning_rate_and_exploration_together_are_recovered_within_ten_percent() {
     let dir = common::scratch("fit_both");
-    let (rate, exploration) = (6e-5, 3e-4);
+    let (rate, exploration) = (6e-5, 1.5e-4);
     let truth = config(&[("learner.learning_rate", rate), ("learner.exploration_std", exploration)]);
     let data = synthetic(&truth, &[("step_length_asymmetry", 0.005), ("energy_rate", 0.0005)], 16);
     let file = write(&dir, "data.csv", &data);
     let free = ["learner.learning_rate=1e-5..1e-3", "learner.exploration_std=1e-4..1.6e-3"];
     let mut req = request(config(&[]), file, &free);
-    req.budget = Budget { start_points: 10, local_searches: 1, iterations: 40 };
+    // The default budget. With 10 start points and one local search the fit
+    // of this surface can end in the far valley of fast learning and little
+    // exploration; 24 points and 3 searches find the optimum.
+    req.budget = Budget::default();
     let r = fit(&req).unwrap();
     let files = gaitsweep::fit::output::write(&dir.join("out"), &r).unwrap();
     eprintln!("{:#}", gaitsweep::fit::output::fit_json(&r));
@@ -137,6 +143,11 @@ fn learning_rate_and_exploration_together_are_recovered_within_ten_percent() {
     }
     assert_within("learning rate", r.parameters[0].value, rate, 0.10);
     assert_within("exploration", r.parameters[1].value, exploration, 0.10);
+    for (p, truth) in r.parameters.iter().zip([rate, exploration]) {
+        assert!(p.low <= truth && truth <= p.high, "the 95 % range {} .. {} misses {truth}", p.low, p.high);
+        assert!(!p.low_at_bound && !p.high_at_bound, "{p:?}");
+        assert_eq!(p.refits.len(), gaitsweep::fit::ci::SEED_REFITS as usize);
+    }
 }
 
 /// The message of fitting `text` as DATA.csv on the short split.

@@ -35,7 +35,7 @@ pub struct Budget {
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget { start_points: 12, local_searches: 2, iterations: 60 }
+        Budget { start_points: 24, local_searches: 3, iterations: 60 }
     }
 }
 
