@@ -156,33 +156,36 @@ fn sorted_runs(
     scratch: &Scratch,
     run_rows: usize,
 ) -> Result<(Vec<PathBuf>, Vec<SkippedLine>), StoreError> {
-    let mut runs = Vec::new();
-    let mut skipped = Vec::new();
-    let mut gathered: Vec<StoredRow> = Vec::new();
-    let spill = |rows: &mut Vec<StoredRow>, runs: &mut Vec<PathBuf>| -> Result<(), StoreError> {
-        // Stable: of two copies of a job, the one read first stays first.
-        rows.sort_by(|a, b| a.id.cmp(&b.id));
-        rows.dedup_by(|later, first| later.id == first.id);
-        let p = scratch.dir.join(format!("run-{:06}.parquet", runs.len()));
-        write_run(&p, schema, rows)?;
-        runs.push(p);
-        rows.clear();
-        Ok(())
-    };
-    for p in store.part_files()? {
-        for row in read_source(&p, schema, &mut skipped)? {
-            if wanted.contains(&row.id) {
-                gathered.push(row);
-                if gathered.len() >= run_rows {
-                    spill(&mut gathered, &mut runs)?;
+    // A journal compacted by a shard still running is read from its part.
+    store.over_listing(|files| {
+        let mut runs = Vec::new();
+        let mut skipped = Vec::new();
+        let mut gathered: Vec<StoredRow> = Vec::new();
+        let spill = |rows: &mut Vec<StoredRow>, runs: &mut Vec<PathBuf>| -> Result<(), StoreError> {
+            // Stable: of two copies of a job, the one read first stays first.
+            rows.sort_by(|a, b| a.id.cmp(&b.id));
+            rows.dedup_by(|later, first| later.id == first.id);
+            let p = scratch.dir.join(format!("run-{:06}.parquet", runs.len()));
+            write_run(&p, schema, rows)?;
+            runs.push(p);
+            rows.clear();
+            Ok(())
+        };
+        for p in files {
+            for row in read_source(p, schema, &mut skipped)? {
+                if wanted.contains(&row.id) {
+                    gathered.push(row);
+                    if gathered.len() >= run_rows {
+                        spill(&mut gathered, &mut runs)?;
+                    }
                 }
             }
         }
-    }
-    if !gathered.is_empty() {
-        spill(&mut gathered, &mut runs)?;
-    }
-    Ok((runs, skipped))
+        if !gathered.is_empty() {
+            spill(&mut gathered, &mut runs)?;
+        }
+        Ok((runs, skipped))
+    })
 }
 
 /// A run file: a part's columns, small plain pages (a cursor holds one page

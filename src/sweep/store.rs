@@ -320,30 +320,56 @@ impl Store {
     /// Every stored row, first occurrence of each id, and the journal lines
     /// skipped (their jobs are not done).
     pub fn read_stored(&self, schema: &[ColumnSpec]) -> Result<StoredRows, StoreError> {
-        let mut seen = HashSet::new();
-        let mut out = StoredRows::default();
-        for p in self.part_files()? {
-            for r in read_source(&p, schema, &mut out.skipped)? {
-                if seen.insert(r.id.clone()) {
-                    out.rows.push(r);
+        self.over_listing(|files| {
+            let mut seen = HashSet::new();
+            let mut out = StoredRows::default();
+            for p in files {
+                for r in read_source(p, schema, &mut out.skipped)? {
+                    if seen.insert(r.id.clone()) {
+                        out.rows.push(r);
+                    }
                 }
             }
-        }
-        Ok(out)
+            Ok(out)
+        })
     }
 
     /// The jobs finished in this folder, as sorted [`id_key`]s (8 bytes a
     /// job; ids no plan makes are left out), and the journal lines skipped.
     /// One part or journal is read at a time.
     pub fn read_done(&self, schema: &[ColumnSpec]) -> Result<(Vec<u64>, Vec<SkippedLine>), StoreError> {
-        let mut keys = Vec::new();
-        let mut skipped = Vec::new();
-        for p in self.part_files()? {
-            keys.extend(read_source(&p, schema, &mut skipped)?.iter().filter_map(|r| id_key(&r.id)));
+        self.over_listing(|files| {
+            let mut keys = Vec::new();
+            let mut skipped = Vec::new();
+            for p in files {
+                keys.extend(read_source(p, schema, &mut skipped)?.iter().filter_map(|r| id_key(&r.id)));
+            }
+            keys.sort_unstable();
+            keys.dedup();
+            Ok((keys, skipped))
+        })
+    }
+
+    /// `read` over the listing of `parts/`, listed again while a journal
+    /// of it vanishes before it is read: another process running jobs in
+    /// this folder compacted it, and its rows are in a part written before
+    /// the journal was removed (`PartWriter::compact`), which the new
+    /// listing holds.
+    pub(super) fn over_listing<T>(
+        &self,
+        mut read: impl FnMut(&[PathBuf]) -> Result<T, StoreError>,
+    ) -> Result<T, StoreError> {
+        let mut attempts = 0;
+        loop {
+            match read(&self.part_files()?) {
+                Err(StoreError::Io { path, source })
+                    if source.kind() == std::io::ErrorKind::NotFound && path.ends_with(".jsonl") && attempts < 100 =>
+                {
+                    attempts += 1;
+                }
+                other => return other,
+            }
         }
-        keys.sort_unstable();
-        keys.dedup();
-        Ok((keys, skipped))
     }
 
     /// The parts and journals in `parts/`, in name order (none without `parts/`).
@@ -651,6 +677,35 @@ pub(super) mod tests {
         assert!(matches!(e, StoreError::Locked { .. }));
         store.lock(Shard { index: 2, count: 2 }).unwrap();
         drop(held);
+    }
+
+    #[test]
+    fn a_journal_compacted_between_listing_and_reading_is_read_from_its_part() {
+        let tmp = scratch("vanish");
+        let store = Store::new(tmp.path());
+        store.create().unwrap();
+        let mut w = PartWriter::new(&store, "a".into(), schema());
+        w.push(row("j1", 1.0)).unwrap();
+        w.push(row("j2", 2.0)).unwrap();
+        // Another process's writer: listed while journaled, compacted before it is read.
+        let mut compacted = false;
+        let done = store
+            .over_listing(|files| {
+                if !compacted {
+                    assert!(files.iter().all(|f| f.extension().unwrap() == "jsonl"), "{files:?}");
+                    w.compact().unwrap();
+                    compacted = true;
+                }
+                let mut skipped = Vec::new();
+                let mut ids = Vec::new();
+                for f in files {
+                    ids.extend(read_source(f, &schema(), &mut skipped)?.into_iter().map(|r| r.id));
+                }
+                Ok(ids)
+            })
+            .unwrap();
+        assert!(compacted);
+        assert_eq!(done, ["j1", "j2"]);
     }
 
     #[test]
