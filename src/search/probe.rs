@@ -20,9 +20,10 @@
 //! with a tight band would otherwise pass for a precise answer).
 //!
 //! A search stops when the range is within `precision` of the level
-//! ("found"), when the bracket is itself that narrow (more probes in it
-//! would not narrow a range set by the replicates' spread; "found" with
-//! the range as it is), when the measure never crosses ("beyond <high>",
+//! ("found"), when the bracket is itself that narrow but the range is not
+//! (more probes in it would not narrow a range set by the replicates'
+//! spread: "found, wider than precision", with the range as it is; more
+//! replicates would narrow it), when the measure never crosses ("beyond <high>",
 //! "below <low>"), when falls come before any crossing ("too many falls")
 //! or when the next round would pass `max_jobs` ("max_jobs reached", with
 //! the estimate so far).
@@ -55,7 +56,11 @@ impl Probe {
 /// How a cell's search ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outcome {
+    /// The range is within `precision` of the level.
     Found,
+    /// The bracket is within `precision` of the level, the range is not:
+    /// the replicates' spread sets it.
+    Coarse,
     /// The measure stays on its starting side up to the range's high bound.
     Beyond(f64),
     /// The measure has crossed already at the range's low bound.
@@ -69,6 +74,7 @@ impl Outcome {
     pub fn status(&self) -> String {
         match self {
             Outcome::Found => "found".into(),
+            Outcome::Coarse => "found, wider than precision".into(),
             Outcome::Beyond(hi) => format!("beyond {}", number(*hi)),
             Outcome::Below(lo) => format!("below {}", number(*lo)),
             Outcome::TooManyFalls => "too many falls".into(),
@@ -172,8 +178,11 @@ pub fn assess(spec: &LocateSpec, reference: &Probe, probes: &[Probe], jobs: usiz
         let widen = |x: f64, to: f64, f: fn(f64, f64) -> f64| if x.is_nan() { x } else { f(x, to) };
         let (low, high) = (widen(low, a.level, f64::min), widen(high, b.level, f64::max));
         let estimate = Estimate { level: spec.scale.from_u(u), low, high };
-        if precise(spec, &estimate) || narrow {
+        if precise(spec, &estimate) {
             return (estimate, Next::Done(Outcome::Found));
+        }
+        if narrow {
+            return (estimate, Next::Done(Outcome::Coarse));
         }
         (estimate, window(spec.per_round, ua, ub, u))
     } else {
@@ -185,7 +194,9 @@ pub fn assess(spec: &LocateSpec, reference: &Probe, probes: &[Probe], jobs: usiz
     let levels: Vec<f64> =
         us.into_iter().map(|u| spec.scale.from_u(u)).filter(|l| *l > a.level && *l < b.level).collect();
     if levels.is_empty() {
-        return (estimate, Next::Done(Outcome::Found));
+        // The bracket holds no new level: as narrow as floating point goes.
+        let outcome = if precise(spec, &estimate) { Outcome::Found } else { Outcome::Coarse };
+        return (estimate, Next::Done(outcome));
     }
     if jobs + levels.len() * spec.replicates as usize > spec.max_jobs {
         return (estimate, Next::Done(Outcome::MaxJobs));
@@ -289,6 +300,32 @@ mod tests {
             }
         }
         panic!("did not converge");
+    }
+
+    #[test]
+    fn a_narrow_bracket_with_a_wide_band_says_the_range_is_wider_than_precision() {
+        let s = spec();
+        let reference = Probe { level: 0.0, values: vec![1.0; 4] };
+        // The crossing of `probe`, but replicates 40 % apart.
+        let noisy = |level: f64| {
+            let m = 1.0 / (1.0 + (level / 0.05f64).powi(2));
+            Probe { level, values: (0..4).map(|r| m * (1.0 + 0.4 * (r as f64 - 1.5))).collect() }
+        };
+        let mut probes: Vec<Probe> = first_round(&s)[1..].iter().map(|&l| noisy(l)).collect();
+        for _ in 0..20 {
+            let (e, next) = assess(&s, &reference, &probes, (probes.len() + 1) * 4);
+            match next {
+                Next::Probe(levels) => probes.extend(levels.into_iter().map(noisy)),
+                Next::Done(o) => {
+                    assert_eq!(o, Outcome::Coarse, "{e:?}");
+                    assert_eq!(o.status(), "found, wider than precision");
+                    assert!(e.low < e.level / 1.15 || e.high > e.level * 1.15, "{e:?}");
+                    assert!((e.level / 0.05 - 1.0).abs() < 0.15, "{e:?}");
+                    return;
+                }
+            }
+        }
+        panic!("did not stop");
     }
 
     #[test]
