@@ -72,7 +72,7 @@ pub fn boundary(dir: &Path) -> Result<PathBuf, BoundaryError> {
         axes: Axes {
             title: "Where learning breaks down: the located level against the learning rate".into(),
             x_label: "learning rate".into(),
-            y_label: "level of the searched axis (95 % range)".into(),
+            y_label: format!("{} (95 % range)", searched_axis(dir)),
             log_x: true,
             log_y: true,
         },
@@ -83,6 +83,23 @@ pub fn boundary(dir: &Path) -> Result<PathBuf, BoundaryError> {
     let stem = dir.join("report").join("boundary");
     line_chart(&stem, &chart)?;
     Ok(stem)
+}
+
+/// The searched axis as the folder's spec names it (the last part of
+/// `[locate]` `axis`, and of `multiples_of`), or "level of the searched
+/// axis" without a readable manifest.
+fn searched_axis(dir: &Path) -> String {
+    let named = || -> Option<String> {
+        let manifest = crate::sweep::store::Store::new(dir).read_manifest().ok()??;
+        let spec: toml::Value = toml::from_str(&manifest.spec).ok()?;
+        let locate = spec.get("locate")?;
+        let axis = locate.get("axis")?.as_str()?;
+        Some(match locate.get("multiples_of").and_then(|m| m.as_str()) {
+            Some(of) => format!("{} (× {})", short(axis), short(of)),
+            None => short(axis).to_string(),
+        })
+    };
+    named().unwrap_or_else(|| "level of the searched axis".into())
 }
 
 /// The last part of a dotted path, for legends.
