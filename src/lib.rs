@@ -20,6 +20,7 @@ pub mod platform;
 pub mod protocol;
 pub mod reference;
 pub mod report;
+pub mod search;
 pub mod summary;
 pub mod sweep;
 pub mod validate;

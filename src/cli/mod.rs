@@ -16,6 +16,7 @@ use crate::protocol::MAX_STRIDES;
 use crate::summary::MAX_TRACE_ROWS;
 
 mod fit;
+mod locate;
 mod progress;
 mod slurm;
 mod sweeps;
@@ -49,6 +50,8 @@ enum Command {
         /// The sweep's output folder.
         dir: PathBuf,
     },
+    /// Per cell of a sweep, the level of its [locate] axis where a measure crosses a target (a search in rounds of jobs).
+    Locate(LocateArgs),
     /// Write an sbatch script running a sweep as a Slurm job array of shards.
     Slurm(SlurmArgs),
     /// The set-points minimising the steady-state cost at constant belt speeds (docs/model.md §10), compared with where learning ends.
@@ -117,6 +120,24 @@ struct RunArgs {
     /// Stop cleanly after this many jobs (the rest on the next run).
     #[arg(long, value_name = "N")]
     max_jobs: Option<usize>,
+}
+
+#[derive(Args)]
+struct LocateArgs {
+    /// The sweep spec (TOML) with a [locate] table.
+    spec: PathBuf,
+    /// Override the spec: replicates=2, locate.target=0.3, grid.PATH=[...], or a fixed setting PATH=VALUE (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Output folder (default: results/<sweep name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores); the answer does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Discard this folder's results and start over.
+    #[arg(long)]
+    fresh: bool,
 }
 
 #[derive(Args)]
@@ -242,6 +263,7 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
+        Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves, lock_threshold } => parse_curves(&curves)
             .and_then(|curves| report(&dir, &crate::report::ReportOptions { noise, rate, curves, lock_threshold })),
@@ -640,6 +662,9 @@ fn parse_curves(curves: &[String]) -> Result<Vec<(String, f64)>, CliError> {
 }
 
 fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliError> {
+    if dir.join("thresholds.parquet").exists() {
+        return locate::report(dir);
+    }
     let r = crate::report::report(dir, opts)
         .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
     match &r.noise_axis {

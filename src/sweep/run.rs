@@ -376,7 +376,7 @@ pub fn run(
         failed: AtomicBool::new(false),
         started: AtomicUsize::new(0),
     };
-    let written = run_pending(&shared, &claimed.done, &mut writer, &mut report, progress);
+    let written = run_pending(&shared, Source::Shard(&claimed.done), &mut writer, &mut report, progress);
     let compacted = writer.compact();
     progress.finish();
     written?;
@@ -386,6 +386,43 @@ pub fn run(
         drop(claimed.done);
         report.merged = Some(merge(&store, &claimed.manifest, &Wanted::plan(&plan))?);
     }
+    report.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Runs `jobs` (a list the caller built: a search's round) through the
+/// executor of [`run`]: `opts.threads` workers, each result journaled by
+/// `writer` as it finishes, rows laid out as [`summary_schema`] of `plan`
+/// (its swept paths and multiples; none of its own jobs is run). Stops
+/// cleanly when `stop` is set; returns the counts of what ran.
+pub fn execute(
+    plan: &Plan,
+    model: &dyn Model,
+    store: &Store,
+    opts: &RunOptions,
+    jobs: &[&JobSpec],
+    writer: &mut PartWriter,
+    stop: &AtomicBool,
+) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let mut report = RunReport {
+        jobs_in_plan: jobs.len(),
+        jobs_in_shard: jobs.len(),
+        already_done: 0,
+        ran: 0,
+        ok: 0,
+        fell: 0,
+        errors: 0,
+        interrupted: false,
+        merged: None,
+        skipped: Vec::new(),
+        wall_seconds: 0.0,
+        work: 0,
+    };
+    let shared =
+        Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false), started: AtomicUsize::new(0) };
+    run_pending(&shared, Source::List(jobs), writer, &mut report, &mut Silent)?;
+    report.interrupted = report.ran < jobs.len();
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
 }
@@ -434,11 +471,20 @@ fn part_stem(shard: Shard) -> String {
     )
 }
 
-/// Runs `pending` on a pool of `opts.threads` workers while one thread
-/// records the results as they finish.
+/// The jobs the workers take: those of the run's shard of the plan that
+/// are not among the sorted keys `done` (made as they are taken), or a list
+/// the caller made ([`execute`]).
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    Shard(&'a [u64]),
+    List(&'a [&'a JobSpec]),
+}
+
+/// Runs the jobs of `source` on a pool of `opts.threads` workers while one
+/// thread records the results as they finish.
 fn run_pending(
     shared: &Shared,
-    done: &[u64],
+    source: Source,
     writer: &mut PartWriter,
     report: &mut RunReport,
     progress: &mut (dyn Progress + Send),
@@ -452,7 +498,7 @@ fn run_pending(
     let (tx, rx) = std::sync::mpsc::sync_channel::<Finished>(IN_FLIGHT_PER_THREAD * threads);
     std::thread::scope(|scope| {
         let handle = scope.spawn(|| record(shared, rx, writer, report, progress));
-        pool.install(|| work(shared, done, tx));
+        pool.install(|| work(shared, source, tx));
         handle.join().expect("writer thread does not panic")
     })?;
     Ok(())
@@ -500,24 +546,33 @@ fn record(
     Ok(())
 }
 
-/// The workers (on the current rayon pool): make each job of the shard that
-/// is not done, run it, write its trace part, and send the result to the
-/// writer; none starts once stopped, nor beyond `max_jobs`. Jobs are made as
-/// they are taken: what is held is the jobs in flight and the writer's
-/// bounded queue.
-fn work(shared: &Shared, done: &[u64], tx: SyncSender<Finished>) {
+/// The workers (on the current rayon pool): take each job of `source` (of
+/// a shard: those not done), run it, write its trace part, and send the
+/// result to the writer; none starts once stopped, nor beyond `max_jobs`.
+/// A shard's jobs are made as they are taken: what is held is the jobs in
+/// flight and the writer's bounded queue.
+fn work(shared: &Shared, source: Source, tx: SyncSender<Finished>) {
     use rayon::prelude::*;
     let columns = shared.model.columns().len();
     let shard = shared.opts.shard;
-    let positions = 0..shared.plan.shard_len(shard);
-    positions.into_par_iter().for_each_with(tx, |tx, k| {
+    let count = match source {
+        Source::Shard(_) => shared.plan.shard_len(shard),
+        Source::List(jobs) => jobs.len(),
+    };
+    (0..count).into_par_iter().for_each_with(tx, |tx, k| {
         if shared.stop.load(Ordering::SeqCst) || shared.failed.load(Ordering::SeqCst) {
             return;
         }
-        let job = shared.plan.job(shard.index - 1 + k * shard.count);
-        if is_done(done, &job.id) {
-            return;
-        }
+        let job = match source {
+            Source::Shard(done) => {
+                let job = shared.plan.job(shard.index - 1 + k * shard.count);
+                if is_done(done, &job.id) {
+                    return;
+                }
+                job
+            }
+            Source::List(jobs) => jobs[k].clone(),
+        };
         if shared.opts.max_jobs.is_some_and(|m| shared.started.fetch_add(1, Ordering::SeqCst) >= m) {
             return;
         }
