@@ -275,17 +275,16 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
+    // The sum of the values is the same at every tau (same terms, same order).
+    let mut sy = 0.0;
+    for &(_, v) in &pts {
+        sy += v;
+    }
     let mut e = vec![0.0; n];
     let mut solve = |tau: f64| -> (f64, f64, f64) {
-        decays(&pts, tau, &mut e);
         // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
-        let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
-        for (&ek, &(_, v)) in e.iter().zip(&pts) {
-            se += ek;
-            see += ek * ek;
-            sy += v;
-            sey += ek * v;
-        }
+        // The sums are taken as the decays are made (one pass; each sum's terms in order).
+        let (se, see, sey) = decays_and_sums(&pts, tau, &mut e);
         let nn = n as f64;
         let det = nn * see - se * se;
         if det.abs() < 1e-300 {
@@ -324,11 +323,13 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
 
 /// `e_k = exp(-x_k / tau)` for increasing integer `x_k`, by products of
 /// `r = exp(-1 / tau)`; values below 1e-250 are set to 0 (no subnormals).
-fn decays(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) {
+/// Returns `(sum e_k, sum e_k^2, sum e_k y_k)`, each summed in `k` order.
+fn decays_and_sums(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) -> (f64, f64, f64) {
     let r = math::exp(-1.0 / tau);
     let mut last_x = pts[0].0;
     let mut v = math::exp(-last_x / tau);
-    for (ek, &(x, _)) in e.iter_mut().zip(pts) {
+    let (mut se, mut see, mut sey) = (0.0, 0.0, 0.0);
+    for (ek, &(x, y)) in e.iter_mut().zip(pts) {
         let gap = x - last_x;
         // Gaps are a few skipped strides: repeated products, no powi (its bits are not specified).
         for _ in 0..gap as usize {
@@ -338,8 +339,12 @@ fn decays(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) {
             v = 0.0;
         }
         *ek = v;
+        se += v;
+        see += v * v;
+        sey += v * y;
         last_x = x;
     }
+    (se, see, sey)
 }
 
 #[cfg(test)]
@@ -349,10 +354,19 @@ mod tests {
     #[test]
     fn decays_by_products_match_exp_over_ten_thousand_strides_with_gaps() {
         // Integer strides with gaps (skipped non-finite strides) of 1 to 4.
-        let pts: Vec<(f64, f64)> = (0..10_000).filter(|i| i % 7 != 3 && i % 11 != 5).map(|i| (i as f64, 0.0)).collect();
+        let pts: Vec<(f64, f64)> =
+            (0..10_000).filter(|i| i % 7 != 3 && i % 11 != 5).map(|i| (i as f64, (i % 5) as f64 - 1.5)).collect();
         let mut e = vec![0.0; pts.len()];
         for tau in [0.5, 3.0, 80.0, 2000.0, 2e5] {
-            decays(&pts, tau, &mut e);
+            let (se, see, sey) = decays_and_sums(&pts, tau, &mut e);
+            // The sums are of the decays made, term by term in order.
+            let (mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0);
+            for (&ek, &(_, y)) in e.iter().zip(&pts) {
+                s1 += ek;
+                s2 += ek * ek;
+                s3 += ek * y;
+            }
+            assert_eq!((se.to_bits(), see.to_bits(), sey.to_bits()), (s1.to_bits(), s2.to_bits(), s3.to_bits()));
             for (&ek, &(x, _)) in e.iter().zip(&pts) {
                 let exact = (-x / tau).exp();
                 if exact < 1e-250 {
