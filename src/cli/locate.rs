@@ -2,11 +2,9 @@
 //! and printing only; the search is `search::locate`).
 
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
-use super::sweeps::{load, out_dir};
+use super::sweeps::{load, out_dir, stop_on_ctrl_c};
 use crate::report::format::number;
 use crate::search::{LocateOptions, locate};
 
@@ -21,16 +19,7 @@ pub(super) fn run(c: super::LocateArgs) -> Result<(), CliError> {
         threads: c.threads.unwrap_or_else(crate::sweep::run::cores),
         fresh: c.fresh,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!("\nstopping: finishing the jobs in flight (Ctrl-C again to quit now)");
-        });
-    }
+    let stop = stop_on_ctrl_c();
     let mut on_round = |round: usize, jobs: usize, active: usize| {
         eprintln!("round {round}: {jobs} probe jobs; {active} cells still searching");
     };

@@ -56,6 +56,20 @@ fn default_threads() -> usize {
     crate::sweep::run::cores()
 }
 
+/// The flag that Ctrl-C sets: the jobs in flight finish and are recorded,
+/// none starts after it; a second Ctrl-C while stopping exits at once (130).
+pub(super) fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping: finishing the jobs in flight (Ctrl-C again to quit now)");
+    });
+    stop
+}
+
 pub(super) fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
     out.unwrap_or_else(|| PathBuf::from("results").join(&loaded.spec.name))
 }
@@ -173,17 +187,7 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
         yes: c.spec.yes,
         max_jobs,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C while stopping exits at once.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!("\nstopping: finishing the jobs in flight (Ctrl-C again to quit now)");
-        });
-    }
+    let stop = stop_on_ctrl_c();
     let mut progress = Terminal::new();
     let r = crate::sweep::run::run(&loaded, &model, &opts, &mut progress, &stop)?;
     println!(
