@@ -215,6 +215,26 @@ pub struct RunReport {
     pub work: u64,
 }
 
+impl RunReport {
+    /// A report before any job of this run has run.
+    fn before(jobs_in_plan: usize, jobs_in_shard: usize, already_done: usize, skipped: Vec<SkippedLine>) -> Self {
+        RunReport {
+            jobs_in_plan,
+            jobs_in_shard,
+            already_done,
+            ran: 0,
+            ok: 0,
+            fell: 0,
+            errors: 0,
+            interrupted: false,
+            merged: None,
+            skipped,
+            wall_seconds: 0.0,
+            work: 0,
+        }
+    }
+}
+
 /// Where the run reports progress (the CLI draws it).
 pub trait Progress: Send {
     fn start(&mut self, jobs: usize, already_done: usize);
@@ -353,20 +373,7 @@ pub fn run(
     let already_done = claimed.already_done;
     progress.start(claimed.in_shard, already_done);
     let mut writer = PartWriter::new(&store, part_stem(opts.shard), claimed.manifest.schema.clone());
-    let mut report = RunReport {
-        jobs_in_plan: plan.len(),
-        jobs_in_shard: claimed.in_shard,
-        already_done,
-        ran: 0,
-        ok: 0,
-        fell: 0,
-        errors: 0,
-        interrupted: false,
-        merged: None,
-        skipped: claimed.skipped,
-        wall_seconds: 0.0,
-        work: 0,
-    };
+    let mut report = RunReport::before(plan.len(), claimed.in_shard, already_done, claimed.skipped);
     let shared = Shared {
         plan: &plan,
         model,
@@ -405,20 +412,7 @@ pub fn execute(
     stop: &AtomicBool,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
-    let mut report = RunReport {
-        jobs_in_plan: jobs.len(),
-        jobs_in_shard: jobs.len(),
-        already_done: 0,
-        ran: 0,
-        ok: 0,
-        fell: 0,
-        errors: 0,
-        interrupted: false,
-        merged: None,
-        skipped: Vec::new(),
-        wall_seconds: 0.0,
-        work: 0,
-    };
+    let mut report = RunReport::before(jobs.len(), jobs.len(), 0, Vec::new());
     let shared =
         Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false), started: AtomicUsize::new(0) };
     run_pending(&shared, Source::List(jobs), writer, &mut report, &mut Silent)?;
