@@ -283,49 +283,42 @@ mod tests {
 
     #[test]
     fn rounds_converge_on_a_known_crossing() {
+        let (e, o, rounds) = search_to_the_end(probe);
+        assert_eq!(o, Outcome::Found);
+        assert!((e.level / 0.05 - 1.0).abs() < 0.15, "{e:?}");
+        assert!(e.low <= e.level && e.level <= e.high, "{e:?}");
+        assert!(rounds < 6, "took {rounds} rounds");
+    }
+
+    /// A search of [`spec`] on the measure `measure` (level 0 at 1) from
+    /// round 0 until it stops: its estimate, outcome and rounds after
+    /// round 0.
+    fn search_to_the_end(measure: impl Fn(f64) -> Probe) -> (Estimate, Outcome, usize) {
         let s = spec();
         let reference = Probe { level: 0.0, values: vec![1.0; 4] };
-        let mut probes: Vec<Probe> = first_round(&s)[1..].iter().map(|&l| probe(l)).collect();
+        let mut probes: Vec<Probe> = first_round(&s)[1..].iter().map(|&l| measure(l)).collect();
         for round in 0..20 {
             let (e, next) = assess(&s, &reference, &probes, (probes.len() + 1) * 4);
             match next {
-                Next::Probe(levels) => probes.extend(levels.into_iter().map(probe)),
-                Next::Done(o) => {
-                    assert_eq!(o, Outcome::Found);
-                    assert!((e.level / 0.05 - 1.0).abs() < 0.15, "{e:?}");
-                    assert!(e.low <= e.level && e.level <= e.high, "{e:?}");
-                    assert!(round < 6, "took {round} rounds");
-                    return;
-                }
+                Next::Probe(levels) => probes.extend(levels.into_iter().map(&measure)),
+                Next::Done(o) => return (e, o, round),
             }
         }
-        panic!("did not converge");
+        panic!("did not stop in 20 rounds");
     }
 
     #[test]
     fn a_narrow_bracket_with_a_wide_band_says_the_range_is_wider_than_precision() {
-        let s = spec();
-        let reference = Probe { level: 0.0, values: vec![1.0; 4] };
         // The crossing of `probe`, but replicates 40 % apart.
         let noisy = |level: f64| {
             let m = 1.0 / (1.0 + (level / 0.05f64).powi(2));
             Probe { level, values: (0..4).map(|r| m * (1.0 + 0.4 * (r as f64 - 1.5))).collect() }
         };
-        let mut probes: Vec<Probe> = first_round(&s)[1..].iter().map(|&l| noisy(l)).collect();
-        for _ in 0..20 {
-            let (e, next) = assess(&s, &reference, &probes, (probes.len() + 1) * 4);
-            match next {
-                Next::Probe(levels) => probes.extend(levels.into_iter().map(noisy)),
-                Next::Done(o) => {
-                    assert_eq!(o, Outcome::Coarse, "{e:?}");
-                    assert_eq!(o.status(), "found, wider than precision");
-                    assert!(e.low < e.level / 1.15 || e.high > e.level * 1.15, "{e:?}");
-                    assert!((e.level / 0.05 - 1.0).abs() < 0.15, "{e:?}");
-                    return;
-                }
-            }
-        }
-        panic!("did not stop");
+        let (e, o, _) = search_to_the_end(noisy);
+        assert_eq!(o, Outcome::Coarse, "{e:?}");
+        assert_eq!(o.status(), "found, wider than precision");
+        assert!(e.low < e.level / 1.15 || e.high > e.level * 1.15, "{e:?}");
+        assert!((e.level / 0.05 - 1.0).abs() < 0.15, "{e:?}");
     }
 
     #[test]
