@@ -53,6 +53,9 @@ impl Belt {
 pub struct Schedule {
     t: Vec<f64>,
     v: [Vec<f64>; 2],
+    /// [`Schedule::interp_slope`] of each knot's segment, per belt: made
+    /// once, since [`Schedule::speed`] runs several times a step.
+    slopes: [Vec<f64>; 2],
 }
 
 impl Schedule {
@@ -76,12 +79,18 @@ impl Schedule {
         if t[0] != 0.0 {
             return Err(ScheduleError::FirstNotZero(t[0]));
         }
-        Ok(Schedule { t, v: [belt1, belt2] })
+        Ok(Schedule::from_knots(t, [belt1, belt2]))
     }
 
     /// Constant speeds forever (one knot at 0).
     pub fn constant(v1: f64, v2: f64) -> Self {
-        Schedule { t: vec![0.0], v: [vec![v1], vec![v2]] }
+        Schedule::from_knots(vec![0.0], [vec![v1], vec![v2]])
+    }
+
+    fn from_knots(t: Vec<f64>, v: [Vec<f64>; 2]) -> Self {
+        let mut s = Schedule { t, v, slopes: [Vec::new(), Vec::new()] };
+        s.slopes = [Belt::One, Belt::Two].map(|b| (0..s.t.len()).map(|j| s.interp_slope(b, j)).collect());
+        s
     }
 
     /// Knot times (model units).
@@ -130,8 +139,7 @@ impl Schedule {
     pub fn speed(&self, belt: Belt, t: f64) -> f64 {
         let n = self.t.len();
         let j = self.segment(t).min(n.saturating_sub(2));
-        let v = &self.v[belt.index()];
-        v[j] + self.interp_slope(belt, j) * (t - self.t[j])
+        self.v[belt.index()][j] + self.slopes[belt.index()][j] * (t - self.t[j])
     }
 
     /// Belt acceleration `a_k(t)`: the slope of the segment `[t_j, t_{j+1})`
