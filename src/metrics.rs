@@ -9,6 +9,9 @@ use std::collections::VecDeque;
 
 use serde::Serialize;
 
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentOpt;
+
 use crate::job::{Observer, Probe, StrideRecord};
 use crate::math;
 use crate::protocol::PhaseSpan;
@@ -257,15 +260,21 @@ pub struct ExponentialFit {
 
 /// Fits `y_i = a + b exp(-i / tau)` by least squares: for each `tau` the
 /// best `(a, b)` is linear, so the fit is a one-dimensional search over
-/// `ln tau` (a grid from 0.5 to 20 n strides, then golden-section
-/// refinement). Non-finite points are skipped; `None` with fewer than 10.
+/// `ln tau` (a grid from 0.5 to 20 n strides, then Brent's method in the
+/// bracket of the grid's best, [`refine`]). Non-finite points are
+/// skipped; `None` with fewer than 10.
 ///
-/// Written by hand because it runs for every phase of every job (twice:
-/// step length and step time asymmetry): `exp(-x / tau)` over the points is
-/// one `exp` and then a product per point (x are stride numbers, so
-/// `e(x + d) = e(x) r^d` with `r = exp(-1 / tau)`; relative error below
-/// 1e-12 over 10^4 strides), and the golden section reuses one of its two
-/// inner points per step.
+/// The evaluations are written by hand because they run for every split
+/// phase of every job (twice: step length and step time asymmetry), about
+/// 100 times over the whole series each time. The values are centred once;
+/// `exp(-x / tau)` over the points is one `exp` and then a product per
+/// point (x are stride numbers, so `e(x + d) = e(x) r^d` with
+/// `r = exp(-1 / tau)`; relative error below 1e-12 over 10^4 strides),
+/// remade in each pass instead of stored. The grid only picks the bracket,
+/// so it takes the residual sum of squares from three sums in one pass
+/// (`S_yy - n S_ey^2 / (n S_ee - S_e^2)`, which loses digits to
+/// cancellation as `R^2` nears 1); the refinement, where the minimum is
+/// flat, sums the residuals one by one in a second pass ([`Centred::sse`]).
 pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let pts: Vec<(f64, f64)> =
         y.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| (i as f64, *v)).collect();
@@ -275,50 +284,241 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
-    // The sum of the values is the same at every tau (same terms, same order).
-    let mut sy = 0.0;
-    for &(_, v) in &pts {
-        sy += v;
-    }
-    let mut e = vec![0.0; n];
-    let mut solve = |tau: f64| -> (f64, f64, f64) {
-        // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
-        // The sums are taken as the decays are made (one pass; each sum's terms in order).
-        let (se, see, sey) = decays_and_sums(&pts, tau, &mut e);
-        let nn = n as f64;
-        let det = nn * see - se * se;
-        if det.abs() < 1e-300 {
-            return (mean, 0.0, sst);
-        }
-        let b = (nn * sey - se * sy) / det;
-        let a = (sy - b * se) / nn;
-        let sse: f64 = e.iter().zip(&pts).map(|(ek, &(_, v))| (v - a - b * ek).powi(2)).sum();
-        (a, b, sse)
-    };
+    let series = Centred::new(&pts, mean);
     let (lo, hi) = (math::ln(0.5), math::ln(20.0 * n as f64));
     let grid = 80;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
-    let sse: Vec<f64> = (0..=grid).map(|k| solve(math::exp(at(k))).2).collect();
-    let best = (0..=grid).min_by(|&i, &j| sse[i].total_cmp(&sse[j])).expect("non-empty");
-    let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (solve(math::exp(c)).2, solve(math::exp(d)).2);
-    for _ in 0..60 {
-        if fc < fd {
-            (b, d, fd) = (d, c, fc);
-            c = b - g * (b - a);
-            fc = solve(math::exp(c)).2;
-        } else {
-            (a, c, fc) = (c, d, fd);
-            d = a + g * (b - a);
-            fd = solve(math::exp(d)).2;
+    let on_grid: Vec<f64> = (0..=grid).map(|k| series.sse_from_sums(math::exp(at(k)), sst)).collect();
+    let best = (0..=grid).min_by(|&i, &j| on_grid[i].total_cmp(&on_grid[j])).expect("non-empty");
+    let (a, b) = (at(best.saturating_sub(1)), at((best + 1).min(grid)));
+    let mut ln_tau = refine(&series, sst, (a, b));
+    if best == 0 || best == grid {
+        // The least squares may lie at the search's bound (no decay over the
+        // phase, or one within a stride): Brent stops short of an end.
+        let sse = |ln_tau: f64| series.sse(math::exp(ln_tau), sst);
+        if sse(at(best)) <= sse(ln_tau) {
+            ln_tau = at(best);
         }
     }
-    let tau = math::exp(0.5 * (a + b));
-    let (asymptote, amplitude, sse) = solve(tau);
+    let tau = math::exp(ln_tau);
+    let (asymptote, amplitude, sse) = solve_at(&pts, tau, mean, sst);
     let r2 = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
     Some(ExponentialFit { asymptote, amplitude, tau, r2 })
+}
+
+/// The minimum of the residual sum of squares over `ln tau` within the
+/// grid's bracket, by Brent's method (argmin's `BrentOpt`) at its default
+/// relative tolerance, `sqrt(f64::EPSILON)`: the minimum's depth is
+/// quadratic in the distance from it, so the objective's rounding hides
+/// distances below about that; `ln tau` is within 3 tolerances of it.
+fn refine(series: &Centred, sst: f64, (a, b): (f64, f64)) -> f64 {
+    struct Objective<'a> {
+        series: &'a Centred,
+        sst: f64,
+    }
+    impl CostFunction for Objective<'_> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, ln_tau: &f64) -> Result<f64, argmin::core::Error> {
+            Ok(self.series.sse(math::exp(*ln_tau), self.sst))
+        }
+    }
+    let solver = BrentOpt::new(a, b).set_tolerance(f64::EPSILON.sqrt(), 1e-12);
+    let run = Executor::new(Objective { series, sst }, solver).configure(|s| s.max_iters(200)).timer(false).run();
+    // The objective cannot fail, nor the solver on a finite bracket; the
+    // bracket's middle is the grid's best.
+    run.ok().and_then(|r| r.state().get_best_param().copied()).unwrap_or(0.5 * (a + b))
+}
+
+/// Decays below this are 0 (no subnormals), and so are all after them.
+const DECAY_FLOOR: f64 = 1e-250;
+
+/// The values of a series centred on their mean, with the stride gaps
+/// between them (all 1 without skipped points).
+struct Centred {
+    first_x: f64,
+    values: Vec<f64>,
+    /// `None` when the strides are consecutive; otherwise the gap before each point.
+    gaps: Option<Vec<u32>>,
+}
+
+/// The decays `e_k` at one `tau` over skipped strides, made point by point.
+struct Decays<'a> {
+    r: f64,
+    v: f64,
+    gaps: std::slice::Iter<'a, u32>,
+}
+
+impl Iterator for Decays<'_> {
+    type Item = f64;
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<f64> {
+        // Gaps are a few skipped strides: repeated products, no powi (its bits are not specified).
+        (0..*self.gaps.next()?).for_each(|_| self.v *= self.r);
+        if self.v < DECAY_FLOOR {
+            self.v = 0.0;
+        }
+        Some(self.v)
+    }
+}
+
+/// Consecutive strides are taken this many at a time, each lane its own
+/// chain of products by `r^LANES` (one chain of products would bound the
+/// pass by the latency of a multiplication per point).
+const LANES: usize = 4;
+
+impl Centred {
+    fn new(pts: &[(f64, f64)], mean: f64) -> Self {
+        let values = pts.iter().map(|p| p.1 - mean).collect();
+        let consecutive = pts.windows(2).all(|w| w[1].0 - w[0].0 == 1.0);
+        let gaps = (!consecutive).then(|| {
+            let mut last = pts[0].0;
+            pts.iter()
+                .map(|&(x, _)| {
+                    let gap = (x - last) as u32;
+                    last = x;
+                    gap
+                })
+                .collect()
+        });
+        Centred { first_x: pts[0].0, values, gaps }
+    }
+
+    /// Every value with its decay at `tau`: `lanes` for blocks of [`LANES`]
+    /// consecutive strides whose decays are all above the floor, `one` for
+    /// the others (decays below the floor are 0). With `to_the_end` false it
+    /// stops at the first decay below the floor.
+    #[inline(always)]
+    fn each_decay<S>(
+        &self,
+        tau: f64,
+        to_the_end: bool,
+        state: &mut S,
+        lanes: impl Fn(&mut S, &[f64; LANES], &[f64]),
+        one: impl Fn(&mut S, f64, f64),
+    ) {
+        let r = math::exp(-1.0 / tau);
+        let first = math::exp(-self.first_x / tau);
+        let (done, mut v) = match &self.gaps {
+            Some(gaps) => {
+                let decays = Decays { r, v: first, gaps: gaps.iter() };
+                for (&y, e) in self.values.iter().zip(decays) {
+                    if e == 0.0 && !to_the_end {
+                        return;
+                    }
+                    one(state, y, e);
+                }
+                return;
+            }
+            None => {
+                let mut lane = [first; LANES];
+                for l in 1..LANES {
+                    lane[l] = lane[l - 1] * r;
+                }
+                let step = (1..LANES).fold(r, |p, _| p * r);
+                let mut done = 0;
+                for block in self.values.chunks_exact(LANES) {
+                    if lane[LANES - 1] < DECAY_FLOOR {
+                        break;
+                    }
+                    lanes(state, &lane, block);
+                    lane.iter_mut().for_each(|v| *v *= step);
+                    done += LANES;
+                }
+                (done, lane[0])
+            }
+        };
+        for &y in &self.values[done..] {
+            if v < DECAY_FLOOR {
+                if !to_the_end {
+                    return;
+                }
+                v = 0.0;
+            }
+            one(state, y, v);
+            v *= r;
+        }
+    }
+
+    /// `(sum e, sum e^2, sum e y, det = n sum e^2 - (sum e)^2)` at `tau`.
+    fn sums(&self, tau: f64) -> (f64, f64, f64, f64) {
+        let mut sums = [[0.0; LANES]; 3];
+        self.each_decay(
+            tau,
+            false,
+            &mut sums,
+            |[se, see, sey], v, y| {
+                for l in 0..LANES {
+                    se[l] += v[l];
+                    see[l] += v[l] * v[l];
+                    sey[l] += v[l] * y[l];
+                }
+            },
+            |[se, see, sey], y, v| {
+                se[0] += v;
+                see[0] += v * v;
+                sey[0] += v * y;
+            },
+        );
+        let [se, see, sey] = sums;
+        let total = |s: [f64; LANES]| s.iter().sum::<f64>();
+        let (se, see, sey) = (total(se), total(see), total(sey));
+        let nn = self.values.len() as f64;
+        (se, see, sey, nn * see - se * se)
+    }
+
+    /// The residual sum of squares of the best `(a, b)` at `tau` from the
+    /// three sums alone (`sst` is the sum of squares of the centred values).
+    fn sse_from_sums(&self, tau: f64, sst: f64) -> f64 {
+        let (_, _, sey, det) = self.sums(tau);
+        if det.abs() < 1e-300 {
+            return sst;
+        }
+        sst - self.values.len() as f64 * sey * sey / det
+    }
+
+    /// The residual sum of squares of the best `(a, b)` at `tau`, the
+    /// residuals summed one by one.
+    fn sse(&self, tau: f64, sst: f64) -> f64 {
+        let (se, _, sey, det) = self.sums(tau);
+        if det.abs() < 1e-300 {
+            return sst;
+        }
+        let nn = self.values.len() as f64;
+        let b = nn * sey / det;
+        let a = -b * se / nn;
+        let mut sum = [0.0; LANES];
+        self.each_decay(
+            tau,
+            true,
+            &mut sum,
+            |sum, v, y| {
+                for l in 0..LANES {
+                    sum[l] += (y[l] - a - b * v[l]).powi(2);
+                }
+            },
+            |sum, y, v| sum[0] += (y - a - b * v).powi(2),
+        );
+        sum.iter().sum()
+    }
+}
+
+/// The best `(a, b)` at `tau` and its residual sum of squares, summed point by point.
+fn solve_at(pts: &[(f64, f64)], tau: f64, mean: f64, sst: f64) -> (f64, f64, f64) {
+    // Normal equations of the 2-column basis [1, e]; well conditioned enough for 2 x 2.
+    let mut e = vec![0.0; pts.len()];
+    let (se, see, sey) = decays_and_sums(pts, tau, &mut e);
+    let sy: f64 = pts.iter().map(|p| p.1).sum();
+    let nn = pts.len() as f64;
+    let det = nn * see - se * se;
+    if det.abs() < 1e-300 {
+        return (mean, 0.0, sst);
+    }
+    let b = (nn * sey - se * sy) / det;
+    let a = (sy - b * se) / nn;
+    let sse: f64 = e.iter().zip(pts).map(|(ek, &(_, v))| (v - a - b * ek).powi(2)).sum();
+    (a, b, sse)
 }
 
 /// `e_k = exp(-x_k / tau)` for increasing integer `x_k`, by products of
@@ -376,6 +576,34 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_searchs_residual_sums_are_the_direct_ones() {
+        // Consecutive strides (the lanes, a tail of 3) and skipped strides;
+        // small tau, where the decays reach the floor, to large.
+        let y: Vec<f64> = (0..1003).map(|i| 0.1 - 0.3 * (-(i as f64) / 150.0).exp() + 1e-3 * (i % 7) as f64).collect();
+        let mut gapped = y.clone();
+        [3, 4, 5, 400, 1002].iter().for_each(|&i| gapped[i] = f64::NAN);
+        for series in [&y, &gapped] {
+            let pts: Vec<(f64, f64)> =
+                series.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| (i as f64, *v)).collect();
+            let mean = pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64;
+            let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
+            let centred = Centred::new(&pts, mean);
+            assert_eq!(centred.gaps.is_some(), series.iter().any(|v| v.is_nan()));
+            for tau in [0.5, 1.0, 3.0, 150.0, 149.0, 2e4] {
+                let direct = solve_at(&pts, tau, mean, sst).2;
+                let (one_by_one, from_sums) = (centred.sse(tau, sst), centred.sse_from_sums(tau, sst));
+                assert!((one_by_one - direct).abs() <= 1e-12 * direct, "tau {tau}: {one_by_one} vs {direct}");
+                assert!((from_sums - direct).abs() <= 1e-9 * direct, "tau {tau}: {from_sums} vs {direct}");
+            }
+        }
+        let f = fit_exponential(&gapped).unwrap();
+        assert!((f.tau - 150.0).abs() < 1.0, "{f:?}");
+        // A straight line: the longest tau searched fits it best, and is reported as that bound.
+        let line: Vec<f64> = (0..500).map(|i| 1e-3 * i as f64).collect();
+        assert_eq!(fit_exponential(&line).unwrap().tau, math::exp(math::ln(20.0 * 500.0)));
     }
 
     #[test]
