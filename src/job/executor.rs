@@ -5,7 +5,7 @@
 use super::record::StrideRecord;
 use super::{Job, JobFall, Probe};
 use crate::learner::{FitFailure, Learner, Observation};
-use crate::model::{Belt, MidstanceState, StrideGait, StrideSetPoints, Walker};
+use crate::model::{MidstanceState, StrideGait, StrideSetPoints, Walker};
 use crate::noise::{NoiseSource, StrideDraws};
 
 /// Steps the learner over the walker, one stride at a time.
@@ -20,13 +20,15 @@ pub struct Executor<'a> {
     /// The last push-off time (NaN before the first stride), for stance times.
     last_pushoff: f64,
     stride: u32,
+    /// The belts' speeds at `t`.
+    speeds: [f64; 2],
 }
 
 impl<'a> Executor<'a> {
     /// At the job's initial state; takes the sensed initial state's draws
     /// from `source`.
     pub fn new(job: &'a Job, source: &mut dyn NoiseSource) -> Self {
-        let ctx0 = [job.schedule.speed(Belt::One, 0.0), job.schedule.speed(Belt::Two, 0.0)];
+        let ctx0 = job.schedule.speeds_at(0.0);
         let state = job.config.initial_state();
         let sensed = job.config.noise.sensed_state(&state, &source.initial_state());
         Executor {
@@ -38,6 +40,7 @@ impl<'a> Executor<'a> {
             t: 0.0,
             last_pushoff: f64::NAN,
             stride: 0,
+            speeds: ctx0,
         }
     }
 
@@ -85,7 +88,7 @@ impl<'a> Executor<'a> {
         let seen = Observation { before: &self.sensed, after: &sensed_after, extra: &extra, j_hat };
         let learned = self.learner.learn(&prop, &seen);
         let t_end = out.t_end();
-        let speeds_end = [schedule.speed(Belt::One, t_end), schedule.speed(Belt::Two, t_end)];
+        let speeds_end = schedule.speeds_at(t_end);
         self.learner.set_context(noise.sensed_context(speeds_end, z));
         let gait = StrideGait::of(&out, self.last_pushoff, self.job.fast_belt);
         let g = learned.gradient;
@@ -93,8 +96,8 @@ impl<'a> Executor<'a> {
             stride: self.stride,
             t_start: self.t,
             t_end,
-            belt1: schedule.speed(Belt::One, self.t),
-            belt2: schedule.speed(Belt::Two, self.t),
+            belt1: self.speeds[0],
+            belt2: self.speeds[1],
             p_tried: prop.p,
             p_good: prop.p_good,
             objective: out.objective,
@@ -129,6 +132,7 @@ impl<'a> Executor<'a> {
         self.state = after;
         self.sensed = sensed_after;
         self.t = t_end;
+        self.speeds = speeds_end;
         Ok((record, learned.failure))
     }
 }

@@ -142,6 +142,13 @@ impl Schedule {
         self.v[belt.index()][j] + self.slopes[belt.index()][j] * (t - self.t[j])
     }
 
+    /// Both belts' speeds at `t`, `[v_1(t), v_2(t)]` ([`Schedule::speed`]
+    /// of each, the knot search done once).
+    pub fn speeds_at(&self, t: f64) -> [f64; 2] {
+        let j = self.segment(t).min(self.t.len().saturating_sub(2));
+        [0, 1].map(|b| self.v[b][j] + self.slopes[b][j] * (t - self.t[j]))
+    }
+
     /// Belt acceleration `a_k(t)`: the slope of the segment `[t_j, t_{j+1})`
     /// containing `t`, and 0 at and after the last knot (docs/model.md §1).
     pub fn acceleration(&self, belt: Belt, t: f64) -> f64 {

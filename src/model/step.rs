@@ -146,6 +146,8 @@ struct Transfer {
     de_heel: f64,
     /// Speed along the new stance leg's circle after the heel strike.
     theta_dot: f64,
+    /// The push-off belt's speed at the transfer.
+    belt_speed: f64,
 }
 
 impl Walker<'_> {
@@ -200,14 +202,16 @@ impl Walker<'_> {
         let v_minus = [w1 * cos_e, -w1 * sin_e];
         let v_plus = [v_minus[0] + cmd.pushoff * sin_e, v_minus[1] + cmd.pushoff * cos_e];
         let de_push = 0.5 * (v_plus[0] * v_plus[0] + v_plus[1] * v_plus[1]) - 0.5 * w1 * w1;
-        let lab = [v_plus[0] + self.schedule.speed(stance_belt, t1), v_plus[1]];
-        let q = [lab[0] - self.schedule.speed(stance_belt.other(), t1), lab[1]];
+        let speeds = self.schedule.speeds_at(t1);
+        let belt_speed = speeds[stance_belt.index()];
+        let lab = [v_plus[0] + belt_speed, v_plus[1]];
+        let q = [lab[0] - speeds[stance_belt.other().index()], lab[1]];
         let e_l = [-sin_e, cos_e];
         let q_along = q[0] * e_l[0] + q[1] * e_l[1];
         let q_plus = [q[0] - q_along * e_l[0], q[1] - q_along * e_l[1]];
         let q_plus_sq = q_plus[0] * q_plus[0] + q_plus[1] * q_plus[1];
         let de_heel = 0.5 * q_plus_sq - 0.5 * (q[0] * q[0] + q[1] * q[1]);
-        Transfer { de_push, de_heel, theta_dot: q_plus_sq.sqrt() }
+        Transfer { de_push, de_heel, theta_dot: q_plus_sq.sqrt(), belt_speed }
     }
 
     /// One step from midstance to midstance on `stance_belt` (docs/model.md
@@ -250,7 +254,7 @@ impl Walker<'_> {
         let v_a = (y1 - s.y_foot) / t_first;
         let v_b = (y2 - y_foot_t1) / t_second;
         let swing_cost1 = self.swing_cost(t_first, s.v_swing, v_a);
-        let swing_cost3 = self.swing_cost(t_second, sched.speed(stance_belt, t1), v_b);
+        let swing_cost3 = self.swing_cost(t_second, tr.belt_speed, v_b);
         let o = &p.objective;
         let energy = tr.de_push.abs() / o.positive_work_efficiency
             + tr.de_heel.abs() / o.negative_work_efficiency
