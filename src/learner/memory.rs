@@ -40,17 +40,23 @@ impl Memory {
     /// differences of step `h`, one entry at a time, at the current `S` and `e`.
     pub fn form(&mut self, p_good: &SetPoints, j_hat: f64, ctx: &[f64; 2], mu: f64, h: f64) {
         let d = self.delta(ctx);
-        let control_error = |s: &[[f64; 2]; 8]| {
-            let pm = control_with(&self.c0, s, d);
-            p_good.iter().zip(pm.iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()
+        // |p_good - p_mem(S)| over its 8 squared terms: a step in row k of S
+        // moves term k only, so each difference replaces that one term and
+        // sums the 8 in the same order (the same bits as summing afresh).
+        let term = |k: usize, s: &[f64; 2]| {
+            let pm = control_component(self.c0[k], s, d);
+            (p_good[k] - pm) * (p_good[k] - pm)
         };
-        let base = control_error(&self.s);
+        let terms: [f64; 8] = std::array::from_fn(|k| term(k, &self.s[k]));
+        let base = terms.iter().sum::<f64>().sqrt();
         let mut grad_s = [[0.0; 2]; 8];
         for k in 0..8 {
             for j in 0..2 {
-                let mut s = self.s;
-                s[k][j] += h;
-                grad_s[k][j] = (control_error(&s) - base) / h;
+                let mut row = self.s[k];
+                row[j] += h;
+                let mut stepped = terms;
+                stepped[k] = term(k, &row);
+                grad_s[k][j] = (stepped.iter().sum::<f64>().sqrt() - base) / h;
             }
         }
         let energy_error = |e: &[f64; 2]| (j_hat - energy_with(self.e0, e, d)).abs();
@@ -73,7 +79,13 @@ impl Memory {
 }
 
 fn control_with(c0: &SetPoints, s: &[[f64; 2]; 8], d: [f64; 2]) -> SetPoints {
-    SetPoints::from_fn(|k| c0[k] + s[k][0] * d[0] + s[k][1] * d[1])
+    SetPoints::from_fn(|k| control_component(c0[k], &s[k], d))
+}
+
+/// Component `k` of `p_mem`: `c0_k + S_k0 d_0 + S_k1 d_1`.
+#[inline(always)]
+fn control_component(c0: f64, s: &[f64; 2], d: [f64; 2]) -> f64 {
+    c0 + s[0] * d[0] + s[1] * d[1]
 }
 
 fn energy_with(e0: f64, e: &[f64; 2], d: [f64; 2]) -> f64 {
