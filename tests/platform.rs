@@ -147,7 +147,7 @@ protocol = "classic-split"
 [grid]
 "learner.learning_rate" = { logspace = [3e-5, 2e-4, 2] }
 "#,
-        "6b19d6e8546fae64067537a3f30e3e24583a1d4782f1ab04e3f2e08b4903e459",
+        "52e1acd43d988eb2436b538d953977dba062adb59dc13cbcea4d90c7835f8c7f",
     ),
     (
         r#"
