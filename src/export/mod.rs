@@ -119,6 +119,31 @@ pub fn stage_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
     })
 }
 
+/// Writes `table` as [`write_parquet`] does, reads it back and writes it
+/// again, in memory: the encoding a trace costs a run (its part) and the
+/// merge (read, then written into `traces.parquet`), which `plan`'s
+/// estimate adds to a traced job's time. Returns the bytes written last.
+pub fn parquet_round_trip(table: &Table) -> std::io::Result<usize> {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let encode = |batches: &[RecordBatch]| -> std::io::Result<Vec<u8>> {
+        let mut out = Vec::new();
+        let schema = batches.first().map(|b| b.schema()).ok_or_else(|| std::io::Error::other("no batch"))?;
+        let mut w =
+            ArrowWriter::try_new(&mut out, schema, Some(table_properties(&[]))).map_err(std::io::Error::other)?;
+        for b in batches {
+            w.write(b).map_err(std::io::Error::other)?;
+        }
+        w.close().map_err(std::io::Error::other)?;
+        Ok(out)
+    };
+    let part = encode(&[table.to_batch().map_err(std::io::Error::other)?])?;
+    let reader = ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(part))
+        .and_then(|b| b.build())
+        .map_err(std::io::Error::other)?;
+    let read: Vec<RecordBatch> = reader.collect::<Result<_, _>>().map_err(std::io::Error::other)?;
+    Ok(encode(&read)?.len())
+}
+
 /// How every gaitsweep table is written: uncompressed, the metadata given,
 /// the parquet crate's default row groups (1,048,576 rows) and pages.
 pub fn table_properties(metadata: &[(String, String)]) -> WriterProperties {
@@ -351,6 +376,19 @@ impl Table {
 mod tests {
     use super::*;
     use parquet::file::reader::{FileReader, SerializedFileReader};
+
+    #[test]
+    fn a_round_trip_writes_what_a_single_write_does() {
+        let dir = tempfile::Builder::new().prefix("gaitsweep-export-").tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut t = Table::default();
+        t.push("x", Column::F64((0..5000).map(|i| i as f64 * 0.37).collect()));
+        t.push("n", Column::U32((0..5000).collect()));
+        write_parquet(&path, &t, &[]).unwrap();
+        // Read back and written again, the trace is the same file: the
+        // estimate times the work the run and the merge do.
+        assert_eq!(parquet_round_trip(&t).unwrap() as u64, std::fs::metadata(&path).unwrap().len());
+    }
 
     #[test]
     fn writes_typed_columns_and_metadata() {

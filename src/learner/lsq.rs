@@ -23,10 +23,10 @@
 //! updating 3.58 us (6.4x); the whole `classic-split` job (3950 strides),
 //! direct 144.7 ms, updating 49.8 ms (2.9x). A quieter min-of-many timing
 //! of push and fit gave direct 4.6-4.9 us, updating 0.92-0.95 us (5x).
-//! On an idle machine (one run of `cargo bench --bench model -- job/`), the
-//! whole job: direct 25.1 ms, updating 12.1 ms (2.1x; the walker, the
-//! noise and the rest of the learner now take most of the time: README,
-//! "Speed and memory").
+//! On an idle machine (one run of `cargo bench --bench model`), the whole
+//! job: direct 22.2 ms, updating 9.39 ms (2.4x; the walker, the noise and
+//! the rest of the learner now take most of the time: README, "Speed and
+//! memory").
 //!
 //! Accuracy: per fit, about 1e-13 relative to the direct QR (1e-10 at
 //! worst, see [`super::updating`]); the golden case replays with the same

@@ -134,14 +134,15 @@ pub fn calibrate(plan: &Plan, model: &dyn Model, threads: usize) -> Result<Calib
     let k = n.min(CALIBRATION_JOBS_MAX);
     let mean = first.iter().map(|e| e.seconds).sum::<f64>() / first.len().max(1) as f64;
     let jobs = if k > first.len() && mean * k as f64 / threads as f64 <= CALIBRATION_SECONDS { time(k) } else { first };
-    // A traced job also records its strides and builds the trace's record
-    // batch (what writing it costs besides the disk): timed once, whole.
+    // A traced job also records its strides, and its trace is encoded as
+    // the run's part and, at the merge, decoded and encoded again (what
+    // writing it costs besides the disk): timed once, whole.
     let traced_seconds = plan.first_traced().map(|job| {
         let started = Instant::now();
-        let batch = model.run(&job, Some(plan.trace_every)).trace.map(|t| t.to_batch());
-        let seconds = started.elapsed().as_secs_f64();
-        drop(batch);
-        seconds
+        let trace = model.run(&job, Some(plan.trace_every)).trace;
+        // An encoding error here would be the run's too: it is reported there.
+        let _ = trace.as_ref().map(crate::export::parquet_round_trip);
+        started.elapsed().as_secs_f64()
     });
     Ok(Calibration { jobs, traced_seconds })
 }
