@@ -3,9 +3,11 @@
 //!
 //! Every channel draws from its own ChaCha20 stream: the key is expanded
 //! from the job seed (`SeedableRng::seed_from_u64`) and the channel is the
-//! ChaCha stream id. A channel's draws are taken whatever its level (a level
-//! of 0 multiplies them away), so turning one channel up leaves every draw of
-//! every channel unchanged: common random numbers across sweep cells.
+//! ChaCha stream id, so turning one channel up leaves every draw of every
+//! other channel unchanged: common random numbers across sweep cells. A job
+//! does not draw for a channel at level 0 ([`Streams::for_levels`]): its
+//! draws would be multiplied away, and skipping them changes no other
+//! channel's (15 of a stride's 26 draws at the default levels).
 
 use rand_chacha::ChaCha20Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -163,14 +165,37 @@ pub trait NoiseSource {
 #[derive(Debug, Clone)]
 pub struct Streams {
     rngs: [ChaCha20Rng; 7],
+    /// Which channels are drawn; the others give 0.
+    drawn: [bool; 7],
 }
 
 impl Streams {
+    /// Every channel drawn.
     pub fn new(seed: u64) -> Self {
-        Streams { rngs: Channel::ALL.map(|c| channel_rng(seed, c)) }
+        Streams { rngs: Channel::ALL.map(|c| channel_rng(seed, c)), drawn: [true; 7] }
+    }
+
+    /// The channels `levels` turns on drawn, and 0 for those at level 0
+    /// (whose draws a stride would multiply by 0); the exploration is
+    /// always drawn. Each drawn channel's draws are those of
+    /// [`Streams::new`].
+    pub fn for_levels(seed: u64, levels: &NoiseLevels) -> Self {
+        let on = |c: Channel| match c {
+            Channel::Exploration => true,
+            Channel::Velocity => levels.velocity != 0.0,
+            Channel::EnergyMultiplicative => levels.energy_multiplicative != 0.0,
+            Channel::EnergyAdditive => levels.energy_additive != 0.0,
+            Channel::Context => levels.context_level() != 0.0,
+            Channel::State => levels.state != 0.0,
+            Channel::Motor => levels.motor_unresolved != 0.0,
+        };
+        Streams { drawn: Channel::ALL.map(on), ..Streams::new(seed) }
     }
 
     fn fill<const N: usize>(&mut self, c: Channel) -> [f64; N] {
+        if !self.drawn[c as usize - 1] {
+            return [0.0; N];
+        }
         let rng = &mut self.rngs[c as usize - 1];
         std::array::from_fn(|_| StandardNormal.sample(rng))
     }
@@ -272,6 +297,28 @@ mod tests {
         let d = Streams::new(7).next_stride();
         assert_ne!(d.exploration, d.motor);
         assert_ne!(d.velocity[0], d.context[0]);
+    }
+
+    #[test]
+    fn a_channel_at_level_zero_is_not_drawn_and_the_others_are_unchanged() {
+        let levels = NoiseLevels { state: 1e-4, ..Default::default() };
+        let (mut all, mut some) = (Streams::new(5), Streams::for_levels(5, &levels));
+        assert_eq!(all.initial_state(), some.initial_state());
+        for _ in 0..20 {
+            let (a, s) = (all.next_stride(), some.next_stride());
+            // On at the default levels (context follows the multiplicative cost noise), and state.
+            assert_eq!(
+                (a.exploration, a.energy_multiplicative, a.context, a.state),
+                (s.exploration, s.energy_multiplicative, s.context, s.state)
+            );
+            // Off: velocity, additive cost noise, motor.
+            assert_eq!((s.velocity, s.energy_additive, s.motor), ([0.0; 2], 0.0, [0.0; 8]));
+            assert_ne!(a.motor, [0.0; 8]);
+        }
+        let quiet = NoiseLevels { energy_multiplicative: 0.0, ..Default::default() };
+        let d = Streams::for_levels(5, &quiet).next_stride();
+        assert_eq!((d.energy_multiplicative, d.context), (0.0, [0.0; 2]));
+        assert_eq!(d.exploration, Streams::new(5).next_stride().exploration);
     }
 
     #[test]

@@ -92,7 +92,7 @@ impl Job {
     /// Runs with the job seed's independent noise streams; `observers`
     /// watch every stride.
     pub fn run(&self, seed: u64, observers: &mut [&mut dyn Observer]) -> JobResult {
-        self.run_with(&mut Streams::new(seed), observers)
+        self.run_with(&mut Streams::for_levels(seed, &self.config.noise), observers)
     }
 
     /// Runs with draws from `source` (streams or a replay). The gradient
