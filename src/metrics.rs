@@ -325,8 +325,8 @@ fn refine(series: &Centred, sst: f64, (a, b): (f64, f64)) -> f64 {
     }
     let solver = BrentOpt::new(a, b).set_tolerance(f64::EPSILON.sqrt(), 1e-12);
     let run = Executor::new(Objective { series, sst }, solver).configure(|s| s.max_iters(200)).timer(false).run();
-    // The objective cannot fail, nor the solver on a finite bracket; the
-    // bracket's middle is the grid's best.
+    // The objective cannot fail, nor the solver on a finite bracket; were
+    // it to, the bracket's middle (the grid's best, inside the grid).
     run.ok().and_then(|r| r.state().get_best_param().copied()).unwrap_or(0.5 * (a + b))
 }
 
