@@ -137,16 +137,25 @@ impl Schedule {
     /// Belt speed `v_k(t)`: linear interpolation between knots, linear
     /// extrapolation of the nearest segment outside them (docs/model.md §1).
     pub fn speed(&self, belt: Belt, t: f64) -> f64 {
-        let n = self.t.len();
-        let j = self.segment(t).min(n.saturating_sub(2));
-        self.v[belt.index()][j] + self.slopes[belt.index()][j] * (t - self.t[j])
+        self.line(belt.index(), self.line_segment(t), t)
+    }
+
+    /// The knot whose line gives the speed at `t`: its segment's, the
+    /// nearest segment's outside the knots.
+    fn line_segment(&self, t: f64) -> usize {
+        self.segment(t).min(self.t.len().saturating_sub(2))
+    }
+
+    /// Belt `b`'s speed at `t` on the line through knot `j`.
+    fn line(&self, b: usize, j: usize, t: f64) -> f64 {
+        self.v[b][j] + self.slopes[b][j] * (t - self.t[j])
     }
 
     /// Both belts' speeds at `t`, `[v_1(t), v_2(t)]` ([`Schedule::speed`]
     /// of each, the knot search done once).
     pub fn speeds_at(&self, t: f64) -> [f64; 2] {
-        let j = self.segment(t).min(self.t.len().saturating_sub(2));
-        [0, 1].map(|b| self.v[b][j] + self.slopes[b][j] * (t - self.t[j]))
+        let j = self.line_segment(t);
+        [0, 1].map(|b| self.line(b, j, t))
     }
 
     /// Belt acceleration `a_k(t)`: the slope of the segment `[t_j, t_{j+1})`
