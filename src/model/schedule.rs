@@ -175,16 +175,28 @@ impl Schedule {
     }
 
     /// `∫_{t0}^{t1} v_k(t) dt`, exact for the piecewise-linear speed.
+    ///
+    /// One knot search for the whole interval: the trapezoid of each piece
+    /// takes [`Schedule::speed`]'s line at both of its ends, the segments
+    /// followed from the knot after `t0` on.
     pub fn displacement(&self, belt: Belt, t0: f64, t1: f64) -> f64 {
+        let (b, last_line) = (belt.index(), self.t.len().saturating_sub(2));
+        // `next` is the index of the first knot after `a`: segment(a) + 1.
+        let mut next = self.t.partition_point(|&tj| tj <= t0);
         let mut total = 0.0;
         let mut a = t0;
         while a < t1 {
-            let b = match self.next_knot_after(a) {
+            let knot = self.t.get(next).copied();
+            let end = match knot {
                 Some(k) if k < t1 => k,
                 _ => t1,
             };
-            total += 0.5 * (self.speed(belt, a) + self.speed(belt, b)) * (b - a);
-            a = b;
+            // The first knot after `end`: the same, unless `end` is that knot.
+            let next_end = if knot.is_some_and(|k| end >= k) { next + 1 } else { next };
+            let (ja, jb) = (next.saturating_sub(1).min(last_line), next_end.saturating_sub(1).min(last_line));
+            total += 0.5 * (self.line(b, ja, a) + self.line(b, jb, end)) * (end - a);
+            a = end;
+            next = next_end;
         }
         total
     }
@@ -273,6 +285,42 @@ mod tests {
         // belt 1: flat -0.35 for 5 units, then the ramp from -0.35 to -0.45 over 5.
         let d = s.displacement(Belt::One, 5.0, 15.0);
         assert!((d - (-0.35 * 5.0 - 0.40 * 5.0)).abs() < 1e-14, "{d}");
+    }
+
+    /// The trapezoids of [`Schedule::speed`], a knot search at each end:
+    /// what `displacement` must equal bit for bit.
+    fn displacement_by_speeds(s: &Schedule, belt: Belt, t0: f64, t1: f64) -> f64 {
+        let mut total = 0.0;
+        let mut a = t0;
+        while a < t1 {
+            let b = match s.next_knot_after(a) {
+                Some(k) if k < t1 => k,
+                _ => t1,
+            };
+            total += 0.5 * (s.speed(belt, a) + s.speed(belt, b)) * (b - a);
+            a = b;
+        }
+        total
+    }
+
+    #[test]
+    fn displacement_is_the_trapezoids_of_speed_bit_for_bit() {
+        let ramps =
+            Schedule::new(vec![0.0, 1.0, 3.3, 7.0], vec![-0.3, -0.3, -0.5, -0.45], vec![-0.3, -0.2, -0.2, -0.7])
+                .unwrap();
+        for s in [three_knots(), ramps, Schedule::constant(-0.35, -0.5)] {
+            // Ends on knots, between them, before the first and past the last.
+            let mut ends: Vec<f64> = s.times().to_vec();
+            ends.extend((0..=60).map(|i| i as f64 * 0.537));
+            for &t0 in &ends {
+                for &t1 in &ends {
+                    for belt in [Belt::One, Belt::Two] {
+                        let (fast, slow) = (s.displacement(belt, t0, t1), displacement_by_speeds(&s, belt, t0, t1));
+                        assert_eq!(fast.to_bits(), slow.to_bits(), "{belt:?} {t0} {t1}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
