@@ -39,6 +39,10 @@ pub fn carlson_rf(x: f64, y: f64, z: f64) -> Option<f64> {
     } else {
         0
     };
+    if k == 0 {
+        // The stance's case: no scaling, and no calls to `powi`.
+        return duplication(x, y, z);
+    }
     let four_k = 2f64.powi(2 * k);
     let rf = duplication(x * four_k, y * four_k, z * four_k)?;
     Some(rf * 2f64.powi(k))

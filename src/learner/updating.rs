@@ -104,7 +104,7 @@ impl UpdatingFactor {
     }
 
     /// See [`Factor::solve`].
-    pub fn solve(&mut self, rows: &VecDeque<Row>) -> Option<Solution> {
+    pub fn solve(&mut self, rows: &VecDeque<Row>) -> Option<&Solution> {
         match self {
             UpdatingFactor::Plain(f) => f.solve(rows),
             UpdatingFactor::Extra(f) => f.solve(rows),
@@ -136,12 +136,16 @@ pub struct Factor<const K: usize, const W: usize> {
     status: Status,
     next: Triangle<K, W>,
     next_rows: usize,
+    /// The last solution, kept here so that a fit copies none of its
+    /// 600 bytes.
+    solution: Solution,
 }
 
 impl<const K: usize, const W: usize> Factor<K, W> {
     fn new() -> Self {
         assert!(W == K + OUTPUTS && K <= MAX_COLS + 1);
-        Factor { current: Triangle::new(), status: Status::Stale, next: Triangle::new(), next_rows: 0 }
+        let solution = Solution { beta: [[0.0; OUTPUTS]; MAX_COLS], ss: [0.0; OUTPUTS] };
+        Factor { current: Triangle::new(), status: Status::Stale, next: Triangle::new(), next_rows: 0, solution }
     }
 
     /// The window moved: `entering` was pushed, `leaving` (if any) dropped,
@@ -172,21 +176,21 @@ impl<const K: usize, const W: usize> Factor<K, W> {
     /// The least-squares solution over `rows` (the window this factor
     /// follows), or `None` where the direct QR must decide: the window is
     /// within [`FRESH_TRUST`] of rank deficiency (or not finite).
-    pub fn solve(&mut self, rows: &VecDeque<Row>) -> Option<Solution> {
+    pub fn solve(&mut self, rows: &VecDeque<Row>) -> Option<&Solution> {
         match self.status {
             Status::Unsure => return None,
             Status::Updated => {
-                if let Some(s) = self.current.solution(UPDATED_TRUST) {
-                    return Some(s);
+                if self.current.solution(UPDATED_TRUST, &mut self.solution) {
+                    return Some(&self.solution);
                 }
                 self.current.rebuild(rows);
             }
             Status::Stale => self.current.rebuild(rows),
             Status::Fresh => {}
         }
-        let s = self.current.solution(FRESH_TRUST);
-        self.status = if s.is_some() { Status::Fresh } else { Status::Unsure };
-        s
+        let solved = self.current.solution(FRESH_TRUST, &mut self.solution);
+        self.status = if solved { Status::Fresh } else { Status::Unsure };
+        solved.then_some(&self.solution)
     }
 }
 
@@ -368,17 +372,18 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
 
     /// The solution, when every regressor is at least `trust` (relative to
     /// its centred norm) away from the span of those before it and every
-    /// number is finite.
-    fn solution(&self, trust: f64) -> Option<Solution> {
+    /// number is finite: written into `out` (its rows past `K - 1` are
+    /// left as they are, 0), and `false` where there is none.
+    fn solution(&self, trust: f64, out: &mut Solution) -> bool {
         let t = &self.t;
         for (j, row) in t.iter().enumerate().skip(1) {
             let norm2: f64 = t[1..=j].iter().map(|r| r[j] * r[j]).sum();
             let d2 = row[j] * row[j];
             if !(norm2 > 0.0 && norm2.is_finite() && d2 >= trust * trust * norm2) {
-                return None;
+                return false;
             }
         }
-        let mut beta = [[0.0; OUTPUTS]; MAX_COLS];
+        let beta = &mut out.beta;
         for i in (1..K).rev() {
             let mut b = [0.0; OUTPUTS];
             b.copy_from_slice(&t[i][K..]);
@@ -393,8 +398,8 @@ impl<const K: usize, const W: usize> Triangle<K, W> {
         // Outputs that are not finite (the regressors were tested above): a
         // NaN or infinity anywhere in an output's column of `Z` reaches its
         // first coefficient, the last one solved.
-        let finite = beta[0].iter().chain(&self.ss).all(|v| v.is_finite());
-        finite.then_some(Solution { beta, ss: self.ss })
+        out.ss = self.ss;
+        beta[0].iter().chain(&self.ss).all(|v| v.is_finite())
     }
 }
 
