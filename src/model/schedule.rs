@@ -174,6 +174,14 @@ impl Schedule {
         self.t.get(i).copied()
     }
 
+    /// `(acceleration(belt, t), next_knot_after(t))` from one knot search:
+    /// the piece of the schedule a stance segment starting at `t` is on.
+    pub fn piece_at(&self, belt: Belt, t: f64) -> (f64, Option<f64>) {
+        let i = self.t.partition_point(|&tj| tj <= t);
+        let a = if t < self.t[0] { self.interp_slope(belt, 0) } else { self.slope(belt, i.saturating_sub(1)) };
+        (a, self.t.get(i).copied())
+    }
+
     /// `∫_{t0}^{t1} v_k(t) dt`, exact for the piecewise-linear speed.
     ///
     /// One knot search for the whole interval: the trapezoid of each piece
@@ -277,6 +285,18 @@ mod tests {
         assert_eq!(s.next_knot_after(10.0), Some(20.0));
         assert_eq!(s.next_knot_after(9.0), Some(10.0));
         assert_eq!(s.next_knot_after(20.0), None);
+    }
+
+    #[test]
+    fn piece_at_is_acceleration_and_next_knot() {
+        let s = three_knots();
+        for i in -4..=120 {
+            let t = i as f64 * 0.25;
+            for belt in [Belt::One, Belt::Two] {
+                let (a, k) = s.piece_at(belt, t);
+                assert_eq!((a.to_bits(), k), (s.acceleration(belt, t).to_bits(), s.next_knot_after(t)), "{t}");
+            }
+        }
     }
 
     #[test]

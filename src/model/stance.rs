@@ -176,17 +176,17 @@ impl Stance<'_> {
         let (mut t, mut theta, mut w_sq) = (t0, theta0, theta_dot0 * theta_dot0);
         loop {
             let mut seg_end = t_max;
-            if let Some(k) = self.schedule.next_knot_after(t) {
+            let (a, next_knot) = self.schedule.piece_at(self.belt, t);
+            if let Some(k) = next_knot {
                 seg_end = seg_end.min(k);
             }
             if let Some(b) = self.torques.next_change_after(t) {
                 seg_end = seg_end.min(b);
             }
             let torque = self.torques.state_on(t).then_some(self.torques.exo);
-            let a = self.schedule.acceleration(self.belt, t);
             if self.torques.periodic_on(t) {
                 // Time-dependent torque: numerical integration of this segment.
-                let (r, phi, periodic) = (math::hypot(a, 1.0), math::atan(a), self.torques.periodic);
+                let ((r, phi), periodic) = (incline(a), self.torques.periodic);
                 let accel = |time: f64, th: f64| {
                     r * math::sin(th - phi) + torque.map_or(0.0, |e| e.torque(th)) + periodic.torque(time)
                 };
@@ -264,8 +264,7 @@ struct Pendulum<'a> {
 
 impl<'a> Pendulum<'a> {
     fn new(a: f64, torque: Option<&'a Exoskeleton>, theta0: f64, w0_sq: f64) -> Self {
-        let r = math::hypot(a, 1.0);
-        let phi = math::atan(a);
+        let (r, phi) = incline(a);
         let s = math::sin((theta0 - phi) / 2.0);
         Pendulum {
             r,
@@ -442,6 +441,14 @@ impl<'a> Pendulum<'a> {
     }
 }
 
+/// `(R, phi) = (sqrt(1 + a^2), atan(a))` of a belt acceleration `a`; on a
+/// belt at constant speed (`a = ±0`, most segments) without calling
+/// `hypot` and `atan`, whose results there are exactly `1` and `a`.
+#[inline]
+fn incline(a: f64) -> (f64, f64) {
+    if a == 0.0 { (1.0, a) } else { (math::hypot(a, 1.0), math::atan(a)) }
+}
+
 /// `[a, b]` split at the exoskeleton's kinks.
 fn pieces(e: &Exoskeleton, a: f64, b: f64) -> Vec<(f64, f64)> {
     let mut pts = vec![a];
@@ -518,6 +525,15 @@ mod tests {
     }
 
     const STEPS: usize = 40_000;
+
+    #[test]
+    fn incline_at_zero_is_hypot_and_atan_bit_for_bit() {
+        for a in [0.0, -0.0] {
+            let (r, phi) = incline(a);
+            assert_eq!((r.to_bits(), phi.to_bits()), (math::hypot(a, 1.0).to_bits(), math::atan(a).to_bits()));
+        }
+        assert_eq!(incline(0.5), (math::hypot(0.5, 1.0), math::atan(0.5)));
+    }
 
     #[test]
     fn flat_belt_first_half_is_exact() {
