@@ -212,7 +212,7 @@ impl Stance<'_> {
             let seg = Pendulum::new(a, torque, theta, w_sq);
             let stop = seg.first_stop(theta, target);
             let limit = stop.unwrap_or(target);
-            let t_limit = seg.time_to(limit, stop.is_some());
+            let (t_limit, w_limit) = seg.time_and_w_sq(limit, stop.is_some());
             if !t_limit.is_finite() {
                 return fall(FallKind::NonFinite, t, theta);
             }
@@ -225,7 +225,8 @@ impl Stance<'_> {
                 if behind {
                     return fall(FallKind::BelowFoot, t_event, limit);
                 }
-                let w_end = seg.w_sq(target);
+                // Here `limit` is `target`: its `theta_dot^2`, found on the way.
+                let w_end = w_limit.unwrap_or_else(|| seg.w_sq(target));
                 if !(w_end > 0.0) {
                     return fall(FallKind::Stopped, t_event, target);
                 }
@@ -345,25 +346,33 @@ impl<'a> Pendulum<'a> {
 
     /// Time from `theta0` to `theta`; `stop` says `theta_dot = 0` there.
     fn time_to(&self, theta: f64, stop: bool) -> f64 {
+        self.time_and_w_sq(theta, stop).0
+    }
+
+    /// [`Pendulum::time_to`], and `theta_dot^2` at `theta` where the time
+    /// needed it ([`Pendulum::w_sq`], the same bits; not where `stop`).
+    fn time_and_w_sq(&self, theta: f64, stop: bool) -> (f64, Option<f64>) {
         match self.torque {
             None => self.time_free(theta, stop),
-            Some(e) => self.time_torque(e, theta, stop),
+            Some(e) => (self.time_torque(e, theta, stop), None),
         }
     }
 
-    /// `∫ dpsi / sqrt(alpha + beta sin^2(psi/2))` by Carlson's `R_F`.
-    fn time_free(&self, theta: f64, stop: bool) -> f64 {
+    /// `∫ dpsi / sqrt(alpha + beta sin^2(psi/2))` by Carlson's `R_F`, and
+    /// `theta_dot^2` at `theta` unless `stop`.
+    fn time_free(&self, theta: f64, stop: bool) -> (f64, Option<f64>) {
         let beta = 4.0 * self.r;
         let ua = (self.theta0 - self.phi) / 2.0;
         let ub = (theta - self.phi) / 2.0;
         let wa = self.w0_sq;
-        let wb = if stop { 0.0 } else { self.w_sq(theta).max(0.0) };
+        let w_theta = (!stop).then(|| self.w_sq(theta));
+        let wb = w_theta.map_or(0.0, |w| w.max(0.0));
         let alpha = self.alpha;
         let through_top = ua < 0.0 && ub > 0.0;
         if through_top || (alpha > 0.0 && (ua == 0.0 || ub == 0.0)) {
             // Through the top: G(u) = sin u R_F(alpha cos^2 u, w^2(u), alpha).
             if alpha <= 0.0 {
-                return f64::NAN;
+                return (f64::NAN, w_theta);
             }
             let g = |u: f64, w: f64| {
                 if u == 0.0 {
@@ -373,10 +382,11 @@ impl<'a> Pendulum<'a> {
                     carlson_rf(alpha * c * c, w, alpha).map(|rf| sin_u * rf)
                 }
             };
-            match (g(ub, wb), g(ua, wa)) {
+            let t = match (g(ub, wb), g(ua, wa)) {
                 (Some(b), Some(a)) => 2.0 * (b - a),
                 _ => f64::NAN,
-            }
+            };
+            (t, w_theta)
         } else {
             // One side of the top: K(u) = cos u R_F(gamma sin^2 u, w^2(u), gamma).
             let gamma = alpha + beta;
@@ -384,11 +394,12 @@ impl<'a> Pendulum<'a> {
                 let (s, cos_u) = math::sin_cos(u);
                 carlson_rf(gamma * s * s, w, gamma).map(|rf| cos_u * rf)
             };
-            match (k(ua, wa), k(ub, wb)) {
+            let t = match (k(ua, wa), k(ub, wb)) {
                 (Some(a), Some(b)) if ua >= 0.0 => 2.0 * (a - b),
                 (Some(a), Some(b)) => 2.0 * (b - a),
                 _ => f64::NAN,
-            }
+            };
+            (t, w_theta)
         }
     }
 
