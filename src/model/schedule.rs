@@ -161,10 +161,7 @@ impl Schedule {
     /// Belt acceleration `a_k(t)`: the slope of the segment `[t_j, t_{j+1})`
     /// containing `t`, and 0 at and after the last knot (docs/model.md §1).
     pub fn acceleration(&self, belt: Belt, t: f64) -> f64 {
-        if t < self.t[0] {
-            return self.interp_slope(belt, 0);
-        }
-        self.slope(belt, self.segment(t))
+        self.piece_at(belt, t).0
     }
 
     /// The first knot time strictly after `t`, if any: where the
@@ -177,6 +174,7 @@ impl Schedule {
     /// `(acceleration(belt, t), next_knot_after(t))` from one knot search:
     /// the piece of the schedule a stance segment starting at `t` is on.
     pub fn piece_at(&self, belt: Belt, t: f64) -> (f64, Option<f64>) {
+        // `i` is the index of the first knot after `t`: segment(t) + 1.
         let i = self.t.partition_point(|&tj| tj <= t);
         let a = if t < self.t[0] { self.interp_slope(belt, 0) } else { self.slope(belt, i.saturating_sub(1)) };
         (a, self.t.get(i).copied())
@@ -288,13 +286,15 @@ mod tests {
     }
 
     #[test]
-    fn piece_at_is_acceleration_and_next_knot() {
+    fn piece_at_is_the_segments_slope_and_the_next_knot() {
         let s = three_knots();
         for i in -4..=120 {
             let t = i as f64 * 0.25;
             for belt in [Belt::One, Belt::Two] {
+                // The rule of docs/model.md §1.1, spelled out with `segment`.
+                let slope = if t < 0.0 { s.interp_slope(belt, 0) } else { s.slope(belt, s.segment(t)) };
                 let (a, k) = s.piece_at(belt, t);
-                assert_eq!((a.to_bits(), k), (s.acceleration(belt, t).to_bits(), s.next_knot_after(t)), "{t}");
+                assert_eq!((a.to_bits(), k), (slope.to_bits(), s.next_knot_after(t)), "{t}");
             }
         }
     }
