@@ -27,8 +27,10 @@
 //! job: direct 22.2 ms, updating 9.39 ms (2.4x; the walker, the noise and
 //! the rest of the learner now take most of the time: README, "Speed and
 //! memory"). With the release profile's LTO and the later bit-identical
-//! changes, three runs in a slower spell: direct 27.7 ms, updating
-//! 9.09 ms (2.9 - 3.3x, where the build before gave 2.7 - 3.0x).
+//! changes, six runs in slower spells: updating 9.1 - 9.5 ms, direct
+//! 26.6 - 29.7 ms (2.9 - 3.3x, where the build before gave 2.7 - 3.7x in
+//! the same runs: the ratio follows the machine's spells as much as the
+//! code).
 //!
 //! Accuracy: per fit, about 1e-13 relative to the direct QR (1e-10 at
 //! worst, see [`super::updating`]); the golden case replays with the same
