@@ -40,6 +40,21 @@ pub struct FitArgs {
 const MAX_START_POINTS: usize = 10_000;
 
 pub fn fit(a: FitArgs) -> Result<(), CliError> {
+    let (r, files) = fitted(&a)?;
+    if a.json {
+        println!("{}", crate::fit::output::fit_json(&r));
+    } else {
+        print_fit(&r);
+        for f in &files {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+/// `fit`'s work without the terminal: the fit, and the files written into
+/// `--out` (none without it).
+pub fn fitted(a: &FitArgs) -> Result<(FitResult, Vec<PathBuf>), CliError> {
     let config = a.config.resolve()?;
     let free = a.free.iter().map(|s| parse_free(s)).collect::<Result<Vec<_>, _>>();
     let free = free.map_err(|e| CliError::input(e.to_string()))?;
@@ -53,21 +68,13 @@ pub fn fit(a: FitArgs) -> Result<(), CliError> {
         )));
     }
     let budget = Budget { start_points: a.start_points, iterations: a.max_iters, ..Budget::default() };
-    let req = FitRequest { config, data: a.data, free, replicates: a.replicates, seed: a.seed, budget };
+    let req = FitRequest { config, data: a.data.clone(), free, replicates: a.replicates, seed: a.seed, budget };
     let r = crate::fit::fit(&req).map_err(|e| CliError::input(e.to_string()))?;
     let files = match &a.out {
         Some(dir) => crate::fit::output::write(dir, &r).map_err(|e| CliError::failure(e.to_string()))?,
         None => Vec::new(),
     };
-    if a.json {
-        println!("{}", crate::fit::output::fit_json(&r));
-    } else {
-        print_fit(&r);
-        for f in &files {
-            println!("wrote {}", f.display());
-        }
-    }
-    Ok(())
+    Ok((r, files))
 }
 
 fn print_fit(r: &FitResult) {

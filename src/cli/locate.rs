@@ -1,24 +1,17 @@
 //! `gaitsweep locate`: the search of issue 10 on the command line (parsing
 //! and printing only; the search is `search::locate`).
 
-use std::path::PathBuf;
-
 use super::CliError;
-use super::sweeps::{load, out_dir, stop_on_ctrl_c};
+use super::api::{LocateRequest, LocateSetup, SpecSource};
+use super::sweeps::stop_on_ctrl_c;
 use crate::report::format::number;
-use crate::search::{LocateOptions, locate};
+use crate::search::locate;
 
 /// `gaitsweep locate`: the parsed arguments resolved into the search's options.
 pub(super) fn run(c: super::LocateArgs) -> Result<(), CliError> {
-    if let Some(out) = &c.out {
-        super::check_path_text("--out", out)?;
-    }
-    let (loaded, model) = load(&c.spec, &c.set)?;
-    let opts = LocateOptions {
-        out: out_dir(&loaded, c.out),
-        threads: c.threads.unwrap_or_else(crate::sweep::run::cores),
-        fresh: c.fresh,
-    };
+    let request =
+        LocateRequest { spec: SpecSource::File(c.spec), set: c.set, out: c.out, threads: c.threads, fresh: c.fresh };
+    let LocateSetup { loaded, model, opts } = request.setup()?;
     let stop = stop_on_ctrl_c();
     let mut on_round = |round: usize, jobs: usize, active: usize| {
         eprintln!("round {round}: {jobs} probe jobs; {active} cells still searching");
@@ -58,12 +51,5 @@ pub(super) fn run(c: super::LocateArgs) -> Result<(), CliError> {
         r.rounds,
         r.wall_seconds
     );
-    Ok(())
-}
-
-/// `gaitsweep report DIR` of a search's folder: the boundary figure.
-pub(super) fn report(dir: &std::path::Path) -> Result<(), CliError> {
-    let stem: PathBuf = crate::search::figure::boundary(dir)?;
-    println!("wrote {}.svg and {}.png", stem.display(), stem.display());
     Ok(())
 }

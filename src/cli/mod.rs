@@ -6,15 +6,13 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use crate::config::{Config, ConfigError, Recipe};
-use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::export::write_parquet;
-use crate::job::{Job, JobResult, Observer, Recorder};
+use crate::job::{Job, JobResult};
 use crate::landscape::{LandscapeError, LandscapeRequest};
-use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseMetrics, PhaseSummary};
+use crate::metrics::{EARLY_STRIDES, LATE_STRIDES, PhaseSummary};
 use crate::optimum::{Comparison, OptimumError, OptimumRequest};
-use crate::protocol::MAX_STRIDES;
-use crate::summary::MAX_TRACE_ROWS;
 
+pub mod api;
 mod fit;
 mod locate;
 mod progress;
@@ -255,9 +253,31 @@ impl From<ConfigError> for CliError {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    ExitCode::from(run_from(std::env::args_os()))
+}
+
+/// The command line run on `args` (the program's name first, as
+/// `std::env::args_os` gives them): the binary's `main`, and what the
+/// Python package's `gaitsweep` command runs, so that both parse, print
+/// and exit alike. Returns the exit code.
+pub fn run_from(args: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
     die_on_closed_stdout();
-    let cli = Cli::parse();
-    let result = match cli.command {
+    let code = match Cli::try_parse_from(args) {
+        Ok(cli) => run_command(cli.command),
+        Err(e) => {
+            // What `Cli::parse` does, without ending the process: usage
+            // errors on stderr (exit 2), help and version on stdout (0).
+            let _ = e.print();
+            u8::try_from(e.exit_code()).unwrap_or(2)
+        }
+    };
+    // The Python command exits through Python: nothing of ours is left buffered.
+    let _ = std::io::Write::flush(&mut std::io::stdout());
+    code
+}
+
+fn run_command(command: Command) -> u8 {
+    let result = match command {
         Command::Simulate(a) => simulate(a),
         Command::VerifyReference { csv } => verify_reference(&csv),
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
@@ -265,17 +285,18 @@ pub fn main() -> ExitCode {
         Command::Merge { dir } => sweeps::merge(&dir),
         Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
-        Command::Report { dir, noise, rate, curves, lock_threshold } => parse_curves(&curves)
-            .and_then(|curves| report(&dir, &crate::report::ReportOptions { noise, rate, curves, lock_threshold })),
+        Command::Report { dir, noise, rate, curves, lock_threshold } => {
+            api::report_options(noise, rate, &curves, lock_threshold).and_then(|opts| report(&dir, &opts))
+        }
         Command::Optimum(a) => optimum(a),
         Command::Fit(a) => fit::fit(a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => 0,
         Err(e) => {
             // Whatever of the user's input a message echoes, it reaches the terminal escaped.
             eprintln!("error: {}", crate::diagnostics::printable(&e.message));
-            ExitCode::from(e.code)
+            e.code
         }
     }
 }
@@ -382,45 +403,19 @@ impl ConfigArgs {
 }
 
 fn simulate(a: SimulateArgs) -> Result<(), CliError> {
-    let mut config = a.config.resolve()?;
-    if let Some(n) = a.strides {
-        if !(1..=MAX_STRIDES).contains(&n) {
-            return Err(CliError::input(format!("--strides must be at least 1 and at most {MAX_STRIDES} (got {n})")));
-        }
-        config.protocol.strides = Some(n);
-    }
+    let config = api::simulate_config(&a.config, a.strides)?;
     if let Some(t) = &a.trace {
         check_path_text("--trace", t)?;
         check_output_path(t, "parquet")?;
     }
-    let job = Job::new(config)?;
-    if a.trace.is_some() && job.strides > MAX_TRACE_ROWS {
-        return Err(CliError::input(format!(
-            "--trace of {} strides: a trace holds at most {MAX_TRACE_ROWS} rows (~1 GB); walk fewer strides",
-            job.strides
-        )));
-    }
-    let mut metrics = PhaseMetrics::of(&job);
-    let mut recorder = a.trace.as_ref().map(|_| Recorder::every(1));
-    let result = match recorder.as_mut() {
-        Some(r) => job.run(a.seed, &mut [&mut metrics, r as &mut dyn Observer]),
-        None => job.run(a.seed, &mut [&mut metrics]),
-    };
-    let phases = metrics.summaries();
-    if let (Some(path), Some(r)) = (&a.trace, recorder) {
-        let meta = vec![
-            (CONFIG_KEY.to_string(), job.config.to_toml()),
-            ("gaitsweep.seed".to_string(), a.seed.to_string()),
-            ("gaitsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-            crate::platform::Platform::current().metadata(),
-        ];
-        write_parquet(path, &trace_table(&r.into_records()), &meta)
-            .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
+    let sim = api::simulate_job(config, a.seed, a.trace.is_some())?;
+    if let (Some(path), Some((table, meta))) = (&a.trace, sim.trace()) {
+        write_parquet(path, &table, &meta).map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
     }
     if a.json {
-        println!("{}", simulate_json(&job, &result, &phases, a.seed));
+        println!("{}", sim.json());
     } else {
-        print_simulate(&job, &result, &phases, a.seed);
+        print_simulate(&sim.job, &sim.result, &sim.phases, sim.seed);
     }
     Ok(())
 }
@@ -530,26 +525,9 @@ fn optimum(a: OptimumArgs) -> Result<(), CliError> {
         max_iters: a.max_iters,
     };
     let walk = LandscapeRequest { points: a.landscape_points, step: a.landscape_step, max_iters: a.max_iters };
-    if let Some(dir) = &a.landscape {
-        walk.validate_for(dir)?;
-    }
-    let c = crate::optimum::compare(&config, &req)?;
-    let landscape = match &a.landscape {
-        Some(dir) => {
-            let l = crate::landscape::through(&config, &c, &walk)?;
-            Some((l.write(dir)?, l))
-        }
-        None => None,
-    };
+    let (c, landscape) = api::optimum_answer(&config, &req, a.landscape.as_deref().map(|dir| (dir, &walk)))?;
     if a.json {
-        let mut v = optimum_json(&c);
-        if let Some((files, l)) = &landscape {
-            v["landscape"] = serde_json::json!({
-                "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
-                "points": l.points.len(), "files": files,
-            });
-        }
-        println!("{v}");
+        println!("{}", api::optimum_value(&c, landscape.as_ref()));
     } else {
         print_optimum(&c);
         if let Some((files, l)) = &landscape {
@@ -662,11 +640,13 @@ fn parse_curves(curves: &[String]) -> Result<Vec<(String, f64)>, CliError> {
 }
 
 fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliError> {
-    if dir.join("thresholds.parquet").exists() {
-        return locate::report(dir);
-    }
-    let r = crate::report::report(dir, opts)
-        .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
+    let r = match api::write_report(dir, opts)? {
+        api::Written::Boundary(stem) => {
+            println!("wrote {}.svg and {}.png", stem.display(), stem.display());
+            return Ok(());
+        }
+        api::Written::Sweep(r) => r,
+    };
     match &r.noise_axis {
         Some(n) => println!("unresolved noise axis: {n}"),
         None => println!("no unresolved noise axis"),

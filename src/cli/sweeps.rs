@@ -5,13 +5,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
+use super::api::{RunRequest, RunSetup, SpecSource};
 use super::progress::Terminal;
 use super::slurm::sh_path;
 use crate::config::{Config, Recipe, RecipePart};
 use crate::protocol::Protocol;
 use crate::summary::BipedModel;
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
-use crate::sweep::run::{RunOptions, summary_schema};
+use crate::sweep::run::summary_schema;
 use crate::sweep::store::Store;
 use crate::sweep::{Blame, LoadedSpec, Model, ModelError, Plan, Shard};
 
@@ -47,9 +48,7 @@ pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
 }
 
 pub(super) fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
-    let loaded = LoadedSpec::load(spec, set)?;
-    let model = BipedModel::new(base_config(&loaded)?)?;
-    Ok((loaded, model))
+    SpecSource::File(spec.to_path_buf()).load(set)
 }
 
 fn default_threads() -> usize {
@@ -95,24 +94,47 @@ fn human_seconds(s: f64) -> String {
     }
 }
 
-pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
-    let (loaded, model) = load(spec, set)?;
-    let plan = Plan::of_loaded(&loaded, &model, yes)?;
+/// What `plan` shows, computed once for its text and its JSON.
+pub(super) struct Planned<'m> {
+    plan: Plan<'m>,
+    threads: usize,
+    per_job: f64,
+    seconds: f64,
+    bytes: f64,
+    columns: usize,
+}
+
+/// The plan of `loaded` and its estimates on `threads` (default: all
+/// cores), from a calibration run of sampled jobs.
+pub(super) fn planned<'m>(
+    loaded: &LoadedSpec,
+    model: &'m BipedModel,
+    yes: bool,
+    threads: Option<usize>,
+) -> Result<Planned<'m>, CliError> {
+    let plan = Plan::of_loaded(loaded, model, yes)?;
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
     let n = plan.len();
-    let calibration = crate::sweep::run::calibrate(&plan, &model, threads)?;
+    let calibration = crate::sweep::run::calibrate(&plan, model, threads)?;
     let est = &calibration.jobs;
     let per_job = calibration.per_job();
     let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
     let traced = plan.traced_jobs();
-    let columns = summary_schema(&plan, &model).len();
+    let columns = summary_schema(&plan, model).len();
     let bytes = n as f64 * (columns as f64 * 9.0 + 40.0)
         + traced as f64
             * (rows_per_trace / plan.trace_every as f64).ceil()
             * est.first().map_or(0.0, |e| e.trace_row_bytes as f64);
     let seconds = calibration.seconds(&plan, threads);
-    if json {
+    Ok(Planned { plan, threads, per_job, seconds, bytes, columns })
+}
+
+impl Planned<'_> {
+    /// `plan --json`'s object.
+    pub(super) fn json(&self) -> serde_json::Value {
+        let plan = &self.plan;
+        let n = plan.len();
         let axes: Vec<_> = plan
             .factors
             .iter()
@@ -127,66 +149,75 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
                 })
             })
             .collect();
-        let v = serde_json::json!({
+        serde_json::json!({
             "name": plan.name, "axes": axes, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
-            "traced_jobs": traced, "columns": columns, "threads": threads, "seconds_per_job": per_job,
-            "estimated_seconds": seconds, "estimated_bytes": bytes, "needs_yes": n > MAX_JOBS_WITHOUT_YES,
-        });
-        println!("{v}");
+            "traced_jobs": plan.traced_jobs(), "columns": self.columns, "threads": self.threads,
+            "seconds_per_job": self.per_job, "estimated_seconds": self.seconds, "estimated_bytes": self.bytes,
+            "needs_yes": n > MAX_JOBS_WITHOUT_YES,
+        })
+    }
+}
+
+pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
+    let (loaded, model) = load(spec, set)?;
+    let p = planned(&loaded, &model, yes, threads)?;
+    if json {
+        println!("{}", p.json());
     } else {
-        println!("sweep `{}` ({})", plan.name, loaded.path.display());
-        for (k, f) in plan.factors.iter().enumerate() {
-            let zipped = f.axes.len() > 1;
-            for a in &f.axes {
-                let vals: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
-                let shown = if vals.len() <= 6 {
-                    vals.join(", ")
-                } else {
-                    format!("{}, {}, ..., {}", vals[0], vals[1], vals[vals.len() - 1])
-                };
-                let of = a.multiples_of.as_ref().map(|m| format!(" x {m}")).unwrap_or_default();
-                println!(
-                    "  axis {}{}: {} ({} values{of}): {shown}",
-                    k + 1,
-                    if zipped { " (zipped)" } else { "" },
-                    a.path,
-                    a.values.len()
-                );
-            }
-        }
-        println!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
-        println!(
-            "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
-            human_seconds(seconds),
-            per_job * 1e3
-        );
-        println!("  estimated output: {} ({columns} summary columns)", human_bytes(bytes));
-        if n > MAX_JOBS_WITHOUT_YES {
-            println!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
-        }
+        print_plan(&loaded, &p);
     }
     Ok(())
 }
 
+fn print_plan(loaded: &LoadedSpec, p: &Planned) {
+    let plan = &p.plan;
+    let (n, traced, threads) = (plan.len(), plan.traced_jobs(), p.threads);
+    println!("sweep `{}` ({})", plan.name, loaded.path.display());
+    for (k, f) in plan.factors.iter().enumerate() {
+        let zipped = f.axes.len() > 1;
+        for a in &f.axes {
+            let vals: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
+            let shown = if vals.len() <= 6 {
+                vals.join(", ")
+            } else {
+                format!("{}, {}, ..., {}", vals[0], vals[1], vals[vals.len() - 1])
+            };
+            let of = a.multiples_of.as_ref().map(|m| format!(" x {m}")).unwrap_or_default();
+            println!(
+                "  axis {}{}: {} ({} values{of}): {shown}",
+                k + 1,
+                if zipped { " (zipped)" } else { "" },
+                a.path,
+                a.values.len()
+            );
+        }
+    }
+    println!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
+    println!(
+        "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
+        human_seconds(p.seconds),
+        p.per_job * 1e3
+    );
+    println!("  estimated output: {} ({} summary columns)", human_bytes(p.bytes), p.columns);
+    if n > MAX_JOBS_WITHOUT_YES {
+        println!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
+    }
+}
+
 /// `gaitsweep run`: the parsed arguments resolved into the engine's options.
 pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
-    let shard: Shard = match &c.shard {
-        Some(s) => s.parse::<Shard>()?,
-        None => Shard::ALL,
-    };
-    let max_jobs = c.max_jobs;
-    if let Some(out) = &c.out {
-        super::check_path_text("--out", out)?;
-    }
-    let (loaded, model) = load(&c.spec.spec, &c.spec.set)?;
-    let opts = RunOptions {
-        out: out_dir(&loaded, c.out),
-        threads: c.threads.unwrap_or_else(default_threads),
-        shard,
-        fresh: c.fresh,
+    let request = RunRequest {
+        spec: SpecSource::File(c.spec.spec),
+        set: c.spec.set,
         yes: c.spec.yes,
-        max_jobs,
+        out: c.out,
+        threads: c.threads,
+        shard: c.shard,
+        fresh: c.fresh,
+        max_jobs: c.max_jobs,
     };
+    let RunSetup { loaded, model, opts } = request.setup()?;
+    let (shard, max_jobs) = (opts.shard, opts.max_jobs);
     let stop = stop_on_ctrl_c();
     let mut progress = Terminal::new();
     let r = crate::sweep::run::run(&loaded, &model, &opts, &mut progress, &stop)?;

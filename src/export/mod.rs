@@ -111,12 +111,24 @@ pub fn write_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) 
 pub fn stage_parquet(path: &Path, table: &Table, metadata: &[(String, String)]) -> std::io::Result<Staged> {
     let batch = table.to_batch().map_err(std::io::Error::other)?;
     let props = table_properties(metadata);
-    stage(path, |file| {
-        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(std::io::Error::other)?;
-        w.write(&batch).map_err(std::io::Error::other)?;
-        w.close().map_err(std::io::Error::other)?;
-        Ok(())
-    })
+    stage(path, |file| write_batch(file, &batch, props))
+}
+
+/// The bytes [`write_parquet`] writes into a file, in memory (for a caller
+/// that hands them on: the Python package's `simulate` trace).
+pub fn parquet_bytes(table: &Table, metadata: &[(String, String)]) -> std::io::Result<Vec<u8>> {
+    let batch = table.to_batch().map_err(std::io::Error::other)?;
+    let mut out = Vec::new();
+    write_batch(&mut out, &batch, table_properties(metadata))?;
+    Ok(out)
+}
+
+/// One batch written as a whole Parquet file into `w`.
+fn write_batch(w: impl Write + Send, batch: &RecordBatch, props: WriterProperties) -> std::io::Result<()> {
+    let mut w = ArrowWriter::try_new(w, batch.schema(), Some(props)).map_err(std::io::Error::other)?;
+    w.write(batch).map_err(std::io::Error::other)?;
+    w.close().map_err(std::io::Error::other)?;
+    Ok(())
 }
 
 /// Writes `table` as [`write_parquet`] does, reads it back and writes it
@@ -388,6 +400,19 @@ mod tests {
         // Read back and written again, the trace is the same file: the
         // estimate times the work the run and the merge do.
         assert_eq!(parquet_round_trip(&t).unwrap() as u64, std::fs::metadata(&path).unwrap().len());
+    }
+
+    #[test]
+    fn parquet_bytes_are_the_bytes_of_the_file() {
+        let dir = tempfile::Builder::new().prefix("gaitsweep-export-").tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut t = Table::default();
+        t.push("x", Column::F64(vec![0.5, f64::NAN, 3.0]));
+        t.push("s", Column::Str(vec!["a".into(), "b".into(), "c".into()]));
+        let meta = [("gaitsweep.seed".to_string(), "3".to_string())];
+        write_parquet(&path, &t, &meta).unwrap();
+        assert_eq!(parquet_bytes(&t, &meta).unwrap(), std::fs::read(&path).unwrap());
+        assert_ne!(parquet_bytes(&t, &[]).unwrap(), std::fs::read(&path).unwrap(), "the metadata is written");
     }
 
     #[test]

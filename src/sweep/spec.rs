@@ -282,7 +282,15 @@ impl LoadedSpec {
     pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedSpec, Located<SpecError>> {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| Located::new(&origin, SpecError::Unreadable(e)))?;
-        let mut spec = parse(&text, &origin)?;
+        LoadedSpec::from_text(text, path, overrides)
+    }
+
+    /// As [`LoadedSpec::load`], for spec text that is not read from a file
+    /// (the Python package's spec given as a dict): `path` names it in
+    /// errors and the manifest, and its relative paths are relative to
+    /// `path`'s folder (a bare name: the working directory).
+    pub fn from_text(text: String, path: &Path, overrides: &[String]) -> Result<LoadedSpec, Located<SpecError>> {
+        let mut spec = parse(&text, &path.display().to_string())?;
         apply_overrides(&mut spec, overrides)?;
         Ok(LoadedSpec { spec, path: path.to_path_buf(), text, overrides: overrides.to_vec() })
     }
@@ -704,6 +712,29 @@ mod tests {
         assert_eq!(v, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         let s = parse("name = \"x\"\n[grid]\n\"a.b\" = { linspace = [3, 9, 1] }\n", "x").unwrap();
         assert_eq!(factors(&s).unwrap()[0].len(), 1);
+    }
+
+    #[test]
+    fn spec_text_loads_as_its_file_would_and_names_the_path_it_is_given() {
+        let dir = tempfile::Builder::new().prefix("gaitsweep-spec-text-").tempdir().unwrap();
+        let file = dir.path().join("t.toml");
+        std::fs::write(&file, SPEC).unwrap();
+        let set = ["replicates=3".to_string()];
+        let read = LoadedSpec::load(&file, &set).unwrap();
+        let given = LoadedSpec::from_text(SPEC.to_string(), &file, &set).unwrap();
+        assert_eq!(
+            (&given.spec, &given.path, &given.text, &given.overrides),
+            (&read.spec, &read.path, &read.text, &read.overrides)
+        );
+        assert_eq!(given.spec.replicates, 3);
+        // A bare name: the spec's relative paths are the working directory's.
+        let bare = LoadedSpec::from_text(SPEC.to_string(), Path::new("<spec dict>"), &[]).unwrap();
+        assert_eq!(bare.relative("p.toml"), PathBuf::from("p.toml"));
+        let e = LoadedSpec::from_text("name = 1\n".to_string(), Path::new("<spec dict>"), &[]).unwrap_err();
+        assert!(e.to_string().starts_with("<spec dict>: "), "{e}");
+        let e =
+            LoadedSpec::from_text(SPEC.to_string(), Path::new("<spec dict>"), &["replicates=0".into()]).unwrap_err();
+        assert_eq!(e.to_string(), "--set replicates=0: `replicates` = 0: must be at least 1");
     }
 
     fn message(text: &str) -> String {
