@@ -24,6 +24,7 @@ use crate::sweep::run::{RunOptions, cores, summary_schema};
 use crate::sweep::{LoadedSpec, Plan, Shard, rows_to_table};
 
 pub use super::fit::{FitArgs, fitted};
+pub use super::sweeps::skipped_warning;
 
 /// Where a sweep spec comes from.
 #[derive(Debug, Clone)]

@@ -285,14 +285,21 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
 
 /// Says how many journal lines were skipped as damaged, and the first few.
 fn warn_skipped(skipped: &[crate::sweep::store::SkippedLine]) {
+    if let Some(w) = skipped_warning(skipped) {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// What the user is told of the journal lines skipped as damaged, if any.
+pub fn skipped_warning(skipped: &[crate::sweep::store::SkippedLine]) -> Option<String> {
     if skipped.is_empty() {
-        return;
+        return None;
     }
     let shown: Vec<String> = skipped.iter().take(3).map(|s| s.to_string()).collect();
     let more = if skipped.len() > 3 { format!("; and {} more", skipped.len() - 3) } else { String::new() };
-    eprintln!(
-        "warning: skipped {} damaged journal line(s) ({}{more}); their jobs count as not done and run again",
+    Some(format!(
+        "skipped {} damaged journal line(s) ({}{more}); their jobs count as not done and run again",
         skipped.len(),
         shown.join("; ")
-    );
+    ))
 }

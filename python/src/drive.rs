@@ -1,0 +1,126 @@
+//! Running the engine from Python as a notebook expects it: the work on a
+//! thread of its own while the calling thread waits detached from the
+//! interpreter (other Python threads keep running), except for a moment
+//! every [`POLL`], when it checks for signals and reports progress.
+//!
+//! Ctrl-C (a kernel interrupt) is Python's: its handler only marks the
+//! signal, and `Python::check_signals` raises `KeyboardInterrupt` on the
+//! main thread. Then the engine's stop flag is set, as the command line's
+//! Ctrl-C handler sets it (`cli::sweeps::stop_on_ctrl_c`): no job starts
+//! after it, and the jobs in flight finish and are recorded; once the
+//! engine has returned, the error is raised. A second interrupt while the
+//! jobs in flight finish is ignored (in a notebook, ending the process as
+//! the command line's second Ctrl-C does would end the kernel).
+//!
+//! Waiting is `std::thread::park_timeout`, which the work's thread ends
+//! early by unparking the caller when it returns: no polling latency at
+//! the end of a run.
+
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use gaitsweep::sweep::Status;
+use gaitsweep::sweep::run::Progress;
+use pyo3::prelude::*;
+
+use crate::errors::panic_error;
+
+/// How often the waiting thread checks for signals and reports progress.
+pub const POLL: Duration = Duration::from_millis(100);
+
+/// The jobs of a run, done and in all, as the engine reports them.
+#[derive(Debug, Default)]
+pub struct Counts {
+    started: AtomicBool,
+    total: AtomicUsize,
+    done: AtomicUsize,
+}
+
+impl Counts {
+    /// (done, total) once the run has started.
+    fn now(&self) -> Option<(usize, usize)> {
+        self.started
+            .load(Ordering::SeqCst)
+            .then(|| (self.done.load(Ordering::SeqCst), self.total.load(Ordering::SeqCst)))
+    }
+}
+
+/// The engine's progress, counted for the waiting thread.
+pub struct Counter<'a>(pub &'a Counts);
+
+impl Progress for Counter<'_> {
+    fn start(&mut self, jobs: usize, already_done: usize) {
+        self.0.total.store(jobs, Ordering::SeqCst);
+        self.0.done.store(already_done, Ordering::SeqCst);
+        self.0.started.store(true, Ordering::SeqCst);
+    }
+
+    fn job_done(&mut self, _: Status) {
+        self.0.done.fetch_add(1, Ordering::SeqCst);
+    }
+
+    fn finish(&mut self) {}
+}
+
+/// What the work returned, and the Python error raised while it ran (a
+/// `KeyboardInterrupt`, or an exception of the progress callable), which
+/// set `stop`.
+pub struct Driven<T> {
+    pub out: T,
+    pub raised: Option<PyErr>,
+}
+
+/// Runs `work` on a thread of its own, `stop` its stop flag, while this
+/// thread waits as the module doc says; calls `progress(done, total)` with
+/// `counts` whenever they change (and once at the end). A panic of the
+/// work is a `RuntimeError` (errors.rs).
+pub fn drive<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    counts: &Counts,
+    progress: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<Driven<T>> {
+    let caller = std::thread::current();
+    std::thread::scope(|scope| {
+        let handle = scope.spawn(move || {
+            let out = std::panic::catch_unwind(AssertUnwindSafe(work));
+            caller.unpark();
+            out
+        });
+        let mut raised: Option<PyErr> = None;
+        let mut shown = None;
+        loop {
+            let finished = handle.is_finished();
+            let checked = py.check_signals().and_then(|()| match raised {
+                None => report(progress, counts, &mut shown),
+                Some(_) => Ok(()),
+            });
+            if let Err(e) = checked {
+                stop.store(true, Ordering::SeqCst);
+                raised.get_or_insert(e);
+            }
+            if finished {
+                break;
+            }
+            py.detach(|| std::thread::park_timeout(POLL));
+        }
+        match handle.join() {
+            Ok(Ok(out)) => Ok(Driven { out, raised }),
+            Ok(Err(payload)) | Err(payload) => Err(panic_error(payload)),
+        }
+    })
+}
+
+/// Calls `progress(done, total)` if the counts changed since `shown`.
+fn report(progress: Option<&Bound<'_, PyAny>>, counts: &Counts, shown: &mut Option<(usize, usize)>) -> PyResult<()> {
+    let (Some(f), Some(now)) = (progress, counts.now()) else {
+        return Ok(());
+    };
+    if *shown != Some(now) {
+        f.call1(now)?;
+        *shown = Some(now);
+    }
+    Ok(())
+}
