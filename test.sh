@@ -9,8 +9,10 @@
 # rustc's own temporary files are not the tests'.
 set -euo pipefail
 cd "$(dirname "$0")"
-cargo fmt --check
-cargo clippy --locked --all-targets -- -D warnings
+cargo fmt --all --check
+# --workspace: the Python package's compiled module (python/) too; the
+# tests below build and install it themselves (tests/python_package.rs).
+cargo clippy --locked --workspace --all-targets -- -D warnings
 cargo test --locked --all-targets --no-run "$@"
 
 test_tmp="$(mktemp -d -t gaitsweep-test-tmp.XXXXXXXX)"

@@ -99,7 +99,7 @@ fn run<'py>(
     let request = RunRequest { spec: spec_source(spec, text), set, yes, out, threads, shard, fresh, max_jobs };
     guarded(|| {
         let setup = py.detach(|| request.setup()).map_err(Failed::from)?;
-        let (stop, counts) = (AtomicBool::new(false), Counts::default());
+        let (stop, counts) = (AtomicBool::new(false), Counts::for_this_thread());
         let Driven { out, raised } = drive(py, &stop, &counts, progress.as_ref(), || {
             gaitsweep::sweep::run::run(&setup.loaded, &setup.model, &setup.opts, &mut Counter(&counts), &stop)
         })?;
@@ -139,7 +139,7 @@ fn locate(
     let request = LocateRequest { spec: spec_source(spec, text), set, out, threads, fresh };
     guarded(|| {
         let setup = py.detach(|| request.setup()).map_err(Failed::from)?;
-        let (stop, counts) = (AtomicBool::new(false), Counts::default());
+        let (stop, counts) = (AtomicBool::new(false), Counts::for_this_thread());
         let Driven { out, raised } = drive(py, &stop, &counts, None, || {
             gaitsweep::search::locate(
                 &setup.loaded,
@@ -275,7 +275,7 @@ fn report(
     guarded(|| {
         py.detach(|| {
             let opts = api::report_options(noise, rate, &curves, lock_threshold)?;
-            api::write_report(&folder, &opts)
+            api::write_report(&folder, &opts).map(|_| ())
         })
         .map_err(Failed::from)?;
         Ok(folder.join("report"))
