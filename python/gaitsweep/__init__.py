@@ -36,7 +36,6 @@ from . import _gaitsweep as _native
 from ._gaitsweep import BadInput, __version__
 from ._progress import Progress, ProgressCallback
 from ._progress import reporter as _reporter
-from ._toml import TomlValue
 from ._toml import assignments as _assignments
 from ._toml import document as _document
 
@@ -49,7 +48,6 @@ __all__ = [
     "BadInput",
     "Progress",
     "ProgressCallback",
-    "TomlValue",
     "__version__",
     "fit",
     "load",
@@ -62,10 +60,12 @@ __all__ = [
 ]
 
 PathLike: TypeAlias = Union[str, "os.PathLike[str]"]
-Spec: TypeAlias = Union[str, "os.PathLike[str]", Mapping[str, TomlValue]]
-"""A path to a sweep TOML, or a dict of the same structure."""
-Settings: TypeAlias = Mapping[str, TomlValue]
-"""Dotted paths to values: each one a ``--set PATH=VALUE``."""
+Spec: TypeAlias = Union[str, "os.PathLike[str]", Mapping[str, object]]
+"""A path to a sweep TOML, or a dict of the same structure (its values
+bools, ints, floats, strings, and lists and dicts of them)."""
+Settings: TypeAlias = Mapping[str, object]
+"""Dotted paths to values (bools, ints, floats, strings, lists, dicts):
+each one a ``--set PATH=VALUE``."""
 Shard: TypeAlias = Union[str, tuple[int, int]]
 """``"I/N"`` or ``(I, N)``: the I-th of N shards, 1 <= I <= N."""
 Data: TypeAlias = Union[str, "os.PathLike[str]", "pl.DataFrame", "pd.DataFrame"]

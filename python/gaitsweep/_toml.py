@@ -19,24 +19,8 @@ import math
 import os
 import re
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Union
 
-if TYPE_CHECKING:
-    from typing_extensions import TypeAlias
-
-__all__ = ["TomlValue", "assignments", "document", "value"]
-
-TomlValue: TypeAlias = Union[
-    bool,
-    int,
-    float,
-    str,
-    "os.PathLike[str]",
-    Sequence["TomlValue"],
-    Mapping[str, "TomlValue"],
-]
-"""What a setting, an axis or a spec entry can be: a bool, int, float or
-string (a path counts as one), or a list or dict of those."""
+__all__ = ["assignments", "document", "value"]
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 
@@ -97,7 +81,7 @@ def value(v: object, where: str) -> str:
     )
 
 
-def assignments(settings: Mapping[str, TomlValue] | None) -> list[str]:
+def assignments(settings: Mapping[str, object] | None) -> list[str]:
     """The ``--set PATH=VALUE`` texts of a ``set`` dict, in its order."""
     if settings is None:
         return []
@@ -120,14 +104,14 @@ def _is_table_array(v: object) -> bool:
     )
 
 
-def document(spec: Mapping[str, TomlValue]) -> str:
+def document(spec: Mapping[str, object]) -> str:
     """A spec dict as the text of a spec file: its plain entries first, then
     each dict entry as a ``[table]`` and each list of dicts (``zip``) as
     ``[[tables]]``; values nested deeper are inline tables."""
     head: list[str] = []
     tables: list[str] = []
 
-    def entries(table: Mapping[str, TomlValue], where: str) -> None:
+    def entries(table: Mapping[str, object], where: str) -> None:
         for k, v in table.items():
             tables.append(f"{key(k, where)} = {value(v, f'{where}[{k!r}]')}")
 

@@ -18,6 +18,7 @@
 
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::thread::Thread;
 use std::time::Duration;
 
 use gaitsweep::sweep::Status;
@@ -29,15 +30,23 @@ use crate::errors::panic_error;
 /// How often the waiting thread checks for signals and reports progress.
 pub const POLL: Duration = Duration::from_millis(100);
 
-/// The jobs of a run, done and in all, as the engine reports them.
-#[derive(Debug, Default)]
+/// The jobs of a run, done and in all, as the engine reports them to
+/// the waiting thread `caller`.
+#[derive(Debug)]
 pub struct Counts {
+    caller: Thread,
     started: AtomicBool,
     total: AtomicUsize,
     done: AtomicUsize,
 }
 
 impl Counts {
+    /// Counts for the current thread, which will wait in [`drive`].
+    pub fn for_this_thread() -> Self {
+        let (started, total, done) = (AtomicBool::new(false), AtomicUsize::new(0), AtomicUsize::new(0));
+        Counts { caller: std::thread::current(), started, total, done }
+    }
+
     /// (done, total) once the run has started.
     fn now(&self) -> Option<(usize, usize)> {
         self.started
@@ -54,6 +63,9 @@ impl Progress for Counter<'_> {
         self.0.total.store(jobs, Ordering::SeqCst);
         self.0.done.store(already_done, Ordering::SeqCst);
         self.0.started.store(true, Ordering::SeqCst);
+        // Woken, the waiting thread reports the start at once: the jobs
+        // found done already, before any job of this run ends.
+        self.0.caller.unpark();
     }
 
     fn job_done(&mut self, _: Status) {
@@ -72,9 +84,10 @@ pub struct Driven<T> {
 }
 
 /// Runs `work` on a thread of its own, `stop` its stop flag, while this
-/// thread waits as the module doc says; calls `progress(done, total)` with
-/// `counts` whenever they change (and once at the end). A panic of the
-/// work is a `RuntimeError` (errors.rs).
+/// thread (the one `counts` were made on) waits as the module doc says;
+/// calls `progress(done, total)` with `counts` when the run starts,
+/// whenever they change, and once at the end. A panic of the work is a
+/// `RuntimeError` (errors.rs).
 pub fn drive<T: Send>(
     py: Python<'_>,
     stop: &AtomicBool,
