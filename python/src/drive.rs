@@ -23,6 +23,7 @@ use std::time::Duration;
 
 use gaitsweep::sweep::Status;
 use gaitsweep::sweep::run::Progress;
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 
 use crate::errors::panic_error;
@@ -103,14 +104,24 @@ pub fn drive<T: Send>(
             out
         });
         let mut raised: Option<PyErr> = None;
+        // After an interrupt the jobs in flight are still reported (a bar
+        // shows them finish); after an exception of its own, `progress` is
+        // not called again.
+        let mut progress = progress;
         let mut shown = None;
         loop {
             let finished = handle.is_finished();
-            let checked = py.check_signals().and_then(|()| match raised {
-                None => report(progress, counts, &mut shown),
-                Some(_) => Ok(()),
-            });
-            if let Err(e) = checked {
+            let mut errors = vec![];
+            if let Err(e) = py.check_signals() {
+                errors.push(e);
+            }
+            if let Err(e) = report(progress, counts, &mut shown) {
+                if !e.is_instance_of::<PyKeyboardInterrupt>(py) {
+                    progress = None;
+                }
+                errors.push(e);
+            }
+            for e in errors {
                 stop.store(true, Ordering::SeqCst);
                 raised.get_or_insert(e);
             }
