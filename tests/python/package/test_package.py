@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import os
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -21,8 +22,9 @@ def test_the_metadata_names_polars_and_the_extras() -> None:
     requires = importlib.metadata.requires("gaitsweep") or []
     assert any(r.startswith("polars") and "extra" not in r for r in requires), requires
     for extra, names in {"pandas": ["pandas", "pyarrow"], "progress": ["tqdm"]}.items():
+        marker = re.compile(rf"extra == [\"']{extra}[\"']")
         for name in names:
-            assert any(r.startswith(name) and f'extra == "{extra}"' in r for r in requires), (extra, name, requires)
+            assert any(r.startswith(name) and marker.search(r) for r in requires), (extra, name, requires)
 
 
 def test_the_package_is_typed_and_ships_its_stubs() -> None:
