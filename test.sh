@@ -13,6 +13,10 @@ cargo fmt --all --check
 # --workspace: the Python package's compiled module (python/) too; the
 # tests below build and install it themselves (tests/python_package.rs).
 cargo clippy --locked --workspace --all-targets -- -D warnings
+# The C library's math (README, Determinism) must build too, warnings and
+# all: a lint pass of every target with the feature (no second test run,
+# whose results would differ from the portable math's pinned bits).
+cargo clippy --locked --all-targets --features platform-math -- -D warnings
 cargo test --locked --all-targets --no-run "$@"
 
 test_tmp="$(mktemp -d -t gaitsweep-test-tmp.XXXXXXXX)"

@@ -399,7 +399,7 @@ def fit(
     with tempfile.TemporaryDirectory(prefix="gaitsweep-fit-") as scratch:
         file, name = _data_file(data, scratch)
         try:
-            answer = _native.fit(
+            answer, warning = _native.fit(
                 file,
                 bounds,
                 config_file,
@@ -416,6 +416,8 @@ def fit(
             if name is None:
                 raise
             raise BadInput(str(e).replace(file, name)) from None
+    if warning is not None:
+        warnings.warn(warning if name is None else warning.replace(file, name), RuntimeWarning, stacklevel=2)
     result = _object(answer)
     if name is not None:
         result["data"] = name

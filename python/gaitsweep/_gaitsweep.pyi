@@ -57,7 +57,7 @@ def fit(
     start_points: int | None,
     max_iters: int | None,
     out: _Path | None,
-) -> str: ...
+) -> tuple[str, str | None]: ...
 def optimum(
     config: _Path | None,
     preset: str | None,

@@ -16,6 +16,7 @@ use std::any::Any;
 use std::panic::AssertUnwindSafe;
 
 use gaitsweep::cli::CliError;
+use gaitsweep::cli::api::FittedError;
 use gaitsweep::landscape::LandscapeError;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -55,6 +56,18 @@ impl From<LandscapeError> for Failed {
     /// model's failure, not the disk's.
     fn from(e: LandscapeError) -> Self {
         let failure = if matches!(e, LandscapeError::Optimum(_)) { Failure::Model } else { Failure::Os };
+        Failed { error: CliError::from(e), failure }
+    }
+}
+
+impl From<FittedError> for Failed {
+    /// `fit`'s errors: a search that finds no finite objective is the
+    /// model's failure; the rest as the command line's exit code says.
+    fn from(e: FittedError) -> Self {
+        let failure = match &e {
+            FittedError::Fit(f) if !f.is_input() => Failure::Model,
+            _ => Failure::Os,
+        };
         Failed { error: CliError::from(e), failure }
     }
 }

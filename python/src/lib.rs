@@ -189,7 +189,8 @@ fn simulate<'py>(
     })
 }
 
-/// `fit --json` (and with `out` the files `--out` writes).
+/// `fit --json` (and with `out` the files `--out` writes), and the warning
+/// the command line prints about start points without a finite objective.
 #[pyfunction]
 #[pyo3(signature = (data, free, config, preset, protocol, set, replicates, seed, start_points, max_iters, out))]
 #[allow(clippy::too_many_arguments)] // the Python function's keyword arguments
@@ -206,7 +207,7 @@ fn fit(
     start_points: Option<usize>,
     max_iters: Option<u64>,
     out: Option<PathBuf>,
-) -> PyResult<String> {
+) -> PyResult<(String, Option<String>)> {
     let budget = gaitsweep::fit::Budget::default();
     let args = FitArgs {
         data,
@@ -220,8 +221,14 @@ fn fit(
         json: true,
     };
     guarded(|| {
-        let (r, _) = py.detach(|| api::fitted(&args)).map_err(Failed::from)?;
-        Ok(gaitsweep::fit::output::fit_json(&r).to_string())
+        let (r, _) = py
+            .detach(|| {
+                api::global_pool()?;
+                api::fitted(&args)
+            })
+            .map_err(Failed::from)?;
+        let warning = api::infinite_starts_warning(&r, args.start_points);
+        Ok((gaitsweep::fit::output::fit_json(&r).to_string(), warning))
     })
 }
 
@@ -252,6 +259,7 @@ fn optimum(
     let walk = LandscapeRequest { points: landscape_points, step: landscape_step, max_iters };
     guarded(|| {
         let answer = py.detach(|| -> Result<String, Failed> {
+            api::global_pool()?;
             let config = args.resolve()?;
             let (c, l) = api::optimum_answer(&config, &req, landscape.as_deref().map(|dir| (dir, &walk)))?;
             Ok(api::optimum_value(&c, l.as_ref()).to_string())

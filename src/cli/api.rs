@@ -23,8 +23,9 @@ use crate::summary::{BipedModel, MAX_TRACE_ROWS};
 use crate::sweep::run::{RunOptions, cores, summary_schema};
 use crate::sweep::{LoadedSpec, Plan, Shard, rows_to_table};
 
-pub use super::fit::{FitArgs, fitted};
+pub use super::fit::{FitArgs, FittedError, fitted, infinite_starts_warning};
 pub use super::sweeps::skipped_warning;
+pub use super::threads::global_pool;
 
 /// Where a sweep spec comes from.
 #[derive(Debug, Clone)]
