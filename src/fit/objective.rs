@@ -185,6 +185,7 @@ impl<'a> Objective<'a> {
     /// replicate has a value); None where the configuration is invalid or
     /// a replicate fell.
     pub fn model_means(&self, x: &[f64]) -> Option<Vec<Vec<f64>>> {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
         self.means(x).ok()
     }
 
@@ -194,7 +195,6 @@ impl<'a> Objective<'a> {
         let config = self.config_at(x, self.strides).map_err(|e| invalid(&e))?;
         let job = Job::new(config).map_err(|e| invalid(&e))?;
         let runs: Vec<RunValues> = self.seeds.par_iter().map(|&s| self.values(&job, s)).collect();
-        self.evaluations.fetch_add(1, Ordering::Relaxed);
         let falls: Vec<usize> = runs.iter().filter_map(|r| r.fell_at).collect();
         if let Some(&stride) = falls.first() {
             return Err(Infinite::Fell { fell: falls.len(), of: runs.len(), stride });
@@ -209,14 +209,19 @@ impl<'a> Objective<'a> {
     }
 
     /// The weighted sum of squares at `x`, or why it is infinite; computed
-    /// once per point (a cache keyed by the bits of `x`).
+    /// once per point (a cache keyed by the bits of `x`). A point counts
+    /// as one evaluation when its value enters the cache: two walks of the
+    /// range search that reach the same point at once may both compute it,
+    /// but the count does not depend on how the threads met.
     pub fn evaluate(&self, x: &[f64]) -> Result<f64, Infinite> {
         let key: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
         if let Some(v) = self.cache.lock().expect("cache lock").get(&key) {
             return v.clone();
         }
         let v = self.means(x).and_then(|m| self.weighted_sse(&m));
-        self.cache.lock().expect("cache lock").insert(key, v.clone());
+        if self.cache.lock().expect("cache lock").insert(key, v.clone()).is_none() {
+            self.evaluations.fetch_add(1, Ordering::Relaxed);
+        }
         v
     }
 
@@ -356,6 +361,27 @@ mod tests {
         let below = o.sse(&[1e-5]);
         assert_eq!(cost.at(&[-0.2]), below + 1e3 * 0.2f64.powi(2) * (1.0 + below));
         assert_eq!(cost.at(&[0.5]), o.sse(&[free[0].value(0.5)]));
+    }
+
+    #[test]
+    fn a_point_reached_by_two_threads_at_once_counts_once() {
+        let (free, d) = (rate(), data(&[100, 200]));
+        let o = Objective::new(config(3950, &[]), &free, &d, 2, 1, 3950);
+        let both = std::sync::Barrier::new(2);
+        let values: Vec<f64> = std::thread::scope(|s| {
+            let reach = || {
+                both.wait();
+                o.sse(&[1e-4])
+            };
+            let (a, b) = (s.spawn(reach), s.spawn(reach));
+            vec![a.join().unwrap(), b.join().unwrap()]
+        });
+        assert_eq!(values[0].to_bits(), values[1].to_bits());
+        assert_eq!(o.evaluations(), 1, "a count that depends on the threads' timing");
+        o.sse(&[1e-4]);
+        assert_eq!(o.evaluations(), 1, "a cached point is no new evaluation");
+        o.sse(&[2e-4]);
+        assert_eq!(o.evaluations(), 2);
     }
 
     #[test]
