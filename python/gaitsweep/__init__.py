@@ -352,7 +352,8 @@ def _data_file(data: Data, folder: str) -> tuple[str, str | None]:
     path = os.path.join(folder, "data.csv")
     if isinstance(data, pl.DataFrame):
         data.write_csv(path)
-    elif type(data).__module__.startswith("pandas.") and hasattr(data, "to_csv"):
+    elif type(data).__module__.partition(".")[0] == "pandas" and hasattr(data, "to_csv"):
+        # Its module is given as "pandas" (pandas 3) or "pandas.core.frame".
         data.to_csv(path, index=False)
     else:
         raise TypeError(f"data: a CSV path or a polars or pandas DataFrame, not {type(data).__name__}")

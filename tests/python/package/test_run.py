@@ -69,12 +69,13 @@ def test_set_is_the_commands_set(tmp_path: Path, cli: Cli, quick: Path) -> None:
         "--set",
         "replicates=1",
         "--set",
-        "grid.learner.exploration_std=[0.0001]",
+        "grid.learner.exploration_std=[0.0002]",
     )
+    # (2e-4: the exploration quick.toml's traces are kept at.)
     frame = gaitsweep.run(
         quick,
         out=tmp_path / "api",
-        set={"replicates": 1, "grid.learner.exploration_std": [1e-4]},
+        set={"replicates": 1, "grid.learner.exploration_std": [2e-4]},
         progress=False,
     )
     assert frame.height == 3
