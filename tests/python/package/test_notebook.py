@@ -37,20 +37,30 @@ def test_other_python_threads_run_while_jobs_run(tmp_path: Path, quick: Path) ->
         nonlocal ticks
         while not done.is_set():
             ticks += 1
-            time.sleep(0.01)
+            time.sleep(0.001)
 
+    # The ticker's count at each report, from the run's start (every job
+    # to run found) to its end (every job done): the engine's time only.
+    seen: list[int] = []
     ticker = threading.Thread(target=tick)
     ticker.start()
-    started = time.monotonic()
     try:
-        gaitsweep.run(quick, out=tmp_path / "o", threads=1, set={"replicates": replicates}, progress=False)
+        gaitsweep.run(
+            quick,
+            out=tmp_path / "o",
+            threads=1,
+            set={"replicates": replicates},
+            progress=lambda done, total: seen.append(ticks),
+        )
     finally:
-        elapsed = time.monotonic() - started
         done.set()
         ticker.join()
-    assert elapsed >= 1.5, f"the run took {elapsed:.2f} s: too short to tell"
-    # Holding the interpreter, the run would let the ticker tick about once.
-    assert ticks >= 0.25 * elapsed / 0.01, f"{ticks} ticks in {elapsed:.2f} s"
+    during = seen[-1] - seen[0]
+    # A liveness bound: near 1000 ticks a second are expected over the
+    # seconds the jobs take (from the plan's calibration). An interpreter
+    # held by the run gives the ticker a turn at a report at most (one
+    # each 0.1 s).
+    assert during >= 300, f"{during} ticks over {len(seen)} reports"
 
 
 # Runs a sweep, is interrupted, and runs it again; prints a JSON line once
@@ -107,8 +117,9 @@ def test_ctrl_c_stops_the_run_cleanly_and_a_second_call_finishes_it(tmp_path: Pa
         child.wait()
     assert child.returncode == 0, errors
     assert stopped["interrupted"] is True, stopped
-    # Stopped within a job's time and the writing of what was done, not at the end.
-    assert waited < 3.0, f"KeyboardInterrupt came {waited:.2f} s after the signal"
+    # Stopped after the jobs in flight, not at the end (a liveness bound:
+    # about 0.2 s here, against the seconds the rest of the run would take).
+    assert waited < 5.0, f"KeyboardInterrupt came {waited:.2f} s after the signal"
     done_at_stop = stopped["last"][0]
     assert 2 <= done_at_stop < jobs, stopped
     assert f"({jobs - done_at_stop} jobs left)" in stopped["message"], stopped

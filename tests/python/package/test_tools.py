@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import polars as pl
@@ -91,6 +92,39 @@ def test_a_data_frames_errors_name_it(measured: tuple[Path, Path, pl.DataFrame])
     message = str(e.value)
     assert message.startswith("<DataFrame>: column `step_length_asymetry` is not a trace column"), message
     assert "gaitsweep-fit-" not in message
+
+
+def test_a_failed_fit_is_a_runtime_error_and_infinite_starts_a_warning(
+    cli: Cli, measured: tuple[Path, Path, pl.DataFrame]
+) -> None:
+    """Without the trust region the fastest learning rates fall: some start
+    points (a warning, as the command prints it), or all (no fit: the
+    model's failure, exit 1, a RuntimeError, not an OSError)."""
+    protocol, csv, _ = measured
+    budget = {"replicates": 2, "start_points": 5, "max_iters": 10}
+
+    def command(low: str, high: str) -> list[object]:
+        return [
+            "fit", csv, "--protocol", protocol, "--set", "learner.trust_region=0",
+            "--free", f"learner.learning_rate={low}..{high}",
+            "--replicates", 2, "--start-points", 5, "--max-iters", 10, "--json",
+        ]  # fmt: skip
+
+    def fit(low: float, high: float) -> dict[str, Any]:
+        free = {"learner.learning_rate": (low, high)}
+        return gaitsweep.fit(csv, free=free, protocol=str(protocol), set={"learner.trust_region": 0}, **budget)  # type: ignore[arg-type]
+
+    theirs = cli(*command("1e-05", "0.001"))
+    assert theirs.returncode == 0 and theirs.stderr.startswith("warning: "), theirs.stderr
+    with pytest.warns(RuntimeWarning) as caught:
+        ours = fit(1e-5, 1e-3)
+    assert [str(w.message) for w in caught] == [theirs.stderr[len("warning: ") :].rstrip("\n")]
+    assert ours == json.loads(theirs.stdout) and ours["infinite_starts"] == 2
+    expected = cli.error(*command("0.003", "0.03"), code=1)
+    assert expected.startswith("no fit: the objective is infinite at every point searched"), expected
+    with pytest.raises(RuntimeError) as e:
+        fit(3e-3, 3e-2)
+    assert type(e.value) is RuntimeError and str(e.value) == expected
 
 
 def test_optimum_is_optimum_json(cli: Cli, tmp_path: Path) -> None:
