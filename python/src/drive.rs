@@ -13,8 +13,9 @@
 //! the command line's second Ctrl-C does would end the kernel).
 //!
 //! Waiting is `std::thread::park_timeout`, which the work's thread ends
-//! early by unparking the caller when it returns: no polling latency at
-//! the end of a run.
+//! early by unparking the caller when it returns (after setting a flag the
+//! caller reads, so that the wake is never taken for an early one): no
+//! polling latency at the end of a run.
 
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -97,9 +98,14 @@ pub fn drive<T: Send>(
     work: impl FnOnce() -> T + Send,
 ) -> PyResult<Driven<T>> {
     let caller = std::thread::current();
+    // Set before the caller is woken: `is_finished` turns true only once
+    // the thread has ended, a moment after the wake, which would leave the
+    // caller to sleep a whole POLL more at the end of every run.
+    let returned = AtomicBool::new(false);
     std::thread::scope(|scope| {
-        let handle = scope.spawn(move || {
+        let handle = scope.spawn(|| {
             let out = std::panic::catch_unwind(AssertUnwindSafe(work));
+            returned.store(true, Ordering::SeqCst);
             caller.unpark();
             out
         });
@@ -110,7 +116,7 @@ pub fn drive<T: Send>(
         let mut progress = progress;
         let mut shown = None;
         loop {
-            let finished = handle.is_finished();
+            let finished = returned.load(Ordering::SeqCst);
             let mut errors = vec![];
             if let Err(e) = py.check_signals() {
                 errors.push(e);
