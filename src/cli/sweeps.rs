@@ -107,6 +107,8 @@ pub(super) struct Planned<'m> {
     per_job: f64,
     seconds: f64,
     bytes: f64,
+    /// Of `bytes`, the parts' (they stay beside the merged tables).
+    parts_bytes: f64,
     columns: usize,
 }
 
@@ -121,19 +123,13 @@ pub(super) fn planned<'m>(
     let plan = Plan::of_loaded(loaded, model, yes)?;
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
-    let n = plan.len();
     let calibration = crate::sweep::run::calibrate(&plan, model, threads)?;
-    let est = &calibration.jobs;
     let per_job = calibration.per_job();
-    let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
-    let traced = plan.traced_jobs();
     let columns = summary_schema(&plan, model).len();
-    let bytes = n as f64 * (columns as f64 * 9.0 + 40.0)
-        + traced as f64
-            * (rows_per_trace / plan.trace_every as f64).ceil()
-            * est.first().map_or(0.0, |e| e.trace_row_bytes as f64);
+    let footprint = crate::sweep::run::Footprint::of(&plan, columns, &calibration);
+    let (bytes, parts_bytes) = (footprint.total(), footprint.parts);
     let seconds = calibration.seconds(&plan, threads);
-    Ok(Planned { plan, threads, per_job, seconds, bytes, columns })
+    Ok(Planned { plan, threads, per_job, seconds, bytes, parts_bytes, columns })
 }
 
 impl Planned<'_> {
@@ -159,7 +155,7 @@ impl Planned<'_> {
             "name": plan.name, "axes": axes, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
             "traced_jobs": plan.traced_jobs(), "columns": self.columns, "threads": self.threads,
             "seconds_per_job": self.per_job, "estimated_seconds": self.seconds, "estimated_bytes": self.bytes,
-            "needs_yes": n > MAX_JOBS_WITHOUT_YES,
+            "estimated_parts_bytes": self.parts_bytes, "needs_yes": n > MAX_JOBS_WITHOUT_YES,
         })
     }
 }
@@ -204,7 +200,12 @@ fn print_plan(loaded: &LoadedSpec, p: &Planned) {
         human_seconds(p.seconds),
         p.per_job * 1e3
     );
-    say!("  estimated output: {} ({} summary columns)", human_bytes(p.bytes), p.columns);
+    say!(
+        "  estimated output: {} ({} summary columns; {} of it the parts, which stay beside the merged tables)",
+        human_bytes(p.bytes),
+        p.columns,
+        human_bytes(p.parts_bytes)
+    );
     if n > MAX_JOBS_WITHOUT_YES {
         say!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
     }
@@ -255,6 +256,7 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
         say!("shard done; when every shard is, run: gaitsweep merge {}", sh_path(&opts.out));
     }
     warn_skipped(&r.skipped);
+    warn_set_aside(&r.set_aside);
     if r.interrupted && max_jobs.is_some_and(|m| r.ran >= m) {
         say!("stopped after {} jobs as asked (--max-jobs); run the same command again to continue", r.ran);
         return Ok(());
@@ -283,6 +285,14 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
         say!("wrote {}", crate::search::locate::thresholds_path(&store).display());
     }
     warn_skipped(&r.skipped);
+    warn_set_aside(&r.set_aside);
+    if r.outside > 0 {
+        tell!(
+            "warning: {} finished jobs in parts/ are not in the sweep's plan (its grid was narrowed): they are left \
+             out of summary.parquet and kept in parts/",
+            r.outside
+        );
+    }
     if r.missing > 0 {
         tell!(
             "warning: {} jobs of the plan have no results yet (run the sweep or its shards again to finish them)",
@@ -290,6 +300,18 @@ pub fn merge(dir: &Path) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// Says which parts were found empty or torn and set aside.
+fn warn_set_aside(set_aside: &[(PathBuf, PathBuf)]) {
+    for (from, to) in set_aside {
+        tell!(
+            "warning: {} was empty or torn (a crash before it reached the disk); set aside as {}, and its jobs \
+             count as not done",
+            from.display(),
+            to.display()
+        );
+    }
 }
 
 /// Says how many journal lines were skipped as damaged, and the first few.

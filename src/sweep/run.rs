@@ -7,7 +7,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::Instant;
 
+pub use super::claim::claim_folder;
 use super::merge::{MergeReport, Wanted, merge};
+use super::parts::{Expect, Notes, write_trace_part};
 use super::plan::{Plan, PlanError, hex16, id_key};
 use super::spec::{LoadedSpec, SpecError, apply_overrides};
 use super::store::{Locks, Manifest, PartWriter, SkippedLine, Store, StoreError, StoredRow, git_revision};
@@ -15,7 +17,6 @@ use super::{
     Blame, Cell, ColumnKind, ColumnSpec, JobOutput, JobSpec, Located, Model, ModelError, Shard, Status, cell_of,
     kind_of,
 };
-use crate::export::write_parquet;
 
 /// Options of `gaitsweep run`.
 #[derive(Debug, Clone)]
@@ -46,6 +47,9 @@ pub enum RunError {
     Threads { threads: usize, source: rayon::ThreadPoolBuildError },
     #[error("--fresh cannot be combined with --shard (other shards may be writing)")]
     FreshWithShard,
+    /// The folder holds another sweep's results (boxed: it names both).
+    #[error(transparent)]
+    OtherSweep(Box<DifferentSweep>),
     /// More shards than jobs: some shards would run nothing. Refused, not
     /// warned about: every shard of the split gets the same answer (the
     /// first ones would otherwise run and the rest fail or idle), and a
@@ -58,11 +62,18 @@ pub enum RunError {
     )]
     MoreShardsThanJobs { shard: Shard, jobs: usize },
     #[error(
-        "{dir}: holds results of a different sweep (`{old_name}`, identity {old_identity}; this one is `{name}`, \
-         identity {identity}): its base configuration, swept paths, seed or output options differ. \
-         Use another --out, or --fresh to discard them"
+        "{manifest}: the folder is claimed for another version of this sweep's spec than {spec} (other axes, \
+         replicates or --set); every shard runs the plan the folder was claimed with. Claim it for this spec \
+         first: `gaitsweep slurm` does, as does a run without --shard"
     )]
-    OtherSweep { dir: String, old_name: String, old_identity: String, name: String, identity: String },
+    OtherPlan { manifest: String, spec: String },
+    #[error(
+        "{manifest}: its columns are not those its stored spec gives ({stored} stored, {planned} planned; first \
+         difference: {difference}); the manifest was edited or damaged, so nothing is merged"
+    )]
+    ManifestSchema { manifest: String, stored: usize, planned: usize, difference: String },
+    #[error("{manifest}: {what}; the manifest was edited or damaged, so nothing is merged")]
+    ManifestEdited { manifest: String, what: String },
     #[error("{dir}: no manifest.json; not a gaitsweep sweep folder")]
     NoManifest { dir: String },
     /// The model cannot be made from the manifest's stored base configuration.
@@ -76,6 +87,21 @@ pub enum RunError {
     Store(#[from] StoreError),
 }
 
+/// A folder holding another sweep's results: both sweeps, and the settings that differ.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{dir}: holds results of a different sweep (`{old_name}`, identity {old_identity}; this one is `{name}`, \
+     identity {identity}): {differs}. Use another --out, or --fresh to discard them"
+)]
+pub struct DifferentSweep {
+    pub dir: String,
+    pub old_name: String,
+    pub old_identity: String,
+    pub name: String,
+    pub identity: String,
+    pub differs: String,
+}
+
 impl Blame for RunError {
     fn is_input(&self) -> bool {
         match self {
@@ -84,8 +110,11 @@ impl Blame for RunError {
             | RunError::TooManyThreads { .. }
             | RunError::ZeroMaxJobs
             | RunError::FreshWithShard
+            | RunError::OtherSweep(_)
+            | RunError::OtherPlan { .. }
+            | RunError::ManifestSchema { .. }
+            | RunError::ManifestEdited { .. }
             | RunError::MoreShardsThanJobs { .. }
-            | RunError::OtherSweep { .. }
             | RunError::NoManifest { .. }
             | RunError::Model { .. } => true,
             RunError::Spec(e) => e.is_input(),
@@ -149,14 +178,15 @@ pub fn calibrate(plan: &Plan, model: &dyn Model, threads: usize) -> Result<Calib
     // A traced job also records its strides, and its trace is encoded as
     // the run's part and, at the merge, decoded and encoded again (what
     // writing it costs besides the disk): timed once, whole.
+    let mut trace_bytes = None;
     let traced_seconds = plan.first_traced().map(|job| {
         let started = Instant::now();
         let trace = model.run(&job, Some(plan.trace_every)).trace;
         // An encoding error here would be the run's too: it is reported there.
-        let _ = trace.as_ref().map(crate::export::parquet_round_trip);
+        trace_bytes = trace.as_ref().and_then(|t| crate::export::parquet_round_trip(t).ok()).map(|b| b as f64);
         started.elapsed().as_secs_f64()
     });
-    Ok(Calibration { jobs, traced_seconds })
+    Ok(Calibration { jobs, traced_seconds, trace_bytes })
 }
 
 /// What [`calibrate`] measured.
@@ -166,6 +196,8 @@ pub struct Calibration {
     pub jobs: Vec<super::Estimate>,
     /// One traced job's time with its trace, if the plan traces any.
     pub traced_seconds: Option<f64>,
+    /// The bytes of that job's trace as Parquet, if it has one.
+    pub trace_bytes: Option<f64>,
 }
 
 impl Calibration {
@@ -180,6 +212,38 @@ impl Calibration {
         let untraced = plan.len() - traced;
         let traced_each = self.traced_seconds.unwrap_or_else(|| self.per_job());
         (self.per_job() * untraced as f64 + traced_each * traced as f64) / threads as f64
+    }
+}
+
+/// What a sweep folder will hold once every job has run and been merged,
+/// in bytes: the parts (`parts/`: the rows and the trace parts) stay beside
+/// the merged tables (the summary, timings and traces), so the results are
+/// there twice (README, "The output folder", says what may be deleted).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    pub parts: f64,
+    pub merged: f64,
+}
+
+impl Footprint {
+    /// Estimated from `columns` summary columns and `calibration`'s traces.
+    pub fn of(plan: &Plan, columns: usize, calibration: &Calibration) -> Footprint {
+        let est = &calibration.jobs;
+        let rows_per_trace = est.iter().map(|e| e.trace_rows as f64).sum::<f64>() / est.len().max(1) as f64;
+        // One trace as written (measured when calibrating), else the model's estimate.
+        let trace = calibration.trace_bytes.unwrap_or_else(|| {
+            (rows_per_trace / plan.trace_every as f64).ceil() * est.first().map_or(0.0, |e| e.trace_row_bytes as f64)
+        });
+        let traces = plan.traced_jobs() as f64 * trace;
+        let jobs = plan.len() as f64;
+        let summary = jobs * (columns as f64 * 9.0 + 40.0);
+        // A part's rows: the summary's columns and two more; the timings: four columns.
+        let (parts, timings) = (jobs * ((columns + 2) as f64 * 9.0 + 40.0), jobs * 4.0 * 9.0);
+        Footprint { parts: parts + traces, merged: summary + timings + traces }
+    }
+
+    pub fn total(&self) -> f64 {
+        self.parts + self.merged
     }
 }
 
@@ -224,6 +288,11 @@ pub struct RunReport {
     pub merged: Option<MergeReport>,
     /// Journal lines skipped as damaged: their jobs were not done, and ran again.
     pub skipped: Vec<SkippedLine>,
+    /// Parts found empty or torn (a crash), set aside: where each was, and went; their jobs ran again.
+    pub set_aside: Vec<(std::path::PathBuf, std::path::PathBuf)>,
+    /// Finished jobs in the folder that this (unsharded) run's plan does
+    /// not hold: they leave the summary, and their parts stay.
+    pub leaving: usize,
     pub wall_seconds: f64,
     pub work: u64,
 }
@@ -242,6 +311,8 @@ impl RunReport {
             interrupted: false,
             merged: None,
             skipped,
+            set_aside: Vec::new(),
+            leaving: 0,
             wall_seconds: 0.0,
             work: 0,
         }
@@ -251,6 +322,9 @@ impl RunReport {
 /// Where the run reports progress (the CLI draws it).
 pub trait Progress: Send {
     fn start(&mut self, jobs: usize, already_done: usize);
+    /// Before any job runs: `finished` jobs in the folder are not in the
+    /// plan (a narrowed grid) and leave the summary; their parts stay.
+    fn leaving(&mut self, _finished: usize) {}
     fn job_done(&mut self, status: Status);
     fn finish(&mut self);
 }
@@ -357,6 +431,8 @@ struct Shared<'a> {
     plan: &'a Plan<'a>,
     model: &'a dyn Model,
     store: &'a Store,
+    /// The sweep the results belong to.
+    identity: &'a str,
     opts: &'a RunOptions,
     /// Set by a signal handler, or by the writer after `max_jobs`.
     stop: &'a AtomicBool,
@@ -387,13 +463,22 @@ pub fn run(
     let store = Store::new(&opts.out);
     let claimed = claim_jobs(loaded, &plan, model, &store, opts)?;
     let already_done = claimed.already_done;
+    let mut report = RunReport::before(plan.len(), claimed.in_shard, already_done, claimed.notes.skipped);
+    report.set_aside = claimed.set_aside;
+    if opts.shard == Shard::ALL {
+        // Every finished job of the folder that is not one of the plan's.
+        report.leaving = claimed.done.len().saturating_sub(already_done + claimed.untraced);
+        if report.leaving > 0 {
+            progress.leaving(report.leaving);
+        }
+    }
     progress.start(claimed.in_shard, already_done);
-    let mut writer = PartWriter::new(&store, part_stem(opts.shard), claimed.manifest.schema.clone());
-    let mut report = RunReport::before(plan.len(), claimed.in_shard, already_done, claimed.skipped);
+    let mut writer = PartWriter::new(&store, Store::writer_tag(opts.shard), claimed.manifest.schema.clone());
     let shared = Shared {
         plan: &plan,
         model,
         store: &store,
+        identity: &claimed.manifest.identity,
         opts,
         stop,
         failed: AtomicBool::new(false),
@@ -429,8 +514,17 @@ pub fn execute(
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let mut report = RunReport::before(jobs.len(), jobs.len(), 0, Vec::new());
-    let shared =
-        Shared { plan, model, store, opts, stop, failed: AtomicBool::new(false), started: AtomicUsize::new(0) };
+    let identity = store.sweep_identity().unwrap_or_default();
+    let shared = Shared {
+        plan,
+        model,
+        store,
+        identity: &identity,
+        opts,
+        stop,
+        failed: AtomicBool::new(false),
+        started: AtomicUsize::new(0),
+    };
     run_pending(&shared, Source::List(jobs), writer, &mut report, &mut Silent)?;
     report.interrupted = report.ran < jobs.len();
     report.wall_seconds = started.elapsed().as_secs_f64();
@@ -445,13 +539,23 @@ struct Claimed {
     manifest: Manifest,
     in_shard: usize,
     already_done: usize,
+    /// Jobs of the plan with a row but no trace part (which run again).
+    untraced: usize,
     done: Vec<u64>,
-    skipped: Vec<SkippedLine>,
+    notes: Notes,
+    set_aside: Vec<(std::path::PathBuf, std::path::PathBuf)>,
 }
 
 /// Whether job `id` is among the sorted keys `done`.
 fn is_done(done: &[u64], id: &str) -> bool {
     id_key(id).is_some_and(|k| done.binary_search(&k).is_ok())
+}
+
+/// Whether `job` needs nothing more: its row is among `done` and, if it
+/// is traced, its trace part is there (a trace part set aside, or lost in
+/// a crash, runs its job again).
+fn is_finished(store: &Store, done: &[u64], job: &JobSpec) -> bool {
+    is_done(done, &job.id) && (!job.traced || store.trace_part(&job.id).symlink_metadata().is_ok_and(|m| m.is_file()))
 }
 
 /// Creates and locks the folder, claims it for this sweep and finds what is left to do.
@@ -463,25 +567,27 @@ fn claim_jobs(
     opts: &RunOptions,
 ) -> Result<Claimed, RunError> {
     let manifest = manifest(loaded, plan, model);
-    let (locks, (done, skipped)) =
-        claim_folder(store, &manifest, opts.fresh, opts.shard, || store.read_done(&manifest.schema))?;
-    // Counted from the ids alone (nothing to count in a new folder): a
-    // resumed run of millions of jobs starts in seconds.
-    let already_done =
-        if done.is_empty() { 0 } else { plan.shard_keys(opts.shard).filter(|k| done.binary_search(k).is_ok()).count() };
+    let expect = Expect { schema: &manifest.schema, identity: &manifest.identity };
+    let (locks, (done, notes), claim) =
+        super::claim::claim_folder_noting(store, &manifest, opts.fresh, opts.shard, || store.read_done(expect))?;
+    let (mut already_done, mut untraced) = (0, 0);
+    if done.is_empty() {
+        // A new folder: nothing to count.
+    } else if plan.traced_jobs() == 0 {
+        // Counted from the ids alone: a resumed run of millions of jobs starts in seconds.
+        already_done = plan.shard_keys(opts.shard).filter(|k| done.binary_search(k).is_ok()).count();
+    } else {
+        // A traced job is finished only with its trace part, so its jobs are made to ask.
+        for j in plan.shard(opts.shard).filter(|j| is_done(&done, &j.id)) {
+            if is_finished(store, &done, &j) {
+                already_done += 1;
+            } else {
+                untraced += 1;
+            }
+        }
+    }
     let in_shard = plan.shard_len(opts.shard);
-    Ok(Claimed { _locks: locks, manifest, in_shard, already_done, done, skipped })
-}
-
-/// The name of this run's journal and parts: shard, process and start time.
-fn part_stem(shard: Shard) -> String {
-    format!(
-        "s{}of{}-p{}-{}",
-        shard.index,
-        shard.count,
-        std::process::id(),
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos())
-    )
+    Ok(Claimed { _locks: locks, manifest, in_shard, already_done, untraced, done, notes, set_aside: claim.set_aside })
 }
 
 /// The jobs the workers take: those of the run's shard of the plan that
@@ -579,7 +685,7 @@ fn work(shared: &Shared, source: Source, tx: SyncSender<Finished>) {
         let job = match source {
             Source::Shard(done) => {
                 let job = shared.plan.job(shard.index - 1 + k * shard.count);
-                if is_done(done, &job.id) {
+                if is_finished(shared.store, done, &job) {
                     return;
                 }
                 job
@@ -591,12 +697,7 @@ fn work(shared: &Shared, source: Source, tx: SyncSender<Finished>) {
         }
         let mut out = run_one(shared.model, &job, shared.plan.trace_every, columns);
         let result = match out.trace.take() {
-            Some(t) => {
-                let p = shared.store.trace_part(&job.id);
-                write_parquet(&p, &t, &super::platforms::with_platform(&out.trace_metadata))
-                    .map(|_| out)
-                    .map_err(|source| StoreError::Io { path: p.display().to_string(), source })
-            }
+            Some(t) => write_trace_part(shared.store, shared.identity, &job.id, &t, &out.trace_metadata).map(|_| out),
             None => Ok(out),
         };
         let _ = tx.send((job, result));
@@ -606,70 +707,92 @@ fn work(shared: &Shared, source: Source, tx: SyncSender<Finished>) {
 /// Makes the model of a sweep folder from its manifest's stored base.
 pub type ModelFactory<'a> = &'a dyn Fn(&Manifest) -> Result<Box<dyn Model>, ModelError>;
 
-/// Claims an output folder for the sweep of manifest `m` and takes the
-/// run's locks: refuses a folder holding something else, or a different
-/// sweep's results unless `fresh` (which discards them; not with a shard),
-/// without writing anything; then creates the folder, takes the locks, and
-/// under the claim lock checks again, reads what the run needs (`read`,
-/// the stored rows: a refusal there writes nothing either) and writes `m`,
-/// so that starters racing into one new folder agree (shards of one sweep
-/// all start, a different sweep is refused).
-pub fn claim_folder<T>(
-    store: &Store,
-    m: &Manifest,
-    fresh: bool,
-    shard: Shard,
-    read: impl FnOnce() -> Result<T, StoreError>,
-) -> Result<(Locks, T), RunError> {
-    if fresh && shard != Shard::ALL {
-        return Err(RunError::FreshWithShard);
-    }
-    if let Some(old) = store.precheck()? {
-        same_sweep(store, &old, m, fresh)?;
-    }
-    let claim = store.claim_lock()?;
-    let locks = store.lock(shard)?;
-    match store.precheck()? {
-        Some(_) if fresh => store.clear()?,
-        Some(old) => same_sweep(store, &old, m, fresh)?,
-        None => {}
-    }
-    if !fresh {
-        super::platforms::check_claim(store)?;
-    }
-    let read = read()?;
-    store.write_manifest(m)?;
-    store.create_parts()?;
-    drop(claim);
-    Ok((locks, read))
-}
-
-/// Refuses a folder whose manifest `old` is of another sweep than `m`, unless `fresh`.
-fn same_sweep(store: &Store, old: &Manifest, m: &Manifest, fresh: bool) -> Result<(), RunError> {
-    if fresh || old.identity == m.identity {
-        return Ok(());
-    }
-    Err(RunError::OtherSweep {
-        dir: store.dir.display().to_string(),
-        old_name: old.name.clone(),
-        old_identity: old.identity.clone(),
-        name: m.name.clone(),
-        identity: m.identity.clone(),
-    })
-}
-
-/// `gaitsweep merge DIR`: rebuilds the plan from the folder's manifest and
-/// compacts the parts. `model_for` makes the model from the stored base.
+/// `gaitsweep merge DIR`: rebuilds the plan from the folder's manifest
+/// (checking that its columns are the plan's) and compacts the parts,
+/// once no other process writes into the folder. `model_for` makes the
+/// model from the stored base.
 pub fn merge_dir(dir: &std::path::Path, model_for: ModelFactory) -> Result<(MergeReport, Manifest), RunError> {
     let store = Store::new(dir);
     let m = store.read_manifest()?.ok_or_else(|| RunError::NoManifest { dir: dir.display().to_string() })?;
+    match store.listing() {
+        // `parts` a file: there is nothing to merge (a state a merge must not touch).
+        Err(StoreError::WrongKind { path, folder: false }) if std::path::Path::new(&path) == store.parts() => {
+            return Err(StoreError::NoParts { dir: dir.display().to_string() }.into());
+        }
+        other => other?,
+    };
     let _lock = store.lock_exclusive()?;
     let model = model_for(&m)
         .map_err(|source| RunError::Model { manifest: store.manifest_path().display().to_string(), source })?;
-    let mut spec = super::spec::parse(&m.spec, &m.spec_path)?;
-    apply_overrides(&mut spec, &m.overrides)?;
-    let plan = Plan::new(&spec, model.as_ref()).map_err(|e| Located::new(&m.spec_path, e))?;
+    let at = |e| super::claim::at_manifest(&store, e);
+    let mut spec = super::spec::parse(&m.spec, &m.spec_path).map_err(at)?;
+    apply_overrides(&mut spec, &m.overrides).map_err(at)?;
+    let plan = Plan::new(&spec, model.as_ref())
+        .map_err(|e| super::claim::at_manifest(&store, Located::new(&m.spec_path, e)))?;
+    // A `locate` folder's columns and jobs are its search's, not its grid's plan: these checks are a grid sweep's.
+    if spec.locate.is_none() {
+        check_schema(&store, &m, &summary_schema(&plan, model.as_ref()))?;
+        check_identity(&store, &m, &spec, &plan, model.as_ref())?;
+    }
     Ok((merge(&store, &m, &Wanted::plan(&plan))?, m))
+}
+
+/// Refuses a manifest whose identity is not what its own spec, overrides
+/// and base configuration give with this gaitsweep (an edit, damage, or
+/// another version's manifest), or whose name or version is not its spec's
+/// and this gaitsweep's: the merged tables would say what did not compute
+/// their rows.
+fn check_identity(
+    store: &Store,
+    m: &Manifest,
+    spec: &super::SweepSpec,
+    plan: &Plan,
+    model: &dyn Model,
+) -> Result<(), RunError> {
+    let loaded = LoadedSpec {
+        spec: spec.clone(),
+        path: m.spec_path.clone().into(),
+        text: m.spec.clone(),
+        overrides: m.overrides.clone(),
+    };
+    let what = if m.version != env!("CARGO_PKG_VERSION") {
+        format!(
+            "written by gaitsweep {} (this is {}); merge it with that version",
+            m.version,
+            env!("CARGO_PKG_VERSION")
+        )
+    } else if m.name != plan.name {
+        format!("its name `{}` is not its spec's (`{}`)", m.name, plan.name)
+    } else if m.base_config != model.base_description() {
+        "its base configuration is not the one it resolves to".to_string()
+    } else {
+        let computed = identity(&loaded, plan, model);
+        if computed == m.identity {
+            return Ok(());
+        }
+        format!("its identity {} is not what its spec and base configuration give ({computed})", m.identity)
+    };
+    Err(RunError::ManifestEdited { manifest: store.manifest_path().display().to_string(), what })
+}
+
+/// Refuses a manifest whose column list is not what its plan gives.
+fn check_schema(store: &Store, m: &Manifest, planned: &[ColumnSpec]) -> Result<(), RunError> {
+    if m.schema == planned {
+        return Ok(());
+    }
+    let describe = |c: Option<&ColumnSpec>| c.map_or("none".to_string(), |c| format!("`{}` ({:?})", c.name, c.kind));
+    let k = m.schema.iter().zip(planned).take_while(|(a, b)| a == b).count();
+    Err(RunError::ManifestSchema {
+        manifest: store.manifest_path().display().to_string(),
+        stored: m.schema.len(),
+        planned: planned.len(),
+        difference: format!(
+            "column {} is {} stored, {} planned",
+            k + 1,
+            describe(m.schema.get(k)),
+            describe(planned.get(k))
+        ),
+    })
 }
 
 #[cfg(test)]
@@ -722,7 +845,7 @@ mod tests {
     #[test]
     fn an_estimate_counts_traced_jobs_at_the_traced_jobs_time() {
         let est = |s: f64| super::super::Estimate { seconds: s, trace_rows: 0, trace_row_bytes: 0 };
-        let c = Calibration { jobs: vec![est(1.0), est(3.0)], traced_seconds: Some(10.0) };
+        let c = Calibration { jobs: vec![est(1.0), est(3.0)], traced_seconds: Some(10.0), trace_bytes: None };
         assert_eq!(c.per_job(), 2.0);
         let none = loaded(SPEC);
         assert_eq!(c.seconds(&Plan::new(&none.spec, &Toy).unwrap(), 2), 2.0 * 4.0 / 2.0);
@@ -811,9 +934,8 @@ mod tests {
         assert_eq!(
             message(run_toy(&other, &options(&out, 1))),
             format!(
-                "{}: holds results of a different sweep (`t`, identity {}; this one is `u`, identity {}): its base \
-                 configuration, swept paths, seed or output options differ. Use another --out, or --fresh to \
-                 discard them",
+                "{}: holds results of a different sweep (`t`, identity {}; this one is `u`, identity {}): they \
+                 differ in seed (1 there, 5 here). Use another --out, or --fresh to discard them",
                 out.display(),
                 identities[0],
                 identities[1]
@@ -845,13 +967,56 @@ mod tests {
             store.write_manifest(&m).unwrap();
             merge_dir(&out, &toy_model).unwrap_err()
         };
+        // Errors of the stored spec name the manifest that holds it.
+        let at = store.manifest_path().display().to_string();
         let e = edit(&|m| m.overrides = vec!["replicates=0".into()]);
         assert!(matches!(e, RunError::Spec(_)), "{e:?}");
-        assert_eq!(e.to_string(), "--set replicates=0: `replicates` = 0: must be at least 1");
+        assert_eq!(
+            e.to_string(),
+            format!("{at} (its stored --set replicates=0): `replicates` = 0: must be at least 1")
+        );
         let e = edit(&|m| m.spec = "name = \"t\"\n[grid]\na = [-1]\n".into());
         assert!(matches!(e, RunError::Plan(_)), "{e:?}");
-        assert_eq!(e.to_string(), "t.toml: axis `a`: must be >= 0");
+        assert_eq!(e.to_string(), format!("{at} (its stored t.toml): axis `a`: must be >= 0"));
         assert!(e.is_input());
+        // A column list cut short: refused, naming the first column that differs.
+        let e = edit(&|m| m.schema.truncate(5));
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{at}: its columns are not those its stored spec gives (5 stored, 8 planned; first difference: column \
+                 6 is none stored, `status_stride` (I64) planned); the manifest was edited or damaged, so nothing is \
+                 merged"
+            )
+        );
+        let e = edit(&|m| m.schema[1].kind = super::super::ColumnKind::F64);
+        assert!(
+            e.to_string().contains("first difference: column 2 is `replicate` (F64) stored, `replicate` (I64) planned"),
+            "{e}"
+        );
+        assert!(e.is_input());
+        // Fields the merged tables carry that the manifest's own spec and base do not give.
+        let edited = |change: &dyn Fn(&mut Manifest)| edit(change).to_string().replace(&at, "M");
+        let tail = "; the manifest was edited or damaged, so nothing is merged";
+        assert_eq!(
+            edited(&|m| m.identity = "0".repeat(16)),
+            format!(
+                "M: its identity 0000000000000000 is not what its spec and base configuration give ({}){tail}",
+                good.identity
+            )
+        );
+        assert_eq!(edited(&|m| m.name = "u".into()), format!("M: its name `u` is not its spec's (`t`){tail}"));
+        assert_eq!(
+            edited(&|m| m.base_config = "other".into()),
+            format!("M: its base configuration is not the one it resolves to{tail}")
+        );
+        assert_eq!(
+            edited(&|m| m.version = "0.0.1".into()),
+            format!(
+                "M: written by gaitsweep 0.0.1 (this is {}); merge it with that version{tail}",
+                env!("CARGO_PKG_VERSION")
+            )
+        );
         std::fs::write(store.manifest_path(), "{").unwrap();
         let e = merge_dir(&out, &toy_model).unwrap_err();
         assert!(matches!(e, RunError::Store(StoreError::BadManifest { .. })), "{e:?}");
