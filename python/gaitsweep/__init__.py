@@ -16,7 +16,8 @@ command's ``--json`` prints. Keyword arguments are the command's flags.
 Bad input raises :class:`BadInput` (a ``ValueError``) with the command
 line's message; a failure of the file system raises ``OSError``. While a
 sweep runs, other Python threads keep running, Ctrl-C (a kernel interrupt)
-stops it cleanly within a job's time (call :func:`run` again to resume),
+stops it cleanly once the jobs in flight are recorded (call :func:`run`
+again to resume),
 and a tqdm bar shows progress when tqdm is installed.
 """
 
@@ -26,6 +27,7 @@ import importlib.util
 import io
 import json
 import os
+import re
 import tempfile
 import warnings
 from collections.abc import Mapping
@@ -135,11 +137,35 @@ def _check_to(to: str) -> None:
         raise ImportError("to=\"pandas\" needs pandas and pyarrow: pip install 'gaitsweep[pandas]'")
 
 
+# The oldest Polars that reads the Parquet files gaitsweep writes: earlier
+# ones refuse their footer (1.42: "ColumnOrder union has no variant set";
+# 1.37 to 1.40: "Invalid thrift: bad data"), which pyarrow reads. Python
+# 3.9 gets no Polars after 1.36, so there the package depends on pyarrow
+# too and reads through it (pyproject.toml).
+POLARS_READING_GAITSWEEP = (1, 43, 2)
+
+
+def _version(text: str) -> tuple[int, ...]:
+    """A version's leading numbers: "1.43.2" and "1.43.2rc1" give (1, 43, 2)."""
+    numbers = []
+    for part in text.split(".")[:3]:
+        digits = re.match(r"\d*", part)
+        numbers.append(int(digits.group()) if digits and digits.group() else 0)
+    return tuple(numbers)
+
+
+def _read_through_pyarrow() -> bool:
+    import polars as pl
+
+    return _version(pl.__version__) < POLARS_READING_GAITSWEEP
+
+
 def _frame(source: str | Path | bytes, to: str) -> Any:
     """The Parquet table at `source` (a path, or the bytes of one) as `to`."""
     import polars as pl
 
-    frame = pl.read_parquet(io.BytesIO(source) if isinstance(source, bytes) else source)
+    data = io.BytesIO(source) if isinstance(source, bytes) else source
+    frame = pl.read_parquet(data, use_pyarrow=_read_through_pyarrow())
     return frame if to == "polars" else frame.to_pandas()
 
 

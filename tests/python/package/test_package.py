@@ -27,6 +27,24 @@ def test_the_metadata_names_polars_and_the_extras() -> None:
             assert any(r.startswith(name) and marker.search(r) for r in requires), (extra, name, requires)
 
 
+def test_polars_is_required_from_the_version_that_reads_gaitsweeps_files() -> None:
+    from packaging.requirements import Requirement
+
+    requires = [Requirement(r) for r in importlib.metadata.requires("gaitsweep") or []]
+
+    def needed(python: str) -> dict[str, str]:
+        """What a plain install (no extras) needs on that Python."""
+        env = {"python_version": python, "python_full_version": f"{python}.0", "extra": ""}
+        return {r.name: str(r.specifier) for r in requires if r.marker is None or r.marker.evaluate(env)}
+
+    oldest = ".".join(map(str, gaitsweep.POLARS_READING_GAITSWEEP))
+    assert needed("3.10") == needed("3.13") == {"polars": f">={oldest}"}, requires
+    # Python 3.9's Polars are older: pyarrow reads the tables there.
+    assert needed("3.9").keys() == {"polars", "pyarrow"}, requires
+    assert gaitsweep._version("1.43.2") == (1, 43, 2) == gaitsweep._version("1.43.2rc1")
+    assert gaitsweep._version("2.0") == (2, 0) > (1, 43, 2)
+
+
 def test_the_package_is_typed_and_ships_its_stubs() -> None:
     folder = Path(gaitsweep.__file__).parent
     for name in ["py.typed", "_gaitsweep.pyi"]:

@@ -172,3 +172,15 @@ def test_load_reads_the_folders_tables(quick_runs: Folders) -> None:
     with pytest.raises(gaitsweep.BadInput) as e:
         gaitsweep.load(folder, "thresholds")
     assert str(e.value) == f"{folder}: no thresholds.parquet: not the folder of a search (gaitsweep.locate)"
+
+
+def test_tables_read_through_pyarrow_are_the_same(quick_runs: Folders, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where Polars is too old to read gaitsweep's files (Python 3.9), the
+    tables are read through pyarrow: the same frames."""
+    folder = quick_runs.api
+    native = {table: gaitsweep.load(folder, table) for table in ["summary", "traces"]}  # type: ignore[call-overload]
+    walked = gaitsweep.simulate(strides=40, trace=True)
+    monkeypatch.setattr(gaitsweep, "_read_through_pyarrow", lambda: True)
+    for table, frame in native.items():
+        assert_frame_equal(gaitsweep.load(folder, table), frame)  # type: ignore[call-overload]
+    assert_frame_equal(gaitsweep.simulate(strides=40, trace=True)["trace"], walked["trace"])
