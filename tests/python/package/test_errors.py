@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import polars as pl
 import pytest
 
 import gaitsweep
@@ -96,11 +97,36 @@ def test_the_package_refuses_what_the_command_line_could_not_be_given(tmp_path: 
 def test_a_file_system_failure_is_an_os_error_with_the_commands_message(
     cli: Cli, tmp_path: Path, quick_runs: Folders
 ) -> None:
+    # A fit whose file cannot be written: a folder where fit.json goes.
+    walked = gaitsweep.simulate(strides=300, trace=True)["trace"]
+    data = tmp_path / "data.csv"
+    walked.select(
+        (pl.col("stride") - pl.col("stride").min() + 1).alias("stride"), "step_length_asymmetry"
+    ).gather_every(10).with_columns(pl.lit(0.005).alias("step_length_asymmetry_sd")).write_csv(data)
+    out = tmp_path / "fitted"
+    (out / "fit.json").mkdir(parents=True)
+    budget = ["--replicates", 1, "--start-points", 2, "--max-iters", 3, "--set", "protocol.strides=300"]
+    expected = cli.error("fit", data, "--free", "learner.learning_rate=1e-05..0.001", "--out", out, *budget, code=1)
+    assert expected.endswith("fit.json: Is a directory (os error 21)"), expected
+    message = raised(
+        lambda: gaitsweep.fit(
+            data,
+            free={"learner.learning_rate": (1e-5, 1e-3)},
+            out=out,
+            replicates=1,
+            start_points=2,
+            max_iters=3,
+            set={"protocol.strides": 300},
+        ),
+        OSError,
+    )
+    assert message == expected
+    # A file where the report's folder goes is the user's to move: bad input, as for the command.
     folder = tmp_path / "copy"
     shutil.copytree(quick_runs.api, folder)
     (folder / "report").write_text("a file where the report's folder goes")
-    expected = cli.error("report", folder, code=1)
-    assert raised(lambda: gaitsweep.report(folder), OSError) == expected
+    expected = cli.error("report", folder, code=2)
+    assert raised(lambda: gaitsweep.report(folder), gaitsweep.BadInput) == expected
 
 
 def test_the_models_own_failure_is_a_runtime_error_with_the_commands_message(cli: Cli) -> None:
