@@ -6,7 +6,8 @@
 //! --strict` on the package and on examples/python_api.py (which also
 //! runs), the example notebook executed by nbclient, and the wheel's
 //! `gaitsweep` command on the command line's own smoke tests against this
-//! binary.
+//! binary, and the Python snippets of the package's readme
+//! (python/README.md).
 //!
 //! The build is pip's, with maturin from PyPI in pip's build environment
 //! (pinned by the requirements as constraints), in cargo's `dev` profile
@@ -199,6 +200,59 @@ fn the_example_notebook_executes() {
         .env("MPLCONFIGDIR", tmp.join("matplotlib"));
     let o = succeed("the example notebook", &mut nb);
     assert!(stdout(&o).starts_with("executed "), "{}", stdout(&o));
+}
+
+/// The ```python snippets of a Markdown file, in order, as one script.
+fn python_snippets(text: &str) -> String {
+    let mut script = String::new();
+    let mut inside = false;
+    for line in text.lines() {
+        match (inside, line.trim_end()) {
+            (false, "```python") => inside = true,
+            (true, "```") => inside = false,
+            (true, code) => {
+                script += code;
+                script.push('\n');
+            }
+            _ => {}
+        }
+    }
+    script
+}
+
+/// The package's readme (python/README.md, its page on an index) runs: its
+/// Python snippets in order, as a reader in a clone would run them (in a
+/// scratch folder holding a copy of sweeps/), with the package installed.
+#[test]
+fn the_packages_readme_runs() {
+    let v = venv();
+    let _one = serial();
+    let tmp = scratch("readme");
+    std::fs::create_dir_all(tmp.join("sweeps")).unwrap();
+    for e in std::fs::read_dir(root().join("sweeps")).unwrap().filter_map(Result::ok) {
+        std::fs::copy(e.path(), tmp.join("sweeps").join(e.file_name())).unwrap();
+    }
+    let script = python_snippets(&std::fs::read_to_string(root().join("python/README.md")).unwrap());
+    for call in ["gaitsweep.run(", "gaitsweep.fit(", "plt.subplots("] {
+        assert!(script.contains(call), "python/README.md's snippets no longer call {call}");
+    }
+    let mut python = v.command("python");
+    python
+        .args(["-c", &script])
+        .current_dir(&*tmp)
+        .env("TMPDIR", &*tmp)
+        .env("MPLBACKEND", "Agg")
+        .env("MPLCONFIGDIR", tmp.join("matplotlib"));
+    succeed("python/README.md's Python snippets", &mut python);
+    for sweep in ["quick", "notebook_breakdown"] {
+        assert!(tmp.join("results").join(sweep).join("summary.parquet").is_file(), "{sweep}: {}", listing(&tmp));
+    }
+}
+
+#[test]
+fn python_snippets_are_the_python_blocks_in_order() {
+    let text = "a\n```python\nx = 1\n```\n```sh\nls\n```\n```python\ny = x\n```\n";
+    assert_eq!(python_snippets(text), "x = 1\ny = x\n");
 }
 
 /// What the binary and the wheel's command print, with the figures that
