@@ -25,7 +25,15 @@
 //!   `[locate]` table, read into a spec;
 //! * `each run: ARGS` (shell): ARGS is appended to every `gaitsweep run
 //!   SPEC` of the snippet, to run it on a small sweep;
-//! * `skip LINE: why` (shell): a line that is not run, and why.
+//! * `skip LINE: why` (shell): a line that is not run, and why;
+//! * `package` (Python): a snippet that imports the Python package
+//!   (`import gaitsweep`). The readers' environment does not have it, so it
+//!   is listed here and run by tests/python_package.rs instead, in the
+//!   environment where `pip install .` put the package: every such snippet
+//!   of the documentation, in the same order, each in its own interpreter,
+//!   in one folder of their own holding copies of `sweeps/` and
+//!   `protocols/` (so they may use what an earlier one of them wrote, but
+//!   not what the other snippets wrote).
 //!
 //! No snippet is left out silently: the test prints each snippet's file,
 //! line and what it ran, and fails on a directive it does not know and on a
@@ -36,6 +44,8 @@
 use std::path::Path;
 
 mod common;
+
+use common::docs::{Snippet, documentation, guide_chapters, links, snippets};
 
 /// A reference to the code found in the text: the file, and the function
 /// if the reference names one.
@@ -177,43 +187,6 @@ fn the_checker_finds_missing_files_functions_and_malformed_references() {
     assert!(!defines_fn("myfn step()", "step"));
 }
 
-/// One fenced code block of a Markdown file.
-#[derive(Debug, Clone, PartialEq)]
-struct Snippet {
-    /// The fence's language (`sh`, `python`, `toml`, ...).
-    lang: String,
-    /// The 1-based line of the opening fence.
-    line: usize,
-    body: String,
-    /// The directives of a `<!-- docs-test: ... -->` line just before the fence.
-    directives: Vec<String>,
-}
-
-/// Every fenced code block of `text`, with its directives.
-fn snippets(text: &str) -> Vec<Snippet> {
-    let lines: Vec<&str> = text.lines().collect();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < lines.len() {
-        let Some(lang) = lines[i].strip_prefix("```") else {
-            i += 1;
-            continue;
-        };
-        let start = i;
-        let end = (i + 1..lines.len()).find(|&j| lines[j].trim_end() == "```").unwrap_or(lines.len());
-        let previous = (0..start).rev().map(|j| lines[j].trim()).find(|l| !l.is_empty());
-        let directives = previous
-            .and_then(|l| l.strip_prefix("<!-- docs-test:"))
-            .and_then(|l| l.strip_suffix("-->"))
-            .map(|d| d.split(';').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect())
-            .unwrap_or_default();
-        let body = lines[start + 1..end].iter().map(|l| format!("{l}\n")).collect();
-        out.push(Snippet { lang: lang.trim().to_string(), line: start + 1, body, directives });
-        i = end + 1;
-    }
-    out
-}
-
 /// A shell snippet as it is run: the binary under test for `cargo run
 /// --release --`, `each run:` arguments appended, `skip` lines left out
 /// (and listed).
@@ -303,6 +276,9 @@ fn run_snippet(s: &Snippet, dir: &Path, python: &dyn Fn() -> std::path::PathBuf)
             Ok(format!("bash{skipped}"))
         }
         "python" => {
+            if s.needs_the_package() {
+                return Ok("not here: tests/python_package.rs runs it, with the package installed".to_string());
+            }
             if !s.directives.is_empty() {
                 return Err(format!("unknown directives {:?} for a Python snippet", s.directives));
             }
@@ -388,20 +364,6 @@ fn run_toml(
     output(c).map(|()| what.to_string())
 }
 
-/// The chapters of the user guide, in `SUMMARY.md`'s order (relative to the crate root).
-fn guide_chapters(root: &Path) -> Vec<String> {
-    let summary = std::fs::read_to_string(root.join("docs/guide/src/SUMMARY.md")).expect("the guide's SUMMARY.md");
-    links(&summary).into_iter().map(|l| format!("docs/guide/src/{l}")).collect()
-}
-
-/// The documentation whose snippets run, in reading order.
-fn documentation(root: &Path) -> Vec<String> {
-    let mut files = vec!["README.md".to_string()];
-    files.extend(guide_chapters(root));
-    files.extend(["CONTRIBUTING.md".to_string(), "sweeps/README.md".to_string()]);
-    files
-}
-
 #[test]
 fn every_snippet_of_the_documentation_runs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -453,15 +415,23 @@ fn snippets_and_their_directives_are_read_as_written() {
     assert_eq!(shell_script(&unknown).unwrap_err(), "unknown directive `quickly` for a shell snippet");
 }
 
-/// The link and image targets of a Markdown text, outside code, in order.
-fn links(text: &str) -> Vec<String> {
-    use pulldown_cmark::{Event, Parser, Tag};
-    Parser::new(text)
-        .filter_map(|e| match e {
-            Event::Start(Tag::Link { dest_url, .. } | Tag::Image { dest_url, .. }) => Some(dest_url.to_string()),
-            _ => None,
-        })
-        .collect()
+#[test]
+fn a_python_snippet_marked_package_is_left_to_the_package_test() {
+    let text = "<!-- docs-test: package -->\n```python\nimport gaitsweep\n```\n\
+                <!-- docs-test: packages -->\n```python\nx = 1\n```\n<!-- docs-test: package -->\n```sh\nls\n```\n";
+    let s = snippets(text);
+    assert!(s[0].needs_the_package() && !s[1].needs_the_package() && !s[2].needs_the_package());
+    let dir = common::scratch("docs-package");
+    let no_python = || -> std::path::PathBuf { panic!("the readers' Python asked for a snippet of the package") };
+    assert_eq!(
+        run_snippet(&s[0], &dir, &no_python).unwrap(),
+        "not here: tests/python_package.rs runs it, with the package installed"
+    );
+    assert_eq!(
+        run_snippet(&s[1], &dir, &no_python).unwrap_err(),
+        "unknown directives [\"packages\"] for a Python snippet"
+    );
+    assert_eq!(shell_script(&s[2]).unwrap_err(), "unknown directive `package` for a shell snippet");
 }
 
 /// mdBook's (and GitHub's) id of a heading: lower case, white space to

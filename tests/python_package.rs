@@ -6,8 +6,11 @@
 //! --strict` on the package and on examples/python_api.py (which also
 //! runs), the example notebook executed by nbclient, and the wheel's
 //! `gaitsweep` command on the command line's own smoke tests against this
-//! binary, and the Python snippets of the package's readme
-//! (python/README.md).
+//! binary, the Python snippets of the package's readme (python/README.md)
+//! and those of the documentation that tests/docs.rs leaves to this test
+//! (its `package` directive). Every test that needs the environment has
+//! `installed_package` in its name (`cargo test -- --skip
+//! installed_package` leaves them out where PyPI cannot be reached).
 //!
 //! The build is pip's, with maturin from PyPI in pip's build environment
 //! (pinned by the requirements as constraints), in cargo's `dev` profile
@@ -23,6 +26,7 @@ use std::process::{Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
+use common::docs::{Snippet, documentation_snippets, snippets};
 use common::*;
 
 fn root() -> PathBuf {
@@ -134,7 +138,7 @@ fn serial() -> MutexGuard<'static, ()> {
 }
 
 #[test]
-fn the_pytest_suite_passes() {
+fn the_installed_package_passes_its_pytest_suite() {
     let v = venv();
     let _one = serial();
     let tmp = scratch("pytest");
@@ -153,7 +157,7 @@ fn the_pytest_suite_passes() {
 }
 
 #[test]
-fn mypy_strict_accepts_the_package_and_the_example_which_runs() {
+fn mypy_strict_accepts_the_installed_package_and_the_example_which_runs() {
     let v = venv();
     let _one = serial();
     let tmp = scratch("mypy");
@@ -175,7 +179,7 @@ fn mypy_strict_accepts_the_package_and_the_example_which_runs() {
 /// Executes the notebook with nbclient in a kernel of the environment; the
 /// notebook writes into its working folder, a scratch one.
 #[test]
-fn the_example_notebook_executes() {
+fn the_example_notebook_executes_with_the_installed_package() {
     let v = venv();
     let _one = serial();
     let tmp = scratch("notebook");
@@ -202,40 +206,18 @@ fn the_example_notebook_executes() {
     assert!(stdout(&o).starts_with("executed "), "{}", stdout(&o));
 }
 
-/// The ```python snippets of a Markdown file, in order, as one script.
-fn python_snippets(text: &str) -> String {
-    let mut script = String::new();
-    let mut inside = false;
-    for line in text.lines() {
-        match (inside, line.trim_end()) {
-            (false, "```python") => inside = true,
-            (true, "```") => inside = false,
-            (true, code) => {
-                script += code;
-                script.push('\n');
-            }
-            _ => {}
-        }
-    }
-    script
-}
-
 /// The package's readme (python/README.md, its page on an index) runs: its
 /// Python snippets in order, as a reader in a clone would run them (in a
 /// scratch folder holding a copy of sweeps/), with the package installed.
 #[test]
-fn the_packages_readme_runs() {
+fn the_installed_packages_readme_runs() {
     let v = venv();
     let _one = serial();
     let tmp = scratch("readme");
-    std::fs::create_dir_all(tmp.join("sweeps")).unwrap();
-    for e in std::fs::read_dir(root().join("sweeps")).unwrap().filter_map(Result::ok) {
-        std::fs::copy(e.path(), tmp.join("sweeps").join(e.file_name())).unwrap();
-    }
-    let script = python_snippets(&std::fs::read_to_string(root().join("python/README.md")).unwrap());
-    for call in ["gaitsweep.run(", "gaitsweep.fit(", "plt.subplots("] {
-        assert!(script.contains(call), "python/README.md's snippets no longer call {call}");
-    }
+    copy_folders(&tmp, &["sweeps"]);
+    let readme = std::fs::read_to_string(root().join("python/README.md")).unwrap();
+    let script: String = snippets(&readme).into_iter().filter(|s| s.lang == "python").map(|s| s.body).collect();
+    assert!(script.contains("gaitsweep.run("), "python/README.md's snippets no longer run a sweep");
     let mut python = v.command("python");
     python
         .args(["-c", &script])
@@ -244,15 +226,54 @@ fn the_packages_readme_runs() {
         .env("MPLBACKEND", "Agg")
         .env("MPLCONFIGDIR", tmp.join("matplotlib"));
     succeed("python/README.md's Python snippets", &mut python);
-    for sweep in ["quick", "notebook_breakdown"] {
-        assert!(tmp.join("results").join(sweep).join("summary.parquet").is_file(), "{sweep}: {}", listing(&tmp));
+    assert!(tmp.join("results/quick/summary.parquet").is_file(), "{}", listing(&tmp));
+}
+
+/// Copies of the repository's `folders` in `dir`, as a reader's clone has them.
+fn copy_folders(dir: &Path, folders: &[&str]) {
+    for folder in folders {
+        std::fs::create_dir_all(dir.join(folder)).unwrap();
+        for e in std::fs::read_dir(root().join(folder)).unwrap().filter_map(Result::ok) {
+            std::fs::copy(e.path(), dir.join(folder).join(e.file_name())).unwrap();
+        }
     }
 }
 
+/// The documentation's Python snippets that import the package (directive
+/// `package`, which tests/docs.rs leaves here): each in its own
+/// interpreter of the package's environment, in the order the
+/// documentation is read, in one folder holding copies of `sweeps/` and
+/// `protocols/`, as a reader in a clone would run them.
 #[test]
-fn python_snippets_are_the_python_blocks_in_order() {
-    let text = "a\n```python\nx = 1\n```\n```sh\nls\n```\n```python\ny = x\n```\n";
-    assert_eq!(python_snippets(text), "x = 1\ny = x\n");
+fn the_documentations_snippets_run_with_the_installed_package() {
+    let marked: Vec<(String, Snippet)> =
+        documentation_snippets(&root()).into_iter().filter(|(_, s)| s.needs_the_package()).collect();
+    for file in ["README.md", "docs/guide/src/python.md"] {
+        assert!(marked.iter().any(|(f, _)| f == file), "{file} has no Python snippet of the package");
+    }
+    let all: String = marked.iter().map(|(_, s)| s.body.as_str()).collect();
+    for call in ["gaitsweep.run(", "gaitsweep.plan(", "gaitsweep.fit(", "gaitsweep.simulate(", "plt.subplots("] {
+        assert!(all.contains(call), "the documentation's snippets of the package no longer call {call}");
+    }
+    let v = venv();
+    let _one = serial();
+    let tmp = scratch("docs-package");
+    copy_folders(&tmp, &["sweeps", "protocols"]);
+    for (file, s) in &marked {
+        let mut python = v.command("python");
+        python
+            .args(["-c", &s.body])
+            .current_dir(&*tmp)
+            .env("TMPDIR", &*tmp)
+            .env("MPLBACKEND", "Agg")
+            .env("MPLCONFIGDIR", tmp.join("matplotlib"));
+        succeed(&format!("{file}:{}: the ```python snippet", s.line), &mut python);
+        println!("{file}:{}: ```python ran with the installed package", s.line);
+    }
+    for sweep in ["quick", "notebook_breakdown"] {
+        assert!(tmp.join("results").join(sweep).join("summary.parquet").is_file(), "{sweep}: {}", listing(&tmp));
+    }
+    assert!(tmp.join("breakdown.png").is_file(), "the worked example's figure: {}", listing(&tmp));
 }
 
 /// What the binary and the wheel's command print, with the figures that
@@ -280,7 +301,7 @@ fn steady(text: &str, own: &[&Path]) -> String {
 /// The command line's own smoke tests (tests/cli_simulate.rs and the
 /// sweep engine's), run through the wheel's command and the binary.
 #[test]
-fn the_wheels_command_is_the_binary() {
+fn the_installed_packages_command_is_the_binary() {
     let v = venv();
     let _one = serial();
     let d = scratch("console");
