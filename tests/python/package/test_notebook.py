@@ -73,11 +73,15 @@ CHILD = textwrap.dedent(
     spec, out, replicates = sys.argv[1], sys.argv[2], int(sys.argv[3])
     seen, announce = [], [True]
 
+    # The signal is sent as soon as the line is read, so it may interrupt
+    # this very call (the run then stops and goes on reporting the jobs in
+    # flight): the counts are kept and the line marked printed first, so
+    # that the next line is the interrupted run's, whatever the moment.
     def progress(done, total):
-        if announce[0] and done >= 2:
-            print(json.dumps({"running": [done, total]}), flush=True)
-            announce[0] = False
         seen.append([done, total])
+        if announce[0] and done >= 2:
+            announce[0] = False
+            print(json.dumps({"running": [done, total]}), flush=True)
 
     settings = {"replicates": replicates}
     try:
