@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
 
 use crate::config::{Config, ConfigError, Recipe};
 use crate::export::write_parquet;
@@ -230,6 +230,13 @@ struct SimulateArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
+}
+
+/// The command line's clap definition: what `--help` prints, for the
+/// guide's command-line reference (docs/guide/src/cli.md, made from it by
+/// tests/generated_docs.rs).
+pub fn command() -> clap::Command {
+    Cli::command()
 }
 
 /// A failure the user reads: message and exit code (2 = bad input).

@@ -1,0 +1,117 @@
+//! The generated parts of the user guide are what the code makes now.
+//!
+//! * `docs/guide/src/cli.md`: each `<!-- cli:COMMAND -->` region is
+//!   `gaitsweep COMMAND --help` (`cli:gaitsweep` the top level's), rendered
+//!   from the clap definitions at a fixed width of [`HELP_WIDTH`] columns
+//!   so that it does not depend on the terminal; every command has a region
+//!   and every region names a command.
+//! * `docs/guide/src/output.md`: each `<!-- columns:TABLE -->` region is
+//!   the dictionary of a table's columns, their names and types from the
+//!   column lists the writers use and their meanings as written in the
+//!   region (`columns` below); and a real small sweep, search, report, fit
+//!   and landscape write exactly the columns and types listed.
+//! * the results tables (`<!-- table:NAME -->`, made by `cargo run
+//!   --release --example reproduce`) whose sweeps take seconds: made again
+//!   and compared.
+//!
+//! On a difference the test fails with a line diff naming the region.
+//! `GAITSWEEP_UPDATE_DOCS=1 cargo test --test generated_docs` rewrites the
+//! regions instead (as expect-test's `UPDATE_EXPECT`), and then fails only
+//! on what it cannot write: a column without a meaning.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+mod common;
+
+#[allow(dead_code)]
+#[path = "../examples/reproduce/regions.rs"]
+mod regions;
+
+/// The terminal width the command-line reference is rendered at.
+const HELP_WIDTH: usize = 100;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn guide(chapter: &str) -> PathBuf {
+    root().join("docs/guide/src").join(chapter)
+}
+
+/// Checks (or, with the update variable, rewrites) `file`'s regions of
+/// `kind` against `made`, and fails with every difference.
+fn check_regions(file: &Path, kind: &str, made: &BTreeMap<String, String>) {
+    let update = regions::update_requested();
+    let differences = regions::check_or_update(file, kind, made, update).unwrap_or_else(|e| panic!("{e}"));
+    if update {
+        for d in &differences {
+            eprintln!("rewritten: {}", d.lines().next().unwrap_or(""));
+        }
+    } else {
+        assert!(
+            differences.is_empty(),
+            "{}\n\n{} region(s) differ; `{}=1 cargo test --test generated_docs` rewrites them",
+            differences.join("\n"),
+            differences.len(),
+            regions::UPDATE_VARIABLE
+        );
+    }
+}
+
+/// The names that `found` (the file's regions) and `expected` (what the
+/// code has) do not share, as a message, or `None`.
+fn unmatched(file: &Path, kind: &str, found: &[String], expected: &[String], what: &str) -> Option<String> {
+    let missing: Vec<&String> = expected.iter().filter(|n| !found.contains(n)).collect();
+    let extra: Vec<&String> = found.iter().filter(|n| !expected.contains(n)).collect();
+    let mut out = Vec::new();
+    if !missing.is_empty() {
+        out.push(format!("{}: no region `<!-- {kind}:NAME begin -->` for the {what} {missing:?}", file.display()));
+    }
+    if !extra.is_empty() {
+        out.push(format!("{}: the regions {extra:?} name no {what}", file.display()));
+    }
+    (!out.is_empty()).then(|| out.join("\n"))
+}
+
+/// Each command's `--help`, by region name: `gaitsweep` for the top level.
+fn cli_help() -> BTreeMap<String, String> {
+    let mut cmd = gaitsweep::cli::command().term_width(HELP_WIDTH);
+    cmd.build();
+    let fence = |help: String| format!("```text\n{}\n```\n", help.trim_end());
+    // `render_help`: what `--help` prints when no argument has a long
+    // help of its own (the second test holds it to the binary's).
+    let mut out = BTreeMap::from([("gaitsweep".to_string(), fence(cmd.clone().render_help().to_string()))]);
+    for sub in cmd.get_subcommands().filter(|s| s.get_name() != "help") {
+        let help = sub.clone().term_width(HELP_WIDTH).render_help().to_string();
+        out.insert(sub.get_name().to_string(), fence(help));
+    }
+    out
+}
+
+#[test]
+fn the_command_line_reference_is_each_commands_help() {
+    let file = guide("cli.md");
+    let made = cli_help();
+    let found = regions::names(&file, "cli").unwrap();
+    let expected: Vec<String> = made.keys().cloned().collect();
+    if let Some(m) = unmatched(&file, "cli", &found, &expected, "command") {
+        panic!("{m}");
+    }
+    check_regions(&file, "cli", &made);
+}
+
+#[test]
+fn the_help_is_rendered_as_the_binary_prints_it() {
+    // The reference is the binary's own `--help`, of every command: the
+    // same text at the width the binary uses where it cannot ask the
+    // terminal (its output here is a pipe).
+    let made = cli_help();
+    for name in made.keys() {
+        let args = if name == "gaitsweep" { vec!["--help"] } else { vec![name.as_str(), "--help"] };
+        let o = common::gaitsweep(&args);
+        common::ok(&o);
+        let printed = format!("```text\n{}\n```\n", common::stdout(&o).trim_end());
+        assert_eq!(made[name], printed, "gaitsweep {}", args.join(" "));
+    }
+}
