@@ -24,9 +24,13 @@ use std::path::{Path, PathBuf};
 
 mod common;
 
+/// The results tables' tool (`examples/reproduce`), whose marked regions
+/// every part here shares.
 #[allow(dead_code)]
-#[path = "../examples/reproduce/regions.rs"]
-mod regions;
+#[path = "../examples/reproduce/tables/mod.rs"]
+mod tables;
+
+use tables::regions;
 
 /// The terminal width the command-line reference is rendered at.
 const HELP_WIDTH: usize = 100;
@@ -113,5 +117,34 @@ fn the_help_is_rendered_as_the_binary_prints_it() {
         common::ok(&o);
         let printed = format!("```text\n{}\n```\n", common::stdout(&o).trim_end());
         assert_eq!(made[name], printed, "gaitsweep {}", args.join(" "));
+    }
+}
+
+#[test]
+fn every_results_table_has_its_region_and_every_region_a_table() {
+    let found = tables::regions_in_guide().unwrap();
+    let names: Vec<String> = found.iter().map(|(_, n)| n.clone()).collect();
+    let expected: Vec<String> = tables::all().iter().map(|t| t.name.to_string()).collect();
+    if let Some(m) = unmatched(&guide(""), "table", &names, &expected, "results table of examples/reproduce") {
+        panic!("{m}");
+    }
+    for t in tables::all() {
+        let (file, _) = found.iter().find(|(_, n)| n == t.name).unwrap();
+        assert_eq!(file, &tables::chapter(t.chapter), "table `{}` is made for {}", t.name, t.chapter);
+    }
+}
+
+/// The tables whose sweeps take seconds, made again from fresh runs.
+#[test]
+fn the_quick_results_tables_are_what_their_sweeps_give() {
+    let results = common::scratch("reproduce");
+    let all = tables::all();
+    let quick: Vec<&tables::Table> = all.iter().filter(|t| t.quick).collect();
+    let started = std::time::Instant::now();
+    let out = tables::Outputs { results: results.to_path_buf(), threads: None };
+    let made = tables::make(&quick, &out).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("the quick tables: {:.1} s", started.elapsed().as_secs_f64());
+    for (file, regions) in &made {
+        check_regions(file, "table", regions);
     }
 }

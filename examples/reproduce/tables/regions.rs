@@ -12,15 +12,16 @@
 //! dictionary, and the results tables that are quick to make).
 
 use std::collections::BTreeMap;
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// The environment variable that makes a check rewrite the regions
 /// instead of failing on a difference (`GAITSWEEP_UPDATE_DOCS=1 cargo test
-/// --test generated_docs`).
+/// --test generated_docs`; the tool itself writes unless `--check`).
+#[allow(dead_code)]
 pub const UPDATE_VARIABLE: &str = "GAITSWEEP_UPDATE_DOCS";
 
 /// Whether [`UPDATE_VARIABLE`] asks for the regions to be rewritten.
+#[allow(dead_code)]
 pub fn update_requested() -> bool {
     std::env::var_os(UPDATE_VARIABLE).is_some_and(|v| !v.is_empty() && v != "0")
 }
@@ -40,17 +41,25 @@ pub struct Region {
 }
 
 /// A file's regions that cannot be read.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}:{line}: {what}", file.display())]
 pub struct MarkerError {
     pub file: PathBuf,
     pub line: usize,
     pub what: String,
 }
 
-impl fmt::Display for MarkerError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: {}", self.file.display(), self.line, self.what)
-    }
+/// A file whose regions cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum RegionError {
+    #[error("{}: {source}", file.display())]
+    Io { file: PathBuf, source: std::io::Error },
+    #[error(transparent)]
+    Marker(#[from] MarkerError),
+}
+
+fn read(file: &Path) -> Result<String, RegionError> {
+    std::fs::read_to_string(file).map_err(|source| RegionError::Io { file: file.to_path_buf(), source })
 }
 
 /// `(kind, name, is_begin)` of a marker line, if it is one of `kind`.
@@ -172,25 +181,19 @@ pub fn check_or_update(
     kind: &str,
     made: &BTreeMap<String, String>,
     update: bool,
-) -> Result<Vec<String>, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let outcome = compare(file, &text, kind, made).map_err(|e| e.to_string())?;
+) -> Result<Vec<String>, RegionError> {
+    let text = read(file)?;
+    let outcome = compare(file, &text, kind, made)?;
     if update && !outcome.differences.is_empty() {
-        std::fs::write(file, &outcome.rewritten).map_err(|e| format!("{}: {e}", file.display()))?;
+        std::fs::write(file, &outcome.rewritten)
+            .map_err(|source| RegionError::Io { file: file.to_path_buf(), source })?;
     }
     Ok(outcome.differences)
 }
 
 /// The names of the regions of `kind` in `file`.
-pub fn names(file: &Path, kind: &str) -> Result<Vec<String>, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    Ok(regions(file, &text, kind).map_err(|e| e.to_string())?.into_iter().map(|r| r.name).collect())
-}
-
-/// The region `name` of `kind` in `file` (its text, dedented).
-pub fn text_of(file: &Path, kind: &str, name: &str) -> Result<Option<Region>, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    Ok(regions(file, &text, kind).map_err(|e| e.to_string())?.into_iter().find(|r| r.name == name))
+pub fn names(file: &Path, kind: &str) -> Result<Vec<String>, RegionError> {
+    Ok(regions(file, &read(file)?, kind)?.into_iter().map(|r| r.name).collect())
 }
 
 #[cfg(test)]
