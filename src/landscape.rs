@@ -263,27 +263,37 @@ fn curvature(points: &[LandscapePoint], axis: Axis, centre: f64) -> Option<f64> 
     m.lu().solve(&r).map(|c| 2.0 * c[2])
 }
 
+/// The columns of `landscape.parquet` (its writer on no points).
+pub fn landscape_columns() -> Vec<crate::export::columns::ColumnDoc> {
+    crate::export::columns::of_table(&points_table(&[]))
+}
+
+/// `landscape.parquet`: one row per point.
+fn points_table(points: &[LandscapePoint]) -> Table {
+    let col = |f: &dyn Fn(&LandscapePoint) -> f64| Column::F64(points.iter().map(f).collect());
+    let comp = |f: fn(&CostComponents) -> f64| col(&move |q: &LandscapePoint| f(&q.gait.components));
+    let mut t = Table::default();
+    t.push("axis", Column::Str(points.iter().map(|q| q.axis.name().to_string()).collect()));
+    t.push("target", col(&|q| q.target));
+    t.push("step_length_asymmetry", col(&|q| q.gait.step_length_asymmetry));
+    t.push("step_time_asymmetry", col(&|q| q.gait.step_time_asymmetry));
+    t.push("cost", col(&|q| q.gait.objective));
+    t.push("energy_rate", col(&|q| q.gait.energy_rate));
+    t.push("positive_work_fast", comp(|c| c.positive_fast));
+    t.push("positive_work_slow", comp(|c| c.positive_slow));
+    t.push("negative_work", comp(|c| c.negative));
+    t.push("swing", comp(|c| c.swing));
+    t.push("symmetry", comp(|c| c.symmetry));
+    for k in 0..8 {
+        t.push(format!("p{}", k + 1), col(&move |q: &LandscapePoint| q.p[k]));
+    }
+    t
+}
+
 impl Landscape {
     /// The table: one row per point.
     pub fn table(&self) -> Table {
-        let col = |f: &dyn Fn(&LandscapePoint) -> f64| Column::F64(self.points.iter().map(f).collect());
-        let comp = |f: fn(&CostComponents) -> f64| col(&move |q: &LandscapePoint| f(&q.gait.components));
-        let mut t = Table::default();
-        t.push("axis", Column::Str(self.points.iter().map(|q| q.axis.name().to_string()).collect()));
-        t.push("target", col(&|q| q.target));
-        t.push("step_length_asymmetry", col(&|q| q.gait.step_length_asymmetry));
-        t.push("step_time_asymmetry", col(&|q| q.gait.step_time_asymmetry));
-        t.push("cost", col(&|q| q.gait.objective));
-        t.push("energy_rate", col(&|q| q.gait.energy_rate));
-        t.push("positive_work_fast", comp(|c| c.positive_fast));
-        t.push("positive_work_slow", comp(|c| c.positive_slow));
-        t.push("negative_work", comp(|c| c.negative));
-        t.push("swing", comp(|c| c.swing));
-        t.push("symmetry", comp(|c| c.symmetry));
-        for k in 0..8 {
-            t.push(format!("p{}", k + 1), col(&move |q: &LandscapePoint| q.p[k]));
-        }
-        t
+        points_table(&self.points)
     }
 
     /// Key-value metadata of the table: speeds, weights, curvatures, and how to read it.

@@ -71,111 +71,174 @@ fn float(name: String, read: impl Fn(&JobSummary) -> f64 + Send + Sync + 'static
     column(name, ColumnKind::F64, move |s| Cell::F64(read(s)))
 }
 
-fn count(name: &str, read: fn(&JobResult) -> usize) -> SummaryColumn {
-    column(name.into(), ColumnKind::I64, move |s| Cell::I64(read(s.result) as i64))
-}
-
 /// The tied phase before the first split (the baseline of after-effects).
 fn baseline_index(phases: &[PhaseSpan]) -> Option<usize> {
     let first_split = phases.iter().position(|p| p.is_split())?;
     (0..first_split).rev().find(|&i| !phases[i].is_split())
 }
 
-/// Tied phases right after a split (they have after-effects).
-fn aftereffect_phases(phases: &[PhaseSpan]) -> Vec<usize> {
-    (1..phases.len()).filter(|&i| !phases[i].is_split() && phases[i - 1].is_split()).collect()
+/// Which phases a per-phase metric has a column in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phases {
+    Every,
+    /// Phases whose belts run at different speeds.
+    Split,
+    /// Tied phases right after a split (they have after-effects).
+    AfterSplit,
 }
 
-/// The per-phase window means, for every phase.
-fn window_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
-    use crate::metrics::WindowMeans;
-    type Pick = fn(&PhaseStats) -> &WindowMeans;
-    let early: Pick = |p| &p.summary.early;
-    let late: Pick = |p| &p.summary.late;
-    for (i, p) in phases.iter().enumerate() {
-        for (m, window, value) in [
-            (metric::ENERGY_EARLY, early, (|w: &WindowMeans| w.energy_rate) as fn(&WindowMeans) -> f64),
-            (metric::ENERGY_LATE, late, |w| w.energy_rate),
-            (metric::SLA_EARLY, early, |w| w.step_length_asymmetry),
-            (metric::SLA_LATE, late, |w| w.step_length_asymmetry),
-            (metric::STA_EARLY, early, |w| w.step_time_asymmetry),
-            (metric::STA_LATE, late, |w| w.step_time_asymmetry),
-        ] {
-            out.push(float(phase_column(&p.label, m), move |s| value(window(&s.phases[i]))));
+impl Phases {
+    /// How the guide's column dictionary names a phase of this kind.
+    pub fn placeholder(self) -> &'static str {
+        match self {
+            Phases::Every => "<phase>",
+            Phases::Split => "<split phase>",
+            Phases::AfterSplit => "<tied phase after a split>",
         }
     }
-}
 
-/// After-effects: early value of a tied phase after a split minus the late
-/// value of the baseline (or the early value alone without a baseline).
-fn aftereffect_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
-    let base = baseline_index(phases);
-    for i in aftereffect_phases(phases) {
-        let label = &phases[i].label;
-        out.push(float(phase_column(label, metric::SLA_AFTEREFFECT), move |s| {
-            let b = base.map_or(0.0, |b| s.phases[b].summary.late.step_length_asymmetry);
-            let e = s.phases[i].summary.early.step_length_asymmetry;
-            if base.is_some() { e - b } else { e }
-        }));
-        out.push(float(phase_column(label, metric::STA_AFTEREFFECT), move |s| {
-            let b = base.map_or(0.0, |b| s.phases[b].summary.late.step_time_asymmetry);
-            let e = s.phases[i].summary.early.step_time_asymmetry;
-            if base.is_some() { e - b } else { e }
-        }));
+    /// The phases of this kind, in protocol order.
+    fn of(self, phases: &[PhaseSpan]) -> Vec<usize> {
+        let after_split = |i: usize| i > 0 && !phases[i].is_split() && phases[i - 1].is_split();
+        (0..phases.len())
+            .filter(|&i| match self {
+                Phases::Every => true,
+                Phases::Split => phases[i].is_split(),
+                Phases::AfterSplit => after_split(i),
+            })
+            .collect()
     }
 }
 
-/// Split phases: energy reduction (absolute and relative to early) and the
-/// time constants of step length and step time asymmetry with their R².
-fn split_columns(phases: &[PhaseSpan], out: &mut Vec<SummaryColumn>) {
-    let reduction = |s: &JobSummary, i: usize| {
-        let p = &s.phases[i].summary;
-        p.early.energy_rate - p.late.energy_rate
-    };
-    for (i, p) in phases.iter().enumerate().filter(|(_, p)| p.is_split()) {
-        out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION), move |s| reduction(s, i)));
-        out.push(float(phase_column(&p.label, metric::ENERGY_REDUCTION_REL), move |s| {
-            reduction(s, i) / s.phases[i].summary.early.energy_rate
-        }));
-        let fit = |s: &JobSummary, i: usize, sla: bool| if sla { s.fits[i].sla } else { s.fits[i].sta };
-        for (sla, tau, r2) in
-            [(true, metric::SLA_TAU, metric::SLA_TAU_R2), (false, metric::STA_TAU, metric::STA_TAU_R2)]
-        {
-            out.push(float(phase_column(&p.label, tau), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.tau)));
-            out.push(float(phase_column(&p.label, r2), move |s| fit(s, i, sla).map_or(f64::NAN, |f| f.r2)));
-        }
+/// Where a per-phase metric is read: its phase, and the baseline of
+/// after-effects ([`baseline_index`]).
+#[derive(Debug, Clone, Copy)]
+struct At {
+    phase: usize,
+    baseline: Option<usize>,
+}
+
+type PhaseRead = fn(&JobSummary, At) -> f64;
+
+/// A phase's window means.
+fn means<'a>(s: &JobSummary<'a>, a: At) -> &'a crate::metrics::PhaseSummary {
+    &s.phases[a.phase].summary
+}
+
+/// An after-effect: the early value of a tied phase after a split minus
+/// the late value of the baseline (or the early value alone without a
+/// baseline).
+fn aftereffect(s: &JobSummary, a: At, value: fn(&crate::metrics::WindowMeans) -> f64) -> f64 {
+    let e = value(&means(s, a).early);
+    match a.baseline {
+        Some(b) => e - value(&s.phases[b].summary.late),
+        None => e,
     }
+}
+
+fn reduction(s: &JobSummary, a: At) -> f64 {
+    let p = means(s, a);
+    p.early.energy_rate - p.late.energy_rate
+}
+
+/// A split phase's exponential fit: of step length (`sla`) or step time asymmetry.
+fn fitted(s: &JobSummary, a: At, sla: bool, value: fn(&ExponentialFit) -> f64) -> f64 {
+    let f = if sla { s.fits[a.phase].sla } else { s.fits[a.phase].sta };
+    f.map_or(f64::NAN, |f| value(&f))
+}
+
+/// The per-phase metrics of the summary, block by block in the summary's
+/// order: a block's metrics for its first phase, then for the next. The
+/// window means of every phase; the after-effects; a split phase's energy
+/// reduction (absolute and relative to early) and the time constants of
+/// step length and step time asymmetry with their R²; then, null unless
+/// gradient checks are on / the periodic exoskeleton acts, the gradient
+/// cosine, the pulse locking and the share of strides locked.
+const PHASE_BLOCKS: [(Phases, &[(&str, PhaseRead)]); 6] = [
+    (
+        Phases::Every,
+        &[
+            (metric::ENERGY_EARLY, |s, a| means(s, a).early.energy_rate),
+            (metric::ENERGY_LATE, |s, a| means(s, a).late.energy_rate),
+            (metric::SLA_EARLY, |s, a| means(s, a).early.step_length_asymmetry),
+            (metric::SLA_LATE, |s, a| means(s, a).late.step_length_asymmetry),
+            (metric::STA_EARLY, |s, a| means(s, a).early.step_time_asymmetry),
+            (metric::STA_LATE, |s, a| means(s, a).late.step_time_asymmetry),
+        ],
+    ),
+    (
+        Phases::AfterSplit,
+        &[
+            (metric::SLA_AFTEREFFECT, |s, a| aftereffect(s, a, |w| w.step_length_asymmetry)),
+            (metric::STA_AFTEREFFECT, |s, a| aftereffect(s, a, |w| w.step_time_asymmetry)),
+        ],
+    ),
+    (
+        Phases::Split,
+        &[
+            (metric::ENERGY_REDUCTION, reduction),
+            (metric::ENERGY_REDUCTION_REL, |s, a| reduction(s, a) / means(s, a).early.energy_rate),
+            (metric::SLA_TAU, |s, a| fitted(s, a, true, |f| f.tau)),
+            (metric::SLA_TAU_R2, |s, a| fitted(s, a, true, |f| f.r2)),
+            (metric::STA_TAU, |s, a| fitted(s, a, false, |f| f.tau)),
+            (metric::STA_TAU_R2, |s, a| fitted(s, a, false, |f| f.r2)),
+        ],
+    ),
+    (Phases::Every, &[(metric::GRADIENT_COSINE, |s, a| s.phases[a.phase].gradient_cosine)]),
+    (Phases::Every, &[(metric::PULSE_LOCKING, |s, a| s.phases[a.phase].pulse_locking)]),
+    (Phases::Every, &[(metric::PULSE_LOCKED_FRACTION, |s, a| s.phases[a.phase].pulse_locked_fraction)]),
+];
+
+type Fixed = fn(&JobSummary) -> Cell;
+
+/// The summary's first result columns: how the job ended.
+const FIXED: [(&str, ColumnKind, Fixed); 5] = [
+    ("fell", ColumnKind::Bool, |s| Cell::Bool(s.result.fell())),
+    ("strides", ColumnKind::I64, |s| Cell::I64(s.result.strides_walked as i64)),
+    ("strides_requested", ColumnKind::I64, |s| Cell::I64(s.result.strides_requested as i64)),
+    ("fit_failures", ColumnKind::I64, |s| Cell::I64(s.result.fit_failures as i64)),
+    ("first_fit_failure_stride", ColumnKind::I64, |s| {
+        s.result.first_fit_failure.map_or(Cell::Null, |(stride, _)| Cell::I64(i64::from(stride)))
+    }),
+];
+
+/// The summary's last result columns: the learner's final "good"
+/// set-points, `p_final_1` ... `p_final_8`.
+fn final_set_point(k: usize) -> String {
+    format!("p_final_{}", k + 1)
 }
 
 /// Every column of the summary row, in order.
 fn summary_columns(phases: &[PhaseSpan]) -> Vec<SummaryColumn> {
-    let mut c = vec![
-        column("fell".into(), ColumnKind::Bool, |s| Cell::Bool(s.result.fell())),
-        count("strides", |r| r.strides_walked),
-        count("strides_requested", |r| r.strides_requested),
-        count("fit_failures", |r| r.fit_failures),
-        column("first_fit_failure_stride".into(), ColumnKind::I64, |s| {
-            s.result.first_fit_failure.map_or(Cell::Null, |(stride, _)| Cell::I64(i64::from(stride)))
-        }),
-    ];
-    window_columns(phases, &mut c);
-    aftereffect_columns(phases, &mut c);
-    split_columns(phases, &mut c);
-    // Null unless gradient checks are on / the periodic exoskeleton acts.
-    for (i, p) in phases.iter().enumerate() {
-        c.push(float(phase_column(&p.label, metric::GRADIENT_COSINE), move |s| s.phases[i].gradient_cosine));
-    }
-    for (i, p) in phases.iter().enumerate() {
-        c.push(float(phase_column(&p.label, metric::PULSE_LOCKING), move |s| s.phases[i].pulse_locking));
-    }
-    for (i, p) in phases.iter().enumerate() {
-        let name = phase_column(&p.label, metric::PULSE_LOCKED_FRACTION);
-        c.push(float(name, move |s| s.phases[i].pulse_locked_fraction));
+    let mut c: Vec<SummaryColumn> = FIXED.iter().map(|&(name, kind, read)| column(name.into(), kind, read)).collect();
+    let baseline = baseline_index(phases);
+    for (which, metrics) in PHASE_BLOCKS {
+        for phase in which.of(phases) {
+            let at = At { phase, baseline };
+            for &(m, read) in metrics {
+                c.push(float(phase_column(&phases[phase].label, m), move |s| read(s, at)));
+            }
+        }
     }
     for k in 0..8 {
-        c.push(float(format!("p_final_{}", k + 1), move |s| s.result.final_p_good.map_or(f64::NAN, |p| p[k])));
+        c.push(float(final_set_point(k), move |s| s.result.final_p_good.map_or(f64::NAN, |p| p[k])));
     }
     c
+}
+
+/// The model's summary columns as the guide lists them, in the order
+/// [`summary_columns`] writes them, a per-phase metric once with its kind
+/// of phase ([`Phases::placeholder`]): `<phase>.sla_late`.
+pub fn result_columns() -> Vec<crate::export::columns::ColumnDoc> {
+    use crate::export::columns::ColumnDoc;
+    let mut out: Vec<ColumnDoc> = FIXED.iter().map(|(n, k, _)| ColumnDoc::new(*n, k.data_type())).collect();
+    for (which, metrics) in PHASE_BLOCKS {
+        for (m, _) in metrics {
+            out.push(ColumnDoc::new(phase_column(which.placeholder(), m), ColumnKind::F64.data_type()));
+        }
+    }
+    out.extend((0..8).map(|k| ColumnDoc::new(final_set_point(k), ColumnKind::F64.data_type())));
+    out
 }
 
 /// Most rows a job's trace may hold (about 1 GB in memory and on disk).

@@ -24,6 +24,11 @@ use std::path::{Path, PathBuf};
 
 mod common;
 
+#[path = "generated_docs/columns.rs"]
+mod columns;
+#[path = "generated_docs/written.rs"]
+mod written;
+
 /// The results tables' tool (`examples/reproduce`), whose marked regions
 /// every part here shares.
 #[allow(dead_code)]
@@ -118,6 +123,55 @@ fn the_help_is_rendered_as_the_binary_prints_it() {
         let printed = format!("```text\n{}\n```\n", common::stdout(&o).trim_end());
         assert_eq!(made[name], printed, "gaitsweep {}", args.join(" "));
     }
+}
+
+#[test]
+fn the_column_dictionary_is_the_code_column_lists() {
+    let file = guide("output.md");
+    let lists = columns::code_lists();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let found = regions::regions(&file, &text, "columns").unwrap_or_else(|e| panic!("{e}"));
+    let names: Vec<String> = found.iter().map(|r| r.name.clone()).collect();
+    let expected: Vec<String> = lists.iter().map(|(n, _)| n.to_string()).collect();
+    if let Some(m) = unmatched(&file, "columns", &names, &expected, "table with a column list in the code") {
+        panic!("{m}");
+    }
+    let mut made = BTreeMap::new();
+    let mut errors = Vec::new();
+    for r in &found {
+        let (_, code) = lists.iter().find(|(n, _)| *n == r.name).expect("matched above");
+        match columns::make(&r.name, code, &r.text) {
+            Ok((text, stale)) => {
+                for s in stale {
+                    eprintln!("{}: {s}", file.display());
+                }
+                made.insert(r.name.clone(), text);
+            }
+            Err(e) => errors.push(format!("{}:{}: {e}", file.display(), r.line)),
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+    check_regions(&file, "columns", &made);
+}
+
+#[test]
+fn a_sweep_with_traces_and_its_report_write_the_listed_columns() {
+    written::a_sweep_and_its_report(&columns::code_lists());
+}
+
+#[test]
+fn an_entrainment_report_writes_the_listed_columns() {
+    written::an_entrainment_report(&columns::code_lists());
+}
+
+#[test]
+fn a_search_writes_the_listed_columns() {
+    written::a_search(&columns::code_lists());
+}
+
+#[test]
+fn a_fit_a_landscape_and_a_trace_write_the_listed_columns() {
+    written::a_fit_a_landscape_and_a_trace(&columns::code_lists());
 }
 
 #[test]

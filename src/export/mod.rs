@@ -2,6 +2,7 @@
 //! key-value metadata, and atomic files (written under a temporary name and
 //! renamed when complete, so no half-written file is ever left behind).
 
+pub mod columns;
 pub mod trace;
 
 use std::fs::File;
@@ -46,7 +47,8 @@ impl Column {
         self.len() == 0
     }
 
-    fn data_type(&self) -> DataType {
+    /// Its Arrow type, as written.
+    pub fn data_type(&self) -> DataType {
         match self {
             Column::F64(_) => DataType::Float64,
             Column::I64(_) => DataType::Int64,

@@ -8,6 +8,11 @@ use crate::job::{RecordKind, RecordValue, StrideRecord, record_columns};
 /// Key of the configuration (TOML) in a trace's key-value metadata.
 pub const CONFIG_KEY: &str = "gaitsweep.config";
 
+/// The columns of a trace (its writer on no strides).
+pub fn trace_columns() -> Vec<super::columns::ColumnDoc> {
+    super::columns::of_table(&trace_table(&[]))
+}
+
 /// The trace of one job as a table (column names are listed in docs/guide/src/output.md).
 pub fn trace_table(records: &[StrideRecord]) -> Table {
     let mut t = Table::default();

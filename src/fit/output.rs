@@ -148,6 +148,25 @@ fn panel(m: &Measure, mean: &[f64], residual: bool) -> Panel {
     Panel { y_label: m.column.clone(), series: vec![d, f] }
 }
 
+/// `fit.parquet`: the stride, then per measure the model's mean and sd
+/// over the replicates and the data's value and sd at each stride.
+fn fit_table(strides: usize, measures: Vec<(String, [Vec<f64>; 4])>) -> Table {
+    let mut table = Table::default();
+    table.push("stride", Column::U32((1..=strides as u32).collect()));
+    for (name, [mean, sd, data, data_sd]) in measures {
+        table.push(name.clone(), Column::F64(mean));
+        table.push(format!("{name}_sd"), Column::F64(sd));
+        table.push(format!("data_{name}"), Column::F64(data));
+        table.push(format!("data_{name}_sd"), Column::F64(data_sd));
+    }
+    table
+}
+
+/// The columns of `fit.parquet` (its writer on a measure `<measure>` of no strides).
+pub fn fit_columns() -> Vec<crate::export::columns::ColumnDoc> {
+    crate::export::columns::of_table(&fit_table(0, vec![("<measure>".to_string(), Default::default())]))
+}
+
 /// Writes fit.json, fit.parquet and fit.svg / fit.png into `dir`; the
 /// files written.
 pub fn write(dir: &Path, r: &FitResult) -> Result<Vec<PathBuf>, OutputError> {
@@ -158,18 +177,15 @@ pub fn write(dir: &Path, r: &FitResult) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let (job, runs) = fitted_runs(r)?;
     let strides = runs.iter().map(Vec::len).max().unwrap_or(0);
-    let mut table = Table::default();
-    table.push("stride", Column::U32((1..=strides as u32).collect()));
+    let mut measures = Vec::new();
     let mut means = Vec::new();
     for m in &r.data.measures {
         let (mean, sd) = mean_sd(&runs, &m.column, strides);
         let (data, data_sd) = on_strides(m, strides);
-        table.push(m.column.clone(), Column::F64(mean.clone()));
-        table.push(format!("{}_sd", m.column), Column::F64(sd));
-        table.push(format!("data_{}", m.column), Column::F64(data));
-        table.push(format!("data_{}_sd", m.column), Column::F64(data_sd));
-        means.push(mean);
+        means.push(mean.clone());
+        measures.push((m.column.clone(), [mean, sd, data, data_sd]));
     }
+    let table = fit_table(strides, measures);
     let json_path = dir.join("fit.json");
     let text = serde_json::to_string_pretty(&fit_json(r)).expect("JSON values serialize") + "\n";
     std::fs::write(&json_path, text).map_err(io(&json_path))?;

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use super::data::{Data, SweepAxes, cmp_keys, distinct};
 use super::measures::Named;
 use super::stats::{MeanCi, crossing, mean_ci};
+use crate::export::columns::ColumnDoc;
 use crate::export::{Column, Table};
 
 /// One group's breakdown: where relative learning falls to one half.
@@ -146,6 +147,12 @@ fn breakdown_of(
         half_high: crossing(levels, &side(MeanCi::high), 0.5).filter(|_| measured),
         status,
     }
+}
+
+/// The columns of `breakdown.csv` (its writer on no rows and one group
+/// column, `<group column>`).
+pub fn columns() -> Vec<ColumnDoc> {
+    crate::export::columns::of_table(&table(&[], &["<group column>".to_string()]))
 }
 
 /// The breakdown table: measure, group, noise-free learning, half levels, status.

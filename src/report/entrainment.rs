@@ -22,6 +22,7 @@ use super::figures::{HeatMap, Tongue};
 use super::format::number;
 use super::plots::{Named, Plot};
 use crate::config::Config;
+use crate::export::columns::{ColumnDoc, of_table};
 use crate::export::{Column, Table};
 use crate::summary::metric;
 use crate::sweep::ColumnKind;
@@ -266,6 +267,26 @@ pub fn drift_resolution(threshold: f64, window: f64) -> f64 {
         if plv(mid) > threshold { lo = mid } else { hi = mid }
     }
     lo / window
+}
+
+/// No bands, and one learner-mode column of each kind a mode column has
+/// (a number, `<mode column>`, and a boolean, `<mode switch>`): what the
+/// tables' writers are run on to list their columns.
+fn placeholder() -> Entrainment {
+    Entrainment {
+        phase: String::new(),
+        source: ThresholdSource::Base,
+        mode_paths: vec!["<mode column>".to_string(), "<mode switch>".to_string()],
+        booleans: vec!["<mode switch>".to_string()],
+        bands: Vec::new(),
+    }
+}
+
+/// The columns of `entrainment.csv` and of `entrainment_periods.csv`
+/// (their writers on no bands).
+pub fn columns() -> [Vec<ColumnDoc>; 2] {
+    let e = placeholder();
+    [of_table(&table(&e)), of_table(&periods_table(&e))]
 }
 
 /// The entrainment table: one row per learner mode and magnitude.

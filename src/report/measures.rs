@@ -42,6 +42,11 @@ pub fn absolute(data: &Data, split: &str) -> Vec<Named> {
     vec![(MEASURES[0].0.into(), data.ok_only(sla)), (MEASURES[1].0.into(), data.ok_only(col(metric::ENERGY_REDUCTION)))]
 }
 
+/// The name of a measure relative to the noise-free job (`sla_rel`).
+pub fn relative_name(measure: &str) -> String {
+    format!("{measure}_rel")
+}
+
 /// Each measure relative to the noise-free job of the same group and
 /// replicate (`<name>_rel`; NaN without one), and how many noise-free
 /// (group, replicate) pairs there are.
@@ -63,7 +68,7 @@ pub fn relative(data: &Data, axes: &SweepAxes, absolute: &[Named]) -> (Vec<Named
         }
         zero_cells = base.len();
         let rel = (0..data.rows).map(|i| base.get(&pair(i)).map_or(f64::NAN, |b| vals[i] / b)).collect();
-        out.push((format!("{name}_rel"), rel));
+        out.push((relative_name(name), rel));
     }
     (out, zero_cells)
 }

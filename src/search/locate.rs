@@ -21,6 +21,7 @@ use std::time::Instant;
 use super::probe::{Estimate, Next, Outcome, Probe, assess, first_round};
 use super::spec::{LEARNING, LocateSpec, LocateSpecError};
 use crate::diagnostics::{did_you_mean, nearest};
+use crate::export::columns::ColumnDoc;
 use crate::export::write_parquet;
 use crate::report::measures::split_phase;
 use crate::summary::{metric, phase_column};
@@ -440,6 +441,28 @@ fn reading(origin: &str, measure: &str, columns: &[ColumnSpec], offset: usize) -
     }
 }
 
+/// The columns of `thresholds.parquet` after the cell's: the answer, in
+/// the order each row writes it.
+const ANSWER_COLUMNS: [(&str, ColumnKind); 6] = [
+    ("level", ColumnKind::F64),
+    ("level_low", ColumnKind::F64),
+    ("level_high", ColumnKind::F64),
+    ("status", ColumnKind::Str),
+    ("probes", ColumnKind::I64),
+    ("jobs", ColumnKind::I64),
+];
+
+/// The columns of `thresholds.parquet` as the guide lists them: the cell's
+/// swept paths (of any setting's type) and multipliers, then the answer.
+pub fn threshold_columns() -> Vec<ColumnDoc> {
+    let mut out = vec![
+        ColumnDoc::family("<swept path>", &ColumnKind::ALL.map(ColumnKind::data_type)),
+        ColumnDoc::new("<path>/<of>", ColumnKind::F64.data_type()),
+    ];
+    out.extend(ANSWER_COLUMNS.map(|(n, k)| ColumnDoc::new(n, k.data_type())));
+    out
+}
+
 /// The columns of `thresholds.parquet`: the cells' swept paths and
 /// multipliers, then the answer.
 fn threshold_schema(search: &Search, first: &Threshold) -> Vec<ColumnSpec> {
@@ -449,12 +472,7 @@ fn threshold_schema(search: &Search, first: &Threshold) -> Vec<ColumnSpec> {
         let of = search.plan.multiple_paths.iter().find(|(q, _)| q == p).map_or("", |(_, o)| o.as_str());
         ColumnSpec::new(format!("{p}/{of}"), ColumnKind::F64)
     }));
-    for name in ["level", "level_low", "level_high"] {
-        s.push(ColumnSpec::new(name, ColumnKind::F64));
-    }
-    s.push(ColumnSpec::new("status", ColumnKind::Str));
-    s.push(ColumnSpec::new("probes", ColumnKind::I64));
-    s.push(ColumnSpec::new("jobs", ColumnKind::I64));
+    s.extend(ANSWER_COLUMNS.map(|(n, k)| ColumnSpec::new(n, k)));
     s
 }
 

@@ -425,6 +425,14 @@ impl<'a> Outputs<'a> {
     }
 }
 
+/// The first column of the merged traces: the job each stride is of.
+pub const TRACE_JOB_COLUMN: &str = "job_id";
+
+/// The columns of `timings.parquet` (its writer on no rows).
+pub fn timings_columns() -> Vec<crate::export::columns::ColumnDoc> {
+    crate::export::columns::of_table(&timings_table(&[]))
+}
+
 fn timings_table(rows: &[StoredRow]) -> Table {
     let mut timings = Table::default();
     timings.push("job_id", Column::Str(rows.iter().map(|r| r.id.clone()).collect()));
@@ -455,7 +463,7 @@ impl TraceStream {
         let mut rows = false;
         for batch in batches.iter().filter(|b| b.num_rows() > 0) {
             rows = true;
-            let mut fields = vec![Arc::new(Field::new("job_id", DataType::Utf8, false))];
+            let mut fields = vec![Arc::new(Field::new(TRACE_JOB_COLUMN, DataType::Utf8, false))];
             fields.extend(batch.schema().fields().iter().cloned());
             let schema = Arc::new(Schema::new(fields));
             let mut cols: Vec<Arc<dyn Array>> = vec![Arc::new(StringArray::from(vec![id; batch.num_rows()]))];

@@ -69,6 +69,22 @@ pub enum ColumnKind {
     Str,
 }
 
+impl ColumnKind {
+    /// Every kind, as a swept setting's column may have any.
+    pub const ALL: [ColumnKind; 4] = [ColumnKind::F64, ColumnKind::I64, ColumnKind::Bool, ColumnKind::Str];
+
+    /// The Arrow type a column of this kind is written with ([`rows_to_table`]).
+    pub fn data_type(self) -> arrow_schema::DataType {
+        use arrow_schema::DataType;
+        match self {
+            ColumnKind::F64 => DataType::Float64,
+            ColumnKind::I64 => DataType::Int64,
+            ColumnKind::Bool => DataType::Boolean,
+            ColumnKind::Str => DataType::Utf8,
+        }
+    }
+}
+
 /// A named, typed column of the summary table.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ColumnSpec {

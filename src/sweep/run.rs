@@ -7,6 +7,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::Instant;
 
+use crate::export::columns::ColumnDoc;
+
 pub use super::claim::claim_folder;
 use super::merge::{MergeReport, Wanted, merge};
 use super::parts::{Expect, Notes, write_trace_part};
@@ -337,14 +339,17 @@ impl Progress for Silent {
     fn finish(&mut self) {}
 }
 
+/// The summary's first columns: the job's keys.
+const KEYS: [(&str, ColumnKind); 3] =
+    [("job_id", ColumnKind::Str), ("replicate", ColumnKind::I64), ("seed", ColumnKind::I64)];
+/// The summary's columns after the swept ones: how the job ended.
+const STATUS: [(&str, ColumnKind); 3] =
+    [("status", ColumnKind::Str), ("status_stride", ColumnKind::I64), ("status_reason", ColumnKind::Str)];
+
 /// The columns of the summary table: keys, swept paths, status, then the
 /// model's results.
 pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
-    let mut s = vec![
-        ColumnSpec::new("job_id", ColumnKind::Str),
-        ColumnSpec::new("replicate", ColumnKind::I64),
-        ColumnSpec::new("seed", ColumnKind::I64),
-    ];
+    let mut s: Vec<ColumnSpec> = KEYS.iter().map(|(n, k)| ColumnSpec::new(*n, *k)).collect();
     for path in &plan.swept {
         let first = (!plan.is_empty()).then(|| plan.cell(0).0);
         let kind =
@@ -354,11 +359,25 @@ pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
     for (path, of) in &plan.multiple_paths {
         s.push(ColumnSpec::new(format!("{path}/{of}"), ColumnKind::F64));
     }
-    s.push(ColumnSpec::new("status", ColumnKind::Str));
-    s.push(ColumnSpec::new("status_stride", ColumnKind::I64));
-    s.push(ColumnSpec::new("status_reason", ColumnKind::Str));
+    s.extend(STATUS.iter().map(|(n, k)| ColumnSpec::new(*n, *k)));
     s.extend(model.columns());
     s
+}
+
+/// The summary's columns as the guide lists them, in the order
+/// [`summary_schema`] writes them, the model's being `model`: the keys, a
+/// swept path's column (of its setting's type) and a `multiples_of`
+/// axis's multiplier, the status, the model's results.
+pub fn summary_columns(model: Vec<ColumnDoc>) -> Vec<ColumnDoc> {
+    let fixed = |list: &[(&str, ColumnKind)]| -> Vec<ColumnDoc> {
+        list.iter().map(|(n, k)| ColumnDoc::new(*n, k.data_type())).collect()
+    };
+    let mut out = fixed(&KEYS);
+    out.push(ColumnDoc::family("<swept path>", &ColumnKind::ALL.map(ColumnKind::data_type)));
+    out.push(ColumnDoc::new("<path>/<of>", ColumnKind::F64.data_type()));
+    out.extend(fixed(&STATUS));
+    out.extend(model);
+    out
 }
 
 fn row_of(plan: &Plan, job: &JobSpec, out: &JobOutput) -> Vec<Cell> {
