@@ -179,12 +179,18 @@ fn every_results_table_has_its_region_and_every_region_a_table() {
     let found = tables::regions_in_guide().unwrap();
     let names: Vec<String> = found.iter().map(|(_, n)| n.clone()).collect();
     let expected: Vec<String> = tables::all().iter().map(|t| t.name.to_string()).collect();
-    if let Some(m) = unmatched(&guide(""), "table", &names, &expected, "results table of examples/reproduce") {
+    if let Some(m) = unmatched(
+        Path::new("README.md, docs/guide/src"),
+        "table",
+        &names,
+        &expected,
+        "results table of examples/reproduce",
+    ) {
         panic!("{m}");
     }
     for t in tables::all() {
         let (file, _) = found.iter().find(|(_, n)| n == t.name).unwrap();
-        assert_eq!(file, &tables::chapter(t.chapter), "table `{}` is made for {}", t.name, t.chapter);
+        assert_eq!(file, &tables::file(t.file), "table `{}` is made for {}", t.name, t.file);
     }
 }
 

@@ -5,7 +5,8 @@
 //! ```
 //!
 //! Every `<!-- table:NAME begin -->` ... `<!-- table:NAME end -->` region
-//! of `docs/guide/src/reproducing.md`, `searching.md` and `fitting.md` is
+//! of `README.md` and `docs/guide/src/reproducing.md`, `searching.md` and
+//! `fitting.md` is
 //! made here: the sweeps it needs run (`gaitsweep run`, `locate`, `report`,
 //! through the command line itself, into `DIR/<sweep name>`, by default
 //! `results/`; a sweep already complete there is not run again), and the
@@ -57,7 +58,7 @@ fn main() -> ExitCode {
     if args.list {
         for t in &all {
             let quick = if t.quick { ", quick" } else { "" };
-            println!("{} ({}{quick}): {:?}", t.name, t.chapter, t.steps);
+            println!("{} ({}{quick}): {:?}", t.name, t.file, t.steps);
         }
         return ExitCode::SUCCESS;
     }
@@ -75,7 +76,7 @@ fn main() -> ExitCode {
     match tables::regions_in_guide() {
         Ok(found) => {
             if let Some(t) = chosen.iter().find(|t| !found.iter().any(|(_, n)| n == t.name)) {
-                eprintln!("reproduce: no region `<!-- table:{} begin -->` in docs/guide/src/{}", t.name, t.chapter);
+                eprintln!("reproduce: no region `<!-- table:{} begin -->` in {}", t.name, t.file);
                 return ExitCode::from(1);
             }
         }

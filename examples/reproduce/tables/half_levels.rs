@@ -53,6 +53,35 @@ pub fn levels(out: &Outputs, sweep: &str, noise: &str) -> Result<Vec<f64>, Error
     out.report(sweep, "aggregate")?.levels(noise)
 }
 
+/// The README's headline: where unresolved motor noise halves learning,
+/// per exploration and learning rate (`sweeps/breakdown_motor.toml`).
+pub fn headline(out: &Outputs) -> Result<String, Error> {
+    let (_, sweep, noise, _) = ROWS[2];
+    let breakdown = out.report(sweep, "breakdown")?;
+    let levels = levels(out, sweep, noise)?;
+    let highest = levels.last().copied().unwrap_or(0.0);
+    let mut rows = Vec::new();
+    for exploration in [1e-4, 2e-4] {
+        let mut cells = vec![format!("σ = {}", value(exploration))];
+        for rate in RATES {
+            let cell = [
+                ("learner.learning_rate", rate),
+                ("learner.exploration_std", exploration),
+                ("learner.trust_region", TRUST_REGION),
+            ];
+            let r = breakdown.one(&cell, &[("measure", "sla")])?;
+            cells.push(match r.number("half_level")? {
+                Some(h) if r.text("status")? == "halves" => sig(h, 2),
+                _ => format!(">{}", value(highest)),
+            });
+        }
+        rows.push(cells);
+    }
+    let mut header = vec!["motor noise, in units of the exploration σ".to_string(), format!("α = {}", value(RATES[0]))];
+    header.extend(RATES[1..].iter().map(|r| value(*r)));
+    Ok(table(&header.iter().map(String::as_str).collect::<Vec<_>>(), &rows))
+}
+
 pub fn make(out: &Outputs) -> Result<String, Error> {
     let mut rows = Vec::new();
     for (label, sweep, noise, exploration) in ROWS {

@@ -61,8 +61,8 @@ pub enum Step {
 /// One results table of the guide.
 pub struct Table {
     pub name: &'static str,
-    /// Its chapter, in `docs/guide/src/`.
-    pub chapter: &'static str,
+    /// The file it is in, from the repository's root.
+    pub file: &'static str,
     /// Its sweeps take under a minute (release build, two cores): the test
     /// command makes it again and compares.
     pub quick: bool,
@@ -102,52 +102,71 @@ pub fn all() -> Vec<Table> {
     let entrainment: &[Step] = &[Run("entrainment"), Report("entrainment")];
     vec![
         Table {
+            name: "headline",
+            file: "README.md",
+            quick: true,
+            steps: &breakdowns[4..],
+            make: half_levels::headline,
+        },
+        Table {
             name: "half_levels",
-            chapter: "reproducing.md",
+            file: "docs/guide/src/reproducing.md",
             quick: true,
             steps: breakdowns,
             make: half_levels::make,
         },
         Table {
             name: "variants",
-            chapter: "reproducing.md",
+            file: "docs/guide/src/reproducing.md",
             quick: true,
             steps: &[Run("variants"), Report("variants")],
             make: variants::make,
         },
-        Table { name: "fit_recovery", chapter: "fitting.md", quick: true, steps: &[], make: recovery::make },
+        Table {
+            name: "fit_recovery",
+            file: "docs/guide/src/fitting.md",
+            quick: true,
+            steps: &[],
+            make: recovery::make,
+        },
         Table {
             name: "entrainment_bands",
-            chapter: "reproducing.md",
+            file: "docs/guide/src/reproducing.md",
             quick: false,
             steps: entrainment,
             make: entrainment::bands,
         },
         Table {
             name: "entrainment_modes",
-            chapter: "reproducing.md",
+            file: "docs/guide/src/reproducing.md",
             quick: false,
             steps: entrainment,
             make: entrainment::modes,
         },
         Table {
             name: "locate_motor_grid",
-            chapter: "searching.md",
+            file: "docs/guide/src/searching.md",
             quick: false,
             steps: motor,
             make: locate::motor_grid,
         },
-        Table { name: "locate_cost_grid", chapter: "searching.md", quick: false, steps: cost, make: locate::cost_grid },
+        Table {
+            name: "locate_cost_grid",
+            file: "docs/guide/src/searching.md",
+            quick: false,
+            steps: cost,
+            make: locate::cost_grid,
+        },
         Table {
             name: "locate_motor_reference",
-            chapter: "searching.md",
+            file: "docs/guide/src/searching.md",
             quick: false,
             steps: motor_ref,
             make: locate::motor_reference,
         },
         Table {
             name: "locate_cost_reference",
-            chapter: "searching.md",
+            file: "docs/guide/src/searching.md",
             quick: false,
             steps: cost_ref,
             make: locate::cost_reference,
@@ -160,9 +179,9 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The guide's chapter `name`.
-pub fn chapter(name: &str) -> PathBuf {
-    root().join("docs/guide/src").join(name)
+/// A file of the repository.
+pub fn file(name: &str) -> PathBuf {
+    root().join(name)
 }
 
 /// Where the sweeps' outputs are.
@@ -193,7 +212,7 @@ impl Outputs {
 pub fn stamp() -> String {
     let p = gaitsweep::platform::Platform::current();
     format!(
-        "*Made by gaitsweep {}, {} math, platform fingerprint `{}`.*\n\n",
+        "*Computed by gaitsweep {} ({} math, platform fingerprint `{}`).*\n\n",
         env!("CARGO_PKG_VERSION"),
         p.math,
         p.short()
@@ -230,7 +249,7 @@ pub fn make(tables: &[&Table], out: &Outputs) -> Result<BTreeMap<PathBuf, BTreeM
     let mut made: BTreeMap<PathBuf, BTreeMap<String, String>> = BTreeMap::new();
     for t in tables {
         let text = format!("{}{}", stamp(), (t.make)(out)?);
-        made.entry(chapter(t.chapter)).or_default().insert(t.name.to_string(), text);
+        made.entry(file(t.file)).or_default().insert(t.name.to_string(), text);
     }
     Ok(made)
 }
@@ -245,7 +264,7 @@ pub fn check_or_update(made: &BTreeMap<PathBuf, BTreeMap<String, String>>, updat
     Ok(out)
 }
 
-/// The `table` regions of the chapters, by file.
+/// The `table` regions of the README and the guide's chapters, by file.
 pub fn regions_in_guide() -> Result<Vec<(PathBuf, String)>, Error> {
     let mut out = Vec::new();
     let dir = root().join("docs/guide/src");
@@ -256,6 +275,7 @@ pub fn regions_in_guide() -> Result<Vec<(PathBuf, String)>, Error> {
         .filter(|p| p.extension().is_some_and(|x| x == "md"))
         .collect();
     files.sort();
+    files.insert(0, root().join("README.md"));
     for f in files {
         for n in regions::names(&f, "table")? {
             out.push((f.clone(), n));
