@@ -208,3 +208,13 @@ fn the_quick_results_tables_are_what_their_sweeps_give() {
         check_regions(file, "table", regions);
     }
 }
+
+#[test]
+fn a_command_without_a_region_and_a_region_without_a_command_are_named() {
+    let (found, expected) = (vec!["run".to_string(), "gone".to_string()], vec!["run".to_string(), "new".to_string()]);
+    assert_eq!(
+        unmatched(Path::new("cli.md"), "cli", &found, &expected, "command").unwrap(),
+        "cli.md: no region `<!-- cli:NAME begin -->` for the command [\"new\"]\ncli.md: the regions [\"gone\"] name no command"
+    );
+    assert!(unmatched(Path::new("cli.md"), "cli", &expected, &expected, "command").is_none());
+}
