@@ -46,6 +46,12 @@ enum Answer {
     Other(String),
 }
 
+/// A level with three significant digits, trailing zeros dropped ("4.9", "0.0602").
+fn short(x: f64) -> String {
+    let s = sig(x, DIGITS);
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
 /// A sweep's tested range (lowest, highest) of the noise.
 struct Range(f64, f64);
 
@@ -54,12 +60,12 @@ impl Answer {
         match self {
             Answer::Level { level, low, high } => format!(
                 "{} [{}, {}]",
-                sig(*level, DIGITS),
-                low.map_or(format!("<{}", value(range.0)), |x| sig(x, DIGITS)),
-                high.map_or(format!(">{}", value(range.1)), |x| sig(x, DIGITS))
+                short(*level),
+                low.map_or(format!("<{}", value(range.0)), |x| short(x)),
+                high.map_or(format!(">{}", value(range.1)), |x| short(x))
             ),
             Answer::Beyond { band_from: Some(x) } => {
-                format!("beyond {} (band from {})", value(range.1), sig(*x, DIGITS))
+                format!("beyond {} (band from {})", value(range.1), short(*x))
             }
             Answer::Beyond { band_from: None } => format!("beyond {}", value(range.1)),
             Answer::Other(t) => t.clone(),
@@ -70,14 +76,16 @@ impl Answer {
         if let Answer::Level { level, .. } = self { Some(*level) } else { None }
     }
 
-    /// The interval it allows: open ends closed at the range's bounds, or
-    /// (`open`) left open above.
+    /// The interval it allows: its finite part (a range open above ends
+    /// at the level; beyond has none), or (`open`) with what is open above
+    /// taken to infinity.
     fn interval(&self, range: &Range, open: bool) -> Option<(f64, f64)> {
-        let top = if open { f64::INFINITY } else { range.1 };
         match self {
-            Answer::Level { low, high, .. } => Some((low.unwrap_or(range.0), high.unwrap_or(top))),
-            Answer::Beyond { .. } => Some((range.1, top)),
-            Answer::Other(_) => None,
+            Answer::Level { level, low, high } => {
+                Some((low.unwrap_or(range.0), high.unwrap_or(if open { f64::INFINITY } else { *level })))
+            }
+            Answer::Beyond { .. } if open => Some((range.1, f64::INFINITY)),
+            Answer::Beyond { .. } | Answer::Other(_) => None,
         }
     }
 }
@@ -126,8 +134,8 @@ fn same(a: &Answer, b: &Answer, ra: &Range, rb: &Range) -> String {
 fn search_range(spec: &str) -> Result<Range, Error> {
     let path = root().join("sweeps").join(format!("{spec}.toml"));
     let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), source })?;
-    let v: toml::Value =
-        text.parse().map_err(|e| Error::Io { path: path.clone(), source: std::io::Error::other(e) })?;
+    let v: toml::Table =
+        toml::from_str(&text).map_err(|e| Error::Io { path: path.clone(), source: std::io::Error::other(e) })?;
     let r = v.get("locate").and_then(|l| l.get("range")).and_then(|r| r.as_array());
     let n = |i: usize| r.and_then(|r| r.get(i)).and_then(toml::Value::as_float);
     match (n(0), n(1)) {
@@ -190,8 +198,12 @@ fn grid_table(out: &Outputs, noise: &Noise) -> Result<String, Error> {
     let levels = grid.aggregate.levels(noise.column)?;
     let rates = grid.breakdown.levels(RATE)?;
     let mut rows = Vec::new();
+    let mut cells = Vec::new();
     for r in search.rows() {
-        let (rate, exploration, trust) = (r.value(RATE)?, r.value(EXPLORATION)?, r.value(TRUST)?);
+        cells.push(((r.value(RATE)?, r.value(EXPLORATION)?, r.value(TRUST)?), r));
+    }
+    cells.sort_by(|a, b| (a.0.0, a.0.1, a.0.2).partial_cmp(&(b.0.0, b.0.1, b.0.2)).expect("finite cell values"));
+    for ((rate, exploration, trust), r) in cells {
         if !rates.contains(&rate) {
             continue;
         }
@@ -314,5 +326,8 @@ mod tests {
             judged(&level(4.13, Some(2.72), Some(7.93)), &level(4.48, None, None)),
             ("-8 %".to_string(), "yes".to_string())
         );
+        let beyond = |band_from| Answer::Beyond { band_from };
+        assert_eq!(same(&beyond(None), &beyond(Some(2.5)), &r, &g), "yes");
+        assert_eq!([short(4.9012), short(6.0), short(0.06017), short(2.7996)], ["4.9", "6", "0.0602", "2.8"]);
     }
 }
