@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod design;
 pub mod diagnostics;
 pub mod export;
 pub mod fit;
@@ -21,6 +22,7 @@ pub mod protocol;
 pub mod reference;
 pub mod report;
 pub mod search;
+pub mod sensitivity;
 pub mod summary;
 pub mod sweep;
 pub mod validate;

@@ -172,14 +172,23 @@ pub fn merged_timings(dir: &Path) -> std::collections::BTreeMap<String, u64> {
 /// removed afterwards: nothing is written outside target/ and that folder.
 pub fn venv_python() -> PathBuf {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON.get_or_init(make_venv).clone()
+    PYTHON.get_or_init(|| make_venv("test-venv", "requirements.txt")).clone()
 }
 
-fn make_venv() -> PathBuf {
+/// As [`venv_python`], with the pinned SALib 1.6.0 and what it runs on
+/// (tests/python/salib-requirements.txt), in target/test-venv-salib.
+pub fn salib_python() -> PathBuf {
+    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
+    PYTHON.get_or_init(|| make_venv("test-venv-salib", "salib-requirements.txt")).clone()
+}
+
+/// The virtual environment target/`name` with tests/python/`requirements`
+/// installed (made again when that file changes).
+fn make_venv(name: &str, requirements: &str) -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let venv = root.join("target/test-venv");
+    let venv = root.join("target").join(name);
     let python = venv.join("bin/python");
-    let reqs = root.join("tests/python/requirements.txt");
+    let reqs = root.join("tests/python").join(requirements);
     let stamp = venv.join("requirements.installed");
     let wanted = std::fs::read_to_string(&reqs).unwrap();
     if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python.exists() {
@@ -187,7 +196,7 @@ fn make_venv() -> PathBuf {
     }
     let tmp = scratch("pip");
     let st = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&venv).env("TMPDIR", &*tmp).status().expect(
-        "python3 is needed for the Python-reader test (and is on every machine of this project); it could not be started",
+        "python3 is needed for the Python tests (and is on every machine of this project); it could not be started",
     );
     assert!(st.success(), "python3 -m venv failed");
     let st = Command::new(&python)
