@@ -13,7 +13,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::diagnostics::{did_you_mean, toml_message};
-use crate::learner::LearnerParams;
+use crate::learner::{LearnerParams, ModelUpdate};
 pub use crate::model::{Body, Controller, Objective, Physics};
 use crate::model::{Exoskeleton, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
 pub use crate::noise::NoiseLevels;
@@ -102,6 +102,22 @@ pub struct Config {
 /// Configuration presets.
 pub const PRESET_NAMES: &[&str] = &["reference", "seed2021"];
 
+/// Settings whose value is a name, with their names: the configuration
+/// stores a name's position among them (its code), and a setting takes
+/// either, in a configuration file, a `--set` or a sweep axis.
+pub const NAME_SETTINGS: &[(&str, &[&str])] = &[("learner.model_update", &ModelUpdate::NAMES)];
+
+/// The names `path` takes, if its value is a name.
+pub fn names_of(path: &str) -> Option<&'static [&'static str]> {
+    NAME_SETTINGS.iter().find(|(p, _)| *p == path).map(|(_, names)| *names)
+}
+
+/// The paths that name a part of a configuration's [`Recipe`] rather than
+/// a setting: the preset and the protocol. Given as `--set preset=NAME`,
+/// in a sweep's `[set]` or as a sweep axis, they replace that part of the
+/// recipe, and the configuration is composed from it as always.
+pub const RECIPE_PARTS: [&str; 2] = ["preset", "protocol"];
+
 /// A configuration error; `Display` is what the user reads.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -121,6 +137,25 @@ pub enum ConfigError {
     Invalid(#[from] Invalid),
     #[error("unknown preset `{0}` (valid: {valid})", valid = PRESET_NAMES.join(", "))]
     UnknownPreset(String),
+    /// A name setting given a name it does not take.
+    #[error(
+        "`{path}` = \"{name}\": unknown name; valid: {} (or their codes 0 to {})",
+        .valid.join(", "), .valid.len() - 1
+    )]
+    UnknownName { path: String, name: String, valid: &'static [&'static str] },
+    /// `preset` or `protocol` given something else than a name.
+    #[error(
+        "`{part}` = {value}: must be a name: {}",
+        if *.part == "preset" { format!("a preset ({})", PRESET_NAMES.join(", ")) }
+        else { format!("a built-in protocol ({}) or a protocol file", Protocol::preset_names().join(", ")) }
+    )]
+    PartNotAName { part: &'static str, value: String },
+    /// A variant of a sweep's base that could not be composed (its message).
+    #[error("{0}")]
+    Variant(String),
+    /// A configuration file naming another preset than the one given.
+    #[error("{file}: names preset `{named}`, but the preset given is `{given}`: give one of them")]
+    TwoPresets { file: String, named: String, given: String },
     #[error(transparent)]
     Protocol(#[from] ProtocolError),
 }
@@ -146,6 +181,11 @@ pub struct ComposeError {
 /// How a configuration is put together, in this order: a preset, a
 /// configuration file laid over it, a protocol (a built-in name or a file
 /// path) replacing its protocol, then dotted-path overrides.
+///
+/// The preset may also be named by the file (`preset = "seed2021"`), and
+/// both parts by the overrides (`preset`, `protocol`: [`RECIPE_PARTS`]),
+/// which take their place in that order: an override's name wins over the
+/// recipe's, which must agree with the file's.
 #[derive(Debug, Clone, Default)]
 pub struct Recipe<'a> {
     pub preset: Option<&'a str>,
@@ -174,46 +214,67 @@ impl Config {
     /// The configuration a recipe describes (preset `reference` if none).
     pub fn compose(r: &Recipe) -> Result<Config, ComposeError> {
         let at = |part| move |source| ComposeError { part, source };
-        let mut c = Config::preset(r.preset.unwrap_or("reference")).map_err(at(RecipePart::Preset))?;
-        if let Some(path) = r.file {
-            c = Config::overlay_file(&c, path).map_err(at(RecipePart::File))?;
+        let named = |part: &'static str| match r.set.iter().rev().find(|(p, _)| p == part) {
+            None => Ok(None),
+            Some((_, toml::Value::String(name))) => Ok(Some(name.as_str())),
+            Some((_, v)) => Err(at(RecipePart::Set)(ConfigError::PartNotAName { part, value: value_text(v) })),
+        };
+        let (set_preset, set_protocol) = (named("preset")?, named("protocol")?);
+        let file = match r.file {
+            Some(path) => Some((path, read_file(path).map_err(at(RecipePart::File))?)),
+            None => None,
+        };
+        let file_preset = file.as_ref().and_then(|(_, text)| named_preset(text));
+        let preset = match (set_preset, r.preset, file_preset.as_deref(), &file) {
+            (Some(p), ..) => p,
+            (None, Some(given), Some(named), Some((path, _))) if given != named => {
+                let (file, named, given) = (path.display().to_string(), named.to_string(), given.to_string());
+                return Err(at(RecipePart::File)(ConfigError::TwoPresets { file, named, given }));
+            }
+            (None, Some(p), ..) => p,
+            (None, None, Some(named), _) => named,
+            (None, None, None, _) => "reference",
+        };
+        let mut c = Config::preset(preset).map_err(at(RecipePart::Preset))?;
+        if let Some((path, text)) = &file {
+            c = Config::overlay_str(&c, text, &path.display().to_string()).map_err(at(RecipePart::File))?;
         }
-        if let Some(p) = r.protocol {
+        if let Some(p) = set_protocol.or(r.protocol) {
             c.protocol = Protocol::load(p).map_err(|e| at(RecipePart::Protocol)(e.into()))?;
             c.validate().map_err(at(RecipePart::Protocol))?;
         }
-        c.set_many(r.set).map_err(at(RecipePart::Set))?;
+        let settings: Vec<(String, toml::Value)> =
+            r.set.iter().filter(|(p, _)| !RECIPE_PARTS.contains(&p.as_str())).cloned().collect();
+        c.set_many(&settings).map_err(at(RecipePart::Set))?;
         Ok(c)
     }
 
     /// Reads a configuration file on top of `base`: keys present in the file
     /// replace the base's; unknown keys are errors with line and column.
     pub fn overlay_file(base: &Config, path: &Path) -> Result<Config, ConfigError> {
-        let origin = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ConfigError::Read { origin: origin.clone(), source })?;
-        Config::overlay_str(base, &text, &origin)
+        Config::overlay_str(base, &read_file(path)?, &path.display().to_string())
     }
 
     /// As [`Config::overlay_file`], from text; `origin` names it in errors.
     ///
     /// `protocol = "NAME"` (a built-in name, or a protocol file relative to
-    /// `origin`'s folder) stands for that protocol's table.
+    /// `origin`'s folder) stands for that protocol's table; `preset = "NAME"`
+    /// is the preset the file is laid over, which [`Config::compose`] reads
+    /// ([`named_preset`]): here it is left out.
     pub fn overlay_str(base: &Config, text: &str, origin: &str) -> Result<Config, ConfigError> {
         let parse = |e: toml::de::Error| ConfigError::Parse { origin: origin.to_string(), message: toml_message(&e) };
         let mut overlay: toml::Table = toml::from_str(text).map_err(parse)?;
-        match overlay.get("protocol") {
-            Some(toml::Value::String(name)) => {
-                let p = Protocol::load_as(name, &Path::new(origin).parent().unwrap_or(Path::new(".")).join(name))?;
-                overlay.insert("protocol".into(), toml::Value::try_from(&p).expect("protocol serializes"));
-                // Check the rest alone, for unknown keys with their location.
-                let _: Config = toml::from_str(&without_protocol_name(text)).map_err(parse)?;
-            }
-            // Parse alone first: unknown keys and type errors get their location.
-            _ => {
-                let _: Config = toml::from_str(text).map_err(parse)?;
-            }
+        let names_preset = matches!(overlay.get("preset"), Some(toml::Value::String(_)));
+        if names_preset {
+            overlay.remove("preset");
         }
+        let names_protocol = matches!(overlay.get("protocol"), Some(toml::Value::String(_)));
+        if let Some(toml::Value::String(name)) = overlay.get("protocol") {
+            let p = Protocol::load_as(name, &Path::new(origin).parent().unwrap_or(Path::new(".")).join(name))?;
+            overlay.insert("protocol".into(), toml::Value::try_from(&p).expect("protocol serializes"));
+        }
+        // Parse alone first (without the names): unknown keys and type errors get their location.
+        let _: Config = toml::from_str(&without_name_lines(text, names_preset, names_protocol)).map_err(parse)?;
         let mut merged = toml::Table::try_from(base).expect("config serializes");
         merge(&mut merged, overlay);
         let c: Config = merged.try_into().map_err(parse)?;
@@ -268,15 +329,18 @@ impl Config {
         if assignments.is_empty() {
             return Ok(());
         }
-        let updated =
-            crate::paths::set_many(self, assignments, &self.optional_leaves()).map_err(|(path, e)| match e {
-                crate::paths::PathError::Unknown => self.unknown(&path),
-                source => ConfigError::Type {
-                    value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| value_text(v)),
-                    path,
-                    source: Box::new(source),
-                },
-            })?;
+        let coded = assignments
+            .iter()
+            .map(|(p, v)| Ok((p.clone(), name_as_code(p, v)?)))
+            .collect::<Result<Vec<_>, ConfigError>>()?;
+        let updated = crate::paths::set_many(self, &coded, &self.optional_leaves()).map_err(|(path, e)| match e {
+            crate::paths::PathError::Unknown => self.unknown(&path),
+            source => ConfigError::Type {
+                value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| value_text(v)),
+                path,
+                source: Box::new(source),
+            },
+        })?;
         updated.validate()?;
         *self = updated;
         Ok(())
@@ -373,12 +437,39 @@ pub const PHASE_OPTIONAL_KEYS: &[(&str, LeafKind)] = &[
     ("leg2_inertia", LeafKind::Float),
 ];
 
-/// The text without its `protocol = "NAME"` line (checked on its own).
-fn without_protocol_name(text: &str) -> String {
+/// The text without its `preset = "NAME"` and `protocol = "NAME"` lines
+/// (checked on their own).
+fn without_name_lines(text: &str, preset: bool, protocol: bool) -> String {
+    let names = |l: &str, key: &str| l.trim_start().starts_with(key) && l.contains('=') && l.contains('"');
     text.lines()
-        .map(|l| if l.trim_start().starts_with("protocol") && l.contains('=') && l.contains('"') { "" } else { l })
+        .map(|l| if (preset && names(l, "preset")) || (protocol && names(l, "protocol")) { "" } else { l })
         .collect::<Vec<_>>()
         .join("\n")
+}
+
+/// A configuration file's text.
+fn read_file(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Read { origin: path.display().to_string(), source })
+}
+
+/// The preset a configuration file names (`preset = "NAME"` at its top),
+/// if it does.
+pub fn named_preset(text: &str) -> Option<String> {
+    match toml::from_str::<toml::Table>(text).ok()?.get("preset")? {
+        toml::Value::String(name) => Some(name.clone()),
+        _ => None,
+    }
+}
+
+/// A name setting's name as its code (other values as they are).
+fn name_as_code(path: &str, value: &toml::Value) -> Result<toml::Value, ConfigError> {
+    match (names_of(path), value) {
+        (Some(valid), toml::Value::String(name)) => match valid.iter().position(|n| n == name) {
+            Some(code) => Ok(toml::Value::Integer(code as i64)),
+            None => Err(ConfigError::UnknownName { path: path.to_string(), name: name.clone(), valid }),
+        },
+        _ => Ok(value.clone()),
+    }
 }
 
 fn merge(base: &mut toml::Table, overlay: toml::Table) {
@@ -526,6 +617,62 @@ mod tests {
         assert!(e.to_string().contains("not a number or boolean"), "{e}");
         // Nothing changed.
         assert_eq!(c, Config::default());
+    }
+
+    #[test]
+    fn a_name_setting_takes_its_name_or_its_code() {
+        let mut c = Config::default();
+        c.set_str("learner.model_update", "rls").unwrap();
+        assert_eq!(c.learner.model_update, ModelUpdate::Rls);
+        c.set_str("learner.model_update", "\"nlms\"").unwrap();
+        assert_eq!(c.learner.model_update, ModelUpdate::Nlms);
+        c.set_str("learner.model_update", "0").unwrap();
+        assert_eq!(c.learner.model_update, ModelUpdate::Window);
+        let e = c.set_str("learner.model_update", "lms").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`learner.model_update` = \"lms\": unknown name; valid: window, rls, nlms (or their codes 0 to 2)"
+        );
+        let e = c.set_str("learner.learning_rate", "fast").unwrap_err();
+        assert_eq!(e.to_string(), "`learner.learning_rate` = \"fast\": `fast` is not a number or boolean");
+        assert_eq!(names_of("learner.model_update"), Some(&["window", "rls", "nlms"][..]));
+        assert_eq!(names_of("learner.learning_rate"), None);
+    }
+
+    #[test]
+    fn overrides_and_a_config_file_name_the_preset_and_the_protocol() {
+        let set = |pairs: &[(&str, &str)]| -> Vec<(String, toml::Value)> {
+            pairs.iter().map(|(p, v)| (p.to_string(), toml::Value::String(v.to_string()))).collect()
+        };
+        let s = set(&[("protocol", "split-savings"), ("preset", "seed2021"), ("learner.model_update", "rls")]);
+        let c = Config::compose(&Recipe { protocol: Some("leg-mass"), set: &s, ..Recipe::default() }).unwrap();
+        assert_eq!((c.protocol.name.as_str(), c.objective.energy_weight), ("split-savings", 1.0));
+        assert_eq!(c.learner.model_update, ModelUpdate::Rls);
+        let bad = vec![("protocol".to_string(), toml::Value::Integer(3))];
+        let e = Config::compose(&Recipe { set: &bad, ..Recipe::default() }).unwrap_err();
+        assert_eq!(e.part, RecipePart::Set);
+        assert!(
+            e.to_string().starts_with("`protocol` = 3: must be a name: a built-in protocol (classic-split, "),
+            "{e}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("c.toml");
+        std::fs::write(&file, "preset = \"seed2021\"\n[learner]\nlearning_rate = 2e-4\n").unwrap();
+        let c = Config::compose(&Recipe { file: Some(&file), ..Recipe::default() }).unwrap();
+        assert_eq!((c.objective.energy_weight, c.learner.learning_rate), (1.0, 2e-4));
+        let same = Config::compose(&Recipe { preset: Some("seed2021"), file: Some(&file), ..Recipe::default() });
+        assert_eq!(same.unwrap(), c);
+        let e = Config::compose(&Recipe { preset: Some("reference"), file: Some(&file), ..Recipe::default() });
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            format!(
+                "{}: names preset `seed2021`, but the preset given is `reference`: give one of them",
+                file.display()
+            )
+        );
+        std::fs::write(&file, "preset = \"seed2020\"\n").unwrap();
+        let e = Config::compose(&Recipe { file: Some(&file), ..Recipe::default() }).unwrap_err();
+        assert_eq!(e.to_string(), "unknown preset `seed2020` (valid: reference, seed2021)");
     }
 
     #[test]

@@ -40,14 +40,25 @@ pub enum PathError {
     NotAValue(String),
 }
 
-/// Parses a command-line value as a TOML value (`1e-3`, `30`, `true`).
+/// Parses a command-line value as a TOML value (`1e-3`, `30`, `true`,
+/// `"rls"`); a bare word (letters, digits, `-`, `_`) is a name: the string
+/// `rls`, as a sweep's `--set` reads it.
 pub fn parse_value(text: &str) -> Result<toml::Value, PathError> {
     #[derive(serde::Deserialize)]
     struct V {
         v: toml::Value,
     }
     let t = text.trim();
-    toml::from_str::<V>(&format!("v = {t}")).map(|v| v.v).map_err(|_| PathError::NotAValue(t.to_string()))
+    match toml::from_str::<V>(&format!("v = {t}")) {
+        Ok(v) => Ok(v.v),
+        Err(_) if is_bare_name(t) => Ok(toml::Value::String(t.to_string())),
+        Err(_) => Err(PathError::NotAValue(t.to_string())),
+    }
+}
+
+/// Whether `text` is a bare name: letters, digits, `-` and `_`, at least one.
+pub fn is_bare_name(text: &str) -> bool {
+    !text.is_empty() && text.chars().all(|c| c.is_ascii_alphanumeric() || "-_".contains(c))
 }
 
 /// All numeric and boolean leaves under `v`, as dotted paths.
@@ -181,6 +192,10 @@ fn assign(root: &mut toml::Value, path: &str, value: toml::Value, optional: &[Op
             }
         }
         (toml::Value::Boolean(_), toml::Value::Boolean(_)) => value,
+        // A name given to a number or boolean (names are for settings that take them).
+        (toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::Boolean(_), toml::Value::String(name)) => {
+            return Err(PathError::NotAValue(name.clone()));
+        }
         (toml::Value::Boolean(_), _) => return Err(PathError::NotBoolean),
         (toml::Value::Integer(_) | toml::Value::Float(_), _) => return Err(PathError::NotNumber),
         _ => return Err(PathError::NotNumberOrBooleanSetting),
@@ -248,7 +263,12 @@ mod tests {
         let e = error("count", toml::Value::Integer(-1));
         assert!(matches!(e, PathError::DoesNotFit(_)), "{e:?}");
         assert_eq!(e.to_string(), "does not fit the setting (invalid value: integer `-1`, expected u32)");
-        assert_eq!(parse_value(" fast "), Err(PathError::NotAValue("fast".into())));
+        assert_eq!(error("rate", toml::Value::String("fast".into())), PathError::NotAValue("fast".into()));
+        assert_eq!(error("on", toml::Value::String("yes".into())), PathError::NotAValue("yes".into()));
+        assert_eq!(parse_value(" fast "), Ok(toml::Value::String("fast".into())));
+        assert_eq!(parse_value("\"rls\""), Ok(toml::Value::String("rls".into())));
+        assert_eq!(parse_value("[1,"), Err(PathError::NotAValue("[1,".into())));
+        assert_eq!(parse_value("a b"), Err(PathError::NotAValue("a b".into())));
     }
 
     #[test]

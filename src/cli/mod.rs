@@ -77,6 +77,9 @@ enum Command {
         /// Entrainment: a job locks when its pulse locking exceeds X (default: the sweep's analysis.lock_threshold).
         #[arg(long, value_name = "X")]
         lock_threshold: Option<f64>,
+        /// A [design] sweep: a measure whose sensitivity indices to compute (a numeric summary column, sla or fell; repeatable; default: sla, the first after-effect, the split's energy reduction).
+        #[arg(long = "measure", value_name = "COLUMN")]
+        measures: Vec<String>,
     },
 }
 
@@ -267,8 +270,11 @@ pub fn main() -> ExitCode {
         Command::Merge { dir } => sweeps::merge(&dir),
         Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
-        Command::Report { dir, noise, rate, curves, lock_threshold } => parse_curves(&curves)
-            .and_then(|curves| report(&dir, &crate::report::ReportOptions { noise, rate, curves, lock_threshold })),
+        Command::Report { dir, noise, rate, curves, lock_threshold, measures } => {
+            parse_curves(&curves).and_then(|curves| {
+                report(&dir, &crate::report::ReportOptions { noise, rate, curves, lock_threshold, measures })
+            })
+        }
         Command::Optimum(a) => optimum(a),
         Command::Fit(a) => fit::fit(a),
     });
@@ -675,6 +681,20 @@ fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliErro
     }
     let r = crate::report::report(dir, opts)
         .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
+    if let Some(s) = &r.sensitivity {
+        say!("{}", s.design);
+        for m in &s.measures {
+            say!("{}{}: {}", m.measure, m.cell, m.none.as_deref().unwrap_or(&m.counts));
+            for line in &m.indices {
+                say!("  {line}");
+            }
+        }
+        for n in &r.notes {
+            say!("note: {n}");
+        }
+        say!("wrote {} files into {}", r.files.len() + 1, dir.join("report").display());
+        return Ok(());
+    }
     match &r.noise_axis {
         Some(n) => say!("unresolved noise axis: {n}"),
         None => say!("no unresolved noise axis"),

@@ -9,7 +9,7 @@ use super::progress::Terminal;
 use super::slurm::sh_path;
 use crate::config::{Config, Recipe, RecipePart};
 use crate::protocol::Protocol;
-use crate::summary::BipedModel;
+use crate::summary::{BipedModel, Variant};
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
 use crate::sweep::run::{RunOptions, summary_schema};
 use crate::sweep::store::Store;
@@ -24,25 +24,48 @@ impl<E: Blame + std::fmt::Display> From<E> for CliError {
 }
 
 /// The base configuration of a spec: preset, config file, protocol, `[set]`
-/// (files relative to the spec).
+/// (files relative to the spec). A `preset` or `protocol` in `[set]` (or a
+/// `--set`) replaces `base.preset` / `base.protocol`.
 pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
+    compose(loaded, None, None)
+}
+
+/// The spec's base composed with `preset` and `protocol` (when given) in
+/// place of its own: a variant of a preset or protocol axis.
+fn compose(loaded: &LoadedSpec, preset: Option<&str>, protocol: Option<&str>) -> Result<Config, CliError> {
     let b = &loaded.spec.base;
-    let file = b.config.as_ref().map(|cf| loaded.relative(cf));
-    let mut protocol = None;
-    if let Some(p) = &b.protocol {
-        let relative = loaded.relative(p);
-        if Protocol::preset(p).is_none() && !relative.is_file() {
-            // Both the name as written and the file looked for.
-            let e = crate::protocol::ProtocolError::unknown(p, Some(&relative));
-            return Err(CliError::input(format!("{}: base.protocol: {e}", loaded.path.display())));
+    let origin = loaded.path.display();
+    let named = |part: &'static str| -> Result<Option<String>, CliError> {
+        match loaded.spec.set.get(part) {
+            None => Ok(None),
+            Some(toml::Value::String(name)) => Ok(Some(name.clone())),
+            Some(v) => {
+                let e = crate::config::ConfigError::PartNotAName { part, value: v.to_string() };
+                Err(CliError::input(format!("{origin}: [set] {e}")))
+            }
         }
-        protocol = Some(if Protocol::preset(p).is_some() { p.clone() } else { relative.display().to_string() });
-    }
-    let set: Vec<(String, toml::Value)> = loaded.spec.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-    let recipe =
-        Recipe { preset: b.preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
+    };
+    let preset = preset.map(str::to_string).or(named("preset")?).or_else(|| b.preset.clone());
+    let protocol = protocol.map(str::to_string).or(named("protocol")?).or_else(|| b.protocol.clone());
+    let file = b.config.as_ref().map(|cf| loaded.relative(cf));
+    let protocol = match &protocol {
+        Some(p) => {
+            let relative = loaded.relative(p);
+            if Protocol::preset(p).is_none() && !relative.is_file() {
+                // Both the name as written and the file looked for.
+                let e = crate::protocol::ProtocolError::unknown(p, Some(&relative));
+                return Err(CliError::input(format!("{origin}: base.protocol: {e}")));
+            }
+            Some(if Protocol::preset(p).is_some() { p.clone() } else { relative.display().to_string() })
+        }
+        None => None,
+    };
+    let set: Vec<(String, toml::Value)> = (loaded.spec.set.iter())
+        .filter(|(k, _)| !crate::config::RECIPE_PARTS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let recipe = Recipe { preset: preset.as_deref(), file: file.as_deref(), protocol: protocol.as_deref(), set: &set };
     Config::compose(&recipe).map_err(|e| {
-        let origin = loaded.path.display();
         CliError::input(match e.part {
             RecipePart::Preset => format!("{origin}: base.preset: {e}"),
             RecipePart::File => e.to_string(),
@@ -52,9 +75,42 @@ pub fn base_config(loaded: &LoadedSpec) -> Result<Config, CliError> {
     })
 }
 
+/// The variants of a spec's preset and protocol axes: every combination
+/// of their names (a spec without them has none). One that does not
+/// compose keeps its error, which the plan gives for that axis value.
+pub fn variants(loaded: &LoadedSpec) -> Result<Vec<Variant>, CliError> {
+    let factors = crate::sweep::spec::factors(&loaded.spec)?;
+    let names = |part: &str| -> Vec<Option<String>> {
+        let axis = factors.iter().flat_map(|f| &f.axes).find(|a| a.path == part);
+        match axis {
+            // Values that are not names are refused by the plan, with the axis named.
+            Some(a) => a.values.iter().filter_map(|v| v.as_str().map(|s| Some(s.to_string()))).collect(),
+            None => vec![None],
+        }
+    };
+    let (presets, protocols) = (names("preset"), names("protocol"));
+    if presets == [None] && protocols == [None] {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for preset in &presets {
+        for protocol in &protocols {
+            let config = compose(loaded, preset.as_deref(), protocol.as_deref()).map_err(|e| {
+                // The axis value's own error, without the spec's name and part (the plan names the axis).
+                let origin = format!("{}: ", loaded.path.display());
+                let message = e.message.strip_prefix(&origin).unwrap_or(&e.message);
+                let part = ["base.protocol: ", "base.preset: "].iter().find_map(|p| message.strip_prefix(p));
+                part.unwrap_or(message).to_string()
+            });
+            out.push(Variant { preset: preset.clone(), protocol: protocol.clone(), config });
+        }
+    }
+    Ok(out)
+}
+
 pub(super) fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
     let loaded = LoadedSpec::load(spec, set)?;
-    let model = BipedModel::new(base_config(&loaded)?)?;
+    let model = BipedModel::with_variants(base_config(&loaded)?, variants(&loaded)?)?;
     Ok((loaded, model))
 }
 
@@ -129,8 +185,9 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
                 })
             })
             .collect();
+        let design = plan.design.as_ref().map(|d| d.describe_json());
         let v = serde_json::json!({
-            "name": plan.name, "axes": axes, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
+            "name": plan.name, "axes": axes, "design": design, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
             "traced_jobs": traced, "columns": columns, "threads": threads, "seconds_per_job": per_job,
             "estimated_seconds": seconds, "estimated_bytes": bytes, "estimated_parts_bytes": footprint.parts,
             "needs_yes": n > MAX_JOBS_WITHOUT_YES,
@@ -157,7 +214,18 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
                 );
             }
         }
-        say!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
+        if let Some(d) = &plan.design {
+            say!("  design: {}", describe_design(d));
+            say!(
+                "  {} cells ({} grid cells x {} design rows) x {} replicates = {n} jobs ({traced} with traces)",
+                plan.cells(),
+                plan.cells() / d.rows(),
+                d.rows(),
+                plan.replicates
+            );
+        } else {
+            say!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
+        }
         say!(
             "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
             human_seconds(seconds),
@@ -174,6 +242,32 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
         }
     }
     Ok(())
+}
+
+/// A design in words: its kind and size, and each parameter's range.
+fn describe_design(d: &crate::sweep::design::PlannedDesign) -> String {
+    use crate::design::{Kind, Scale};
+    let kind = match d.spec.kind {
+        Kind::Sobol { samples, second_order, scramble } => format!(
+            "sobol, {samples} samples ({}, {}): {} rows",
+            if second_order { "second order" } else { "first and total order" },
+            if scramble { "scrambled" } else { "unscrambled" },
+            d.rows()
+        ),
+        Kind::Morris { trajectories, levels } => {
+            format!("morris, {trajectories} trajectories on {levels} levels: {} rows", d.rows())
+        }
+        Kind::Lhs { samples } => format!("lhs, {samples} points"),
+        Kind::Random { samples } => format!("random, {samples} points"),
+    };
+    let params: Vec<String> = (d.spec.problem.parameters.iter().enumerate())
+        .map(|(j, p)| {
+            let scale = if p.scale == Scale::Log { ", log" } else { "" };
+            let integer = if d.is_integer(j) { ", whole numbers" } else { "" };
+            format!("{} in [{}, {}]{scale}{integer}", p.name, p.lo, p.hi)
+        })
+        .collect();
+    format!("{kind}; parameters: {}", params.join("; "))
 }
 
 /// `gaitsweep run`: the parsed arguments resolved into the engine's options.
@@ -245,8 +339,7 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
 
 pub fn merge(dir: &Path) -> Result<(), CliError> {
     let model_for = |m: &crate::sweep::store::Manifest| -> Result<Box<dyn Model>, ModelError> {
-        let base = Config::overlay_str(&Config::default(), &m.base_config, "base_config")?;
-        Ok(Box::new(BipedModel::new(base)?))
+        Ok(Box::new(BipedModel::from_description(&m.base_config)?))
     };
     let merged = crate::search::merge::merge_folder(dir, &model_for)?;
     let (r, store) = (&merged.report, Store::new(dir));

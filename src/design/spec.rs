@@ -146,6 +146,16 @@ impl DesignSpec {
         Ok(DesignSpec { kind, problem })
     }
 
+    /// How many rows the design has (without drawing it).
+    pub fn rows(&self) -> usize {
+        let d = self.problem.len();
+        match self.kind {
+            Kind::Sobol { samples, second_order, .. } => samples as usize * super::block_len(d, second_order),
+            Kind::Morris { trajectories, .. } => trajectories as usize * (d + 1),
+            Kind::Lhs { samples } | Kind::Random { samples } => samples as usize,
+        }
+    }
+
     /// The design, its random draws (scramble, trajectories, points) from
     /// `seed`.
     pub fn build(&self, seed: u64) -> Result<Built, DesignError> {
@@ -256,7 +266,7 @@ mod tests {
         assert_eq!(s.problem.parameters[0].scale, Scale::Log);
         assert_eq!((s.problem.parameters[1].lo, s.problem.parameters[1].hi), (0.0, 2e-3));
         let built = s.build(3).unwrap();
-        assert_eq!(built.rows(), 64 * 6);
+        assert_eq!((built.rows(), s.rows()), (64 * 6, 64 * 6));
         let plain =
             spec(&format!("[design]\nkind = \"sobol\"\nsamples = 8\nscramble = false\nsecond_order = false\n{PARAMS}"))
                 .unwrap();
@@ -276,7 +286,7 @@ mod tests {
     fn morris_lhs_and_random_tables_are_read() {
         let m = spec(&format!("[design]\nkind = \"morris\"\ntrajectories = 10\n{PARAMS}")).unwrap();
         assert_eq!(m.kind, Kind::Morris { trajectories: 10, levels: 4 });
-        assert_eq!(m.build(0).unwrap().rows(), 30);
+        assert_eq!((m.build(0).unwrap().rows(), m.rows()), (30, 30));
         let l = spec(&format!("[design]\nkind = \"lhs\"\nsamples = 7\n{PARAMS}")).unwrap();
         assert_eq!(l.build(0).unwrap().rows(), 7);
         let r = spec(&format!("[design]\nkind = \"random\"\nsamples = 5\n{PARAMS}")).unwrap();

@@ -8,10 +8,10 @@ use super::lsq::{FitFailure, LeastSquares, LinearModel, Window};
 use super::nlms::Nlms;
 use super::rls::Rls;
 
-/// `learner.model_update` (docs/model.md §5.9). Its setting is a numeric
-/// code so that `--set` and sweep axes, which take numbers and booleans,
-/// can vary it: 0 the window (the reference), 1 RLS, 2 NLMS. A
-/// configuration file may also write the name (`"rls"`).
+/// `learner.model_update` (docs/model.md §5.9): the window (the
+/// reference), RLS or NLMS, by name (`"rls"`) in a configuration file, a
+/// `--set` or a sweep axis, or by its numeric code (0, 1, 2), which the
+/// configuration stores.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ModelUpdate {
     #[default]
@@ -27,6 +27,9 @@ const NAMES: [(ModelUpdate, &str); 3] =
 const VALID: &str = "0 or \"window\" (the sliding window), 1 or \"rls\", 2 or \"nlms\"";
 
 impl ModelUpdate {
+    /// The names, in the order of their codes.
+    pub const NAMES: [&'static str; 3] = [NAMES[0].1, NAMES[1].1, NAMES[2].1];
+
     /// The setting's numeric code.
     pub fn code(self) -> u8 {
         NAMES.iter().position(|(m, _)| *m == self).expect("every variant is named") as u8

@@ -2,7 +2,7 @@
 //! its ok jobs, and the mean and 95 % confidence half-width over replicates
 //! of each learning measure, relative measure and model metric.
 
-use super::data::{Data, FELL, cmp_keys, distinct};
+use super::data::{Data, FELL, cmp_keys, distinct, value_column};
 use super::measures::Named;
 use super::stats::{MeanCi, mean_ci};
 use crate::export::{Column, Table};
@@ -16,7 +16,7 @@ pub fn table(data: &Data, manifest: &Manifest, measures: &[Named], relative: &[N
         (cells.iter()).map(|k| (0..data.rows).filter(|&i| cmp_keys(&data.key(i, &all), k).is_eq()).collect()).collect();
     let mut agg = Table::default();
     for (j, c) in data.swept.iter().enumerate() {
-        agg.push(c.clone(), Column::F64(cells.iter().map(|k| k[j]).collect()));
+        agg.push(c.clone(), value_column(&data.labels, c, cells.iter().map(|k| k[j])));
     }
     agg.push("n_jobs", Column::I64(cell_rows.iter().map(|r| r.len() as i64).collect()));
     agg.push("n_ok", Column::I64(cell_rows.iter().map(|r| r.iter().filter(|&&i| data.ok[i]).count() as i64).collect()));

@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use super::data::{Data, SweepAxes, cmp_keys, distinct};
+use super::data::{Data, Labels, SweepAxes, cmp_keys, distinct, value_column};
 use super::measures::Named;
 use super::stats::{MeanCi, crossing, mean_ci};
 use crate::export::{Column, Table};
@@ -149,12 +149,12 @@ fn breakdown_of(
 }
 
 /// The breakdown table: measure, group, noise-free learning, half levels, status.
-pub fn table(rows: &[Breakdown], group_names: &[String]) -> Table {
+pub fn table(rows: &[Breakdown], group_names: &[String], labels: &Labels) -> Table {
     let mut bt = Table::default();
     let f64s = |f: &dyn Fn(&Breakdown) -> f64| Column::F64(rows.iter().map(f).collect());
     bt.push("measure", Column::Str(rows.iter().map(|b| b.measure.clone()).collect()));
     for (j, g) in group_names.iter().enumerate() {
-        bt.push(g.clone(), f64s(&|b| b.group[j].1));
+        bt.push(g.clone(), value_column(labels, g, rows.iter().map(|b| b.group[j].1)));
     }
     bt.push("noise_free_learning.mean", f64s(&|b| b.noise_free.mean));
     bt.push("noise_free_learning.ci95", f64s(&|b| b.noise_free.half_width));

@@ -2,6 +2,7 @@
 //! about: the unresolved noise (docs/model.md §6), the columns tied to it, the
 //! learning rate. Every option is checked here, before anything is written.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::ReportOptions;
@@ -29,8 +30,11 @@ pub struct Data {
     pub table: Table,
     /// The swept columns, in the summary's order.
     pub swept: Vec<String>,
-    /// Their values, row by row.
+    /// Their values, row by row (a name as its position in [`Data::labels`]).
     swept_values: Vec<Vec<f64>>,
+    /// The names of the swept columns that hold names (a protocol, a model
+    /// update), sorted: a name stands for its position here.
+    pub labels: Labels,
     pub rows: usize,
     /// Whether each job ended ok.
     pub ok: Vec<bool>,
@@ -75,13 +79,30 @@ impl Data {
         let Some(replicate) = table.numbers(REPLICATE) else {
             return Err(ReportError::MissingColumn { path, column: REPLICATE });
         };
-        let mut data = Data { dir: dir.to_path_buf(), table, swept, swept_values: Vec::new(), rows, ok, replicate };
-        data.swept_values = data.swept.iter().map(|c| data.col(c)).collect();
+        let mut labels = Labels::new();
+        let mut swept_values = Vec::new();
+        for c in &swept {
+            match table.get(c) {
+                Some(Column::Str(names)) => {
+                    let mut sorted = names.clone();
+                    sorted.sort();
+                    sorted.dedup();
+                    swept_values.push(names.iter().map(|n| sorted.binary_search(n).unwrap_or(0) as f64).collect());
+                    labels.insert(c.clone(), sorted);
+                }
+                _ => swept_values.push(table.numbers(c).unwrap_or_else(|| vec![f64::NAN; rows])),
+            }
+        }
+        let data = Data { dir: dir.to_path_buf(), table, swept, swept_values, labels, rows, ok, replicate };
         Ok((data, manifest))
     }
 
-    /// A column as numbers (NaN where absent).
+    /// A column as numbers (NaN where absent; a swept column of names as
+    /// their positions in [`Data::labels`]).
     pub fn col(&self, name: &str) -> Vec<f64> {
+        if let Some(j) = self.swept.iter().position(|c| c == name) {
+            return self.swept_values[j].clone();
+        }
         self.table.numbers(name).unwrap_or_else(|| vec![f64::NAN; self.rows])
     }
 
@@ -107,6 +128,26 @@ impl Data {
     pub fn metrics(manifest: &Manifest) -> Vec<String> {
         let start = manifest.schema.iter().position(|c| c.name == STATUS_REASON).map_or(0, |p| p + 1);
         manifest.schema[start..].iter().map(|c| c.name.clone()).collect()
+    }
+}
+
+/// The names of swept columns that hold names, by column (sorted; a name
+/// stands for its position).
+pub type Labels = BTreeMap<String, Vec<String>>;
+
+/// A swept value as text: the name it stands for, or the number.
+pub fn value_text(labels: &Labels, column: &str, x: f64) -> String {
+    match labels.get(column) {
+        Some(names) if x >= 0.0 && (x as usize) < names.len() => names[x as usize].clone(),
+        _ => super::format::number(x),
+    }
+}
+
+/// A column of swept values: their names, or the numbers.
+pub fn value_column(labels: &Labels, column: &str, xs: impl Iterator<Item = f64>) -> Column {
+    match labels.get(column) {
+        Some(_) => Column::Str(xs.map(|x| value_text(labels, column, x)).collect()),
+        None => Column::F64(xs.collect()),
     }
 }
 

@@ -403,7 +403,8 @@ pub fn compute(
         ));
         return Ok(None);
     };
-    let base: Config = toml::from_str(&manifest.base_config).map_err(|e| ReportError::BaseConfig(e.to_string()))?;
+    let base: Config = crate::summary::variants::base_of_description(&manifest.base_config)
+        .map_err(|e| ReportError::BaseConfig(e.0))?;
     let source = match opts.lock_threshold {
         Some(_) => ThresholdSource::Option,
         None if data.swept.iter().any(|c| c == LOCK_THRESHOLD) => ThresholdSource::Swept,

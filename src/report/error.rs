@@ -70,6 +70,39 @@ pub enum ReportError {
     /// A figure cannot be drawn or written.
     #[error("{}: {source}", stem.display())]
     Figure { stem: PathBuf, source: FigureError },
+    /// The manifest's stored spec (with its `--set`s) does not read.
+    #[error("the sweep's stored spec: {0}")]
+    StoredSpec(String),
+    /// `--measure` names no numeric result column.
+    #[error(
+        "--measure {column}: not a numeric result column of the summary{}; a measure is such a column, `sla` (the \
+         split's change of step length asymmetry) or `fell` (the share of a row's replicates that fell)",
+        crate::diagnostics::did_you_mean(.nearest.as_deref())
+    )]
+    UnknownMeasure { column: String, nearest: Option<String> },
+    /// `--measure sla` of a protocol without a split phase.
+    #[error("--measure sla: the protocol has no split phase; give --measure COLUMN")]
+    NoSplitPhase,
+    /// No default measure exists.
+    #[error(
+        "the protocol has no split phase and no after-effect, so there is no default measure; give --measure COLUMN \
+         (a numeric result column of the summary, or fell)"
+    )]
+    NoDefaultMeasure,
+    /// A grid's option on a design's report.
+    #[error(
+        "{option}: {dir} holds a [design] sweep, whose report is its sensitivity indices; {option} is for a grid's \
+         report (give --measure COLUMN to choose the indices' measures)",
+        dir = .dir.display()
+    )]
+    GridOption { option: &'static str, dir: PathBuf },
+    /// `--measure` on a grid's report.
+    #[error(
+        "--measure: {} holds a sweep without a [design]; --measure chooses the measures of a design's sensitivity \
+         indices",
+        .dir.display()
+    )]
+    MeasureOnGrid { dir: PathBuf },
 }
 
 impl ReportError {

@@ -25,7 +25,9 @@ pub mod measures;
 pub mod notes;
 pub mod output;
 pub mod plots;
+pub mod sensitivity;
 pub mod stats;
+pub mod stream;
 
 use std::path::{Path, PathBuf};
 
@@ -52,6 +54,24 @@ pub struct ReportOptions {
     /// The pulse-locking value above which a job counts as locked to the
     /// periodic pulse; by default the sweep's `analysis.lock_threshold`.
     pub lock_threshold: Option<f64>,
+    /// A design's report: the measures whose sensitivity indices it gives
+    /// (summary columns, or `sla` / `fell`); by default
+    /// [`sensitivity::measures`]' set.
+    pub measures: Vec<String>,
+}
+
+impl ReportOptions {
+    /// The first option given that only a grid's report takes.
+    pub fn grid_option(&self) -> Option<&'static str> {
+        [
+            (self.noise.is_some(), "--noise"),
+            (self.rate.is_some(), "--rate"),
+            (!self.curves.is_empty(), "--curve"),
+            (self.lock_threshold.is_some(), "--lock-threshold"),
+        ]
+        .into_iter()
+        .find_map(|(given, name)| given.then_some(name))
+    }
 }
 
 /// What a report produced.
@@ -64,6 +84,10 @@ pub struct Report {
     /// The entrainment bands, on a sweep over the pulse period.
     pub entrainment: Option<entrainment::Entrainment>,
     pub notes: Vec<String>,
+    /// The names of swept columns that hold names ([`data::Labels`]).
+    pub labels: data::Labels,
+    /// A design's indices, in words (the table is `report/sensitivity.*`).
+    pub sensitivity: Option<sensitivity::Sensitivity>,
 }
 
 /// Builds the report of the sweep in `dir` into `dir/report/`.
@@ -71,6 +95,14 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     if dir.join("manifest.json").symlink_metadata().is_ok() {
         // A sweep folder holds only gaitsweep's files, none of them a FIFO or a link: refused before anything is read.
         crate::sweep::store::Store::new(dir).listing().map_err(ReportError::Folder)?;
+    }
+    if let Some(manifest) = crate::sweep::store::Store::new(dir).read_manifest().ok().flatten()
+        && let Some((spec, design)) = sensitivity::design_of(&manifest)?
+    {
+        return sensitivity::report(dir, &manifest, &spec, &design, opts);
+    }
+    if !opts.measures.is_empty() {
+        return Err(ReportError::MeasureOnGrid { dir: dir.to_path_buf() });
     }
     let (data, manifest) = Data::load(dir)?;
     let axes = SweepAxes::discover(&data, opts)?;
@@ -97,8 +129,8 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let mut breakdown = None;
     if axes.noise.is_some() {
         let (rows, curves) = breakdown::compute(&data, &axes, &absolute, &relative);
-        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &mut notes));
-        breakdown = Some((breakdown::table(&rows, &curves.group_names), rows));
+        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &data.labels, &mut notes));
+        breakdown = Some((breakdown::table(&rows, &curves.group_names, &data.labels), rows));
     }
     if let Some(e) = &entrainment {
         figures.push(entrainment::tongue_figure(e));
@@ -109,7 +141,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
 
     // Everything is known: write.
     let out = Output::new(dir, &manifest);
-    let mut rep = Report { noise_axis: axes.noise.clone(), notes, ..Report::default() };
+    let mut rep = Report { noise_axis: axes.noise.clone(), notes, labels: data.labels.clone(), ..Report::default() };
     rep.files.extend(out.table("aggregate", &aggregate)?);
     if let Some(e) = entrainment {
         let meta = e.metadata();

@@ -3,6 +3,7 @@
 
 use super::Report;
 use super::breakdown::Status;
+use super::data::value_text;
 use super::entrainment::{BAND_SHARE, Band, Entrainment, ThresholdSource, drift_resolution};
 use super::format::number;
 use super::plots::short;
@@ -117,6 +118,47 @@ fn entrainment_section(e: &Entrainment) -> String {
     s + "\nFigure: `figures/entrainment_tongue.svg` (the share of replicates locked over period and magnitude, one panel per mode).\n"
 }
 
+/// `report.md` of a design's sensitivity report: the design, the measures,
+/// and per measure (and grid cell) its indices with their 95 % ranges.
+pub fn sensitivity_markdown(
+    design: &str,
+    measures: &[super::sensitivity::Measure],
+    results: &[super::sensitivity::ResultWords],
+    notes: &[String],
+) -> String {
+    let mut s = String::from("# gaitsweep report: sensitivity indices\n\n");
+    s += &format!(
+        "Design: {design}. Indices by SALib 1.6's estimators (`sensitivity.parquet` / `.csv`); ranges are 95 % \
+         bootstrap half-widths (100 resamples, seeded from the sweep's seed). A design row's output is the mean of \
+         its replicates, those that fell or failed left out.\n\nMeasures:\n\n"
+    );
+    for m in measures {
+        s += &format!("- `{}`: {}\n", m.name(), m.definition());
+    }
+    for r in results {
+        s += &format!("\n## {}{}\n\n", r.measure, r.cell);
+        match &r.none {
+            Some(why) => s += &format!("No indices: {why}.\n"),
+            None => {
+                s += r.header;
+                s += "\n";
+                for line in &r.indices {
+                    s += line;
+                    s += "\n";
+                }
+            }
+        }
+        s += &format!("\n{}.\n", r.counts);
+    }
+    if !notes.is_empty() {
+        s += "\n## Notes\n\n";
+        for n in notes {
+            s += &format!("- {n}\n");
+        }
+    }
+    s
+}
+
 /// The text of `report.md` for `rep`.
 pub fn markdown(rep: &Report) -> String {
     let mut s = String::from("# gaitsweep report\n\n");
@@ -126,7 +168,8 @@ pub fn markdown(rep: &Report) -> String {
         );
         s += "| measure | group | noise-free learning | half-learning noise level (95 % range) |\n| --- | --- | --- | --- |\n";
         for b in &rep.breakdown {
-            let group: Vec<String> = b.group.iter().map(|(k, v)| format!("{} = {}", short(k), number(*v))).collect();
+            let group: Vec<String> =
+                b.group.iter().map(|(k, v)| format!("{} = {}", short(k), value_text(&rep.labels, k, *v))).collect();
             let f = |x: Option<f64>| x.map_or("beyond".to_string(), number);
             let half = match b.status {
                 Status::NothingToMeasure(why) => format!("nothing to measure: {why}"),
@@ -176,6 +219,8 @@ mod tests {
             notes: vec!["a note".into()],
             files: Vec::new(),
             entrainment: None,
+            labels: Default::default(),
+            sensitivity: None,
         };
         let text = markdown(&rep);
         assert!(

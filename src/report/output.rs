@@ -104,6 +104,7 @@ impl Output {
             Plot::Heat(map) => figures::heat_map(&stem, map),
             Plot::Curves(curves) => figures::learning_curves(&stem, curves),
             Plot::Tongue(t) => figures::tongue(&stem, t),
+            Plot::Indices(i) => figures::indices(&stem, i),
         };
         drawn.map_err(|source| ReportError::Figure { stem: self.published(&stem), source })?;
         Ok(figures::files(&stem))

@@ -4,7 +4,7 @@
 //! rate) and, with a learning-rate axis, the heat map of relative learning.
 
 use super::breakdown::{Breakdown, Curves, GroupCurve, Status};
-use super::data::{SweepAxes, cmp_keys, distinct};
+use super::data::{Labels, SweepAxes, cmp_keys, distinct, value_text};
 use super::figures::{Axes, HeatMap, LearningCurves, LineChart, RefLine, Series, Tongue};
 use super::format::number;
 use super::measures::description;
@@ -18,6 +18,7 @@ pub enum Plot {
     Heat(HeatMap),
     Curves(LearningCurves),
     Tongue(Tongue),
+    Indices(super::figures::Indices),
 }
 
 /// A figure and its file name (without extension).
@@ -48,7 +49,13 @@ fn drop_at(g: &[f64], pos: Option<usize>) -> Vec<f64> {
 }
 
 /// The breakdown figures; a measure with nothing to measure in any group gets none (and a note).
-pub fn breakdown_figures(curves: &Curves, axes: &SweepAxes, rows: &[Breakdown], notes: &mut Vec<String>) -> Vec<Named> {
+pub fn breakdown_figures(
+    curves: &Curves,
+    axes: &SweepAxes,
+    rows: &[Breakdown],
+    labels: &Labels,
+    notes: &mut Vec<String>,
+) -> Vec<Named> {
     let noise = axes.noise.as_deref().unwrap_or_default();
     let rate_pos = curves.group_names.iter().position(|g| *g == axes.rate);
     let other_names: Vec<&String> =
@@ -70,8 +77,11 @@ pub fn breakdown_figures(curves: &Curves, axes: &SweepAxes, rows: &[Breakdown], 
             ));
         }
         for (fi, other) in others.iter().take(MAX_FIGURE_GROUPS).enumerate() {
-            let suffix: Vec<String> =
-                other_names.iter().zip(other).map(|(n, v)| format!("{} = {}", short(n), number(*v))).collect();
+            let suffix: Vec<String> = other_names
+                .iter()
+                .zip(other)
+                .map(|(n, v)| format!("{} = {}", short(n), value_text(labels, n, *v)))
+                .collect();
             let cells: Vec<&GroupCurve> =
                 list.iter().filter(|(g, _)| cmp_keys(&drop_at(g, rate_pos), other).is_eq()).collect();
             let set = FigureSet {

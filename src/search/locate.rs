@@ -343,6 +343,7 @@ impl<'a> Search<'a> {
             assignments,
             multipliers,
             traced: false,
+            design_row: None,
         })
     }
 

@@ -152,7 +152,7 @@ const SHOWN: usize = 4;
 
 /// In words, what makes the sweep of `old` another than that of `new`
 /// (the parts of the identity: version, seed, swept paths, output options,
-/// base configuration).
+/// design, base configuration).
 pub fn differences(old: &Manifest, new: &Manifest) -> String {
     let mut out = Vec::new();
     let pair = |what: String, there: String, here: String| format!("{what} ({there} there, {here} here)");
@@ -183,6 +183,9 @@ pub fn differences(old: &Manifest, new: &Manifest) -> String {
             flatten("output", &toml::Value::try_from(o).unwrap_or(toml::Value::Boolean(false)))
         };
         out.extend(changed(&flat(&a.output), &flat(&b.output), &pair));
+        let design =
+            |s: &SweepSpec| s.design.as_ref().map_or(Vec::new(), |d| flatten("design", &toml::Value::Table(d.clone())));
+        out.extend(changed(&design(&a), &design(&b), &pair));
     }
     let base =
         |t: &str| flatten("", &t.parse::<toml::Table>().map(toml::Value::Table).unwrap_or(toml::Value::Boolean(false)));

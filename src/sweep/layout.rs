@@ -123,14 +123,15 @@ fn is_sweep_name(s: &str) -> bool {
 }
 
 /// The report's tables.
-const REPORT_TABLES: [&str; 4] = ["aggregate", "breakdown", "entrainment", "entrainment_periods"];
+const REPORT_TABLES: [&str; 5] = ["aggregate", "breakdown", "entrainment", "entrainment_periods", "sensitivity"];
 
 /// A figure's stem as the report names it.
 fn is_figure_stem(s: &str) -> bool {
     if s == "entrainment_tongue" || s == "learning_curves" {
         return true;
     }
-    let Some(rest) = s.strip_prefix("breakdown_").or_else(|| s.strip_prefix("heatmap_")) else {
+    let prefixes = ["breakdown_", "heatmap_", "sobol_", "morris_"];
+    let Some(rest) = prefixes.iter().find_map(|p| s.strip_prefix(p)) else {
         return false;
     };
     rest.rsplit_once('_').is_some_and(|(measure, k)| is_tag(measure) && digits(k))
@@ -378,6 +379,9 @@ mod tests {
             (Place::ReportFigures, "breakdown_sla_0.svg", false, Role::ReportFigure),
             (Place::ReportFigures, "heatmap_stl_2.png", false, Role::ReportFigure),
             (Place::ReportFigures, "learning_curves.svg", false, Role::ReportFigure),
+            (Place::Report, "sensitivity.parquet", false, Role::ReportFile),
+            (Place::ReportFigures, "sobol_split_energy_reduction_1.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "morris_sla_0.png", false, Role::ReportFigure),
         ];
         for (place, name, folder, want) in ours {
             assert_eq!(role(place, name, folder), Some(want), "{place:?} {name}");

@@ -9,6 +9,7 @@
 //! says through [`Blame`] whether it is the user's input to fix or a failure.
 
 pub mod claim;
+pub mod design;
 pub mod layout;
 pub mod merge;
 pub mod parts;
@@ -212,12 +213,13 @@ pub fn kind_of(v: &toml::Value) -> ColumnKind {
     }
 }
 
-/// The value as a cell.
+/// The value as a cell (a name as its text).
 pub fn cell_of(v: &toml::Value) -> Cell {
     match v {
         toml::Value::Integer(i) => Cell::I64(*i),
         toml::Value::Boolean(b) => Cell::Bool(*b),
         toml::Value::Float(f) => Cell::F64(*f),
+        toml::Value::String(s) => Cell::Str(s.clone()),
         other => Cell::Str(other.to_string()),
     }
 }

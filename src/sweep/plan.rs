@@ -2,14 +2,16 @@
 //! ids and seeds, and shards.
 //!
 //! Order: the product of the factors (grid axes in the order written, then
-//! zip groups), the last factor varying fastest, and within each cell the
+//! zip groups), the last factor varying fastest, then the rows of a
+//! `[design]` (super::design) within each grid cell, and within each cell the
 //! replicates 0, 1, ... A job's id is a hash of its canonical swept values
-//! and its replicate (adding a value to an axis renumbers nothing); its seed
-//! depends on the master seed and the replicate only, so all cells of a
-//! replicate share their noise draws.
+//! (and design row) and its replicate (adding a value to an axis renumbers
+//! nothing); its seed depends on the master seed and the replicate only, so
+//! all cells of a replicate share their noise draws.
 
 use sha2::{Digest, Sha256};
 
+use super::design::{DESIGN_ROW, PlannedDesign, design_of};
 use super::spec::{Factor, LoadedSpec, OutputSpec, SpecError, SweepSpec, TraceMode, factors};
 use super::{Blame, Located, Model, ModelError};
 
@@ -42,6 +44,12 @@ pub enum PlanError {
     RefusedMultiple { path: String, multiplier: f64, of: String, source: ModelError },
     #[error("axis `{path}`: unknown setting")]
     UnknownSetting { path: String },
+    /// An axis of a name setting given names and numeric codes at once.
+    #[error(
+        "axis `{path}`: {first} and {other} are not the same kind of value (a name and a number); give every value \
+         of the axis the same way, all names or all codes"
+    )]
+    MixedKinds { path: String, first: String, other: String },
     #[error("axis `{path}`: multiples_of `{of}` is not a setting")]
     MultiplesOfNotASetting { path: String, of: String },
     #[error("axis `{path}`: multiples_of `{of}` is not a numeric setting")]
@@ -52,6 +60,20 @@ pub enum PlanError {
     DuplicateJobs { job: String },
     #[error("--shard {text}: expected I/N with 1 <= I <= N, e.g. 2/8")]
     BadShard { text: String },
+    /// The model refuses a design parameter's range (at one of its ends).
+    #[error("design parameter `{path}`: {source}")]
+    DesignParameter { path: String, source: ModelError },
+    #[error(
+        "design parameter `{path}`: not a numeric setting (a design varies numbers; a name or a boolean goes on a \
+         grid axis)"
+    )]
+    DesignNotNumeric { path: String },
+    #[error(
+        "design parameter `{path}`: an integer setting, so its range [{lo:?}, {hi:?}] needs whole numbers at both ends"
+    )]
+    DesignIntegerBounds { path: String, lo: f64, hi: f64 },
+    #[error(transparent)]
+    Design(crate::design::DesignError),
 }
 
 impl Blame for PlanError {
@@ -76,6 +98,8 @@ pub struct JobSpec {
     pub multipliers: Vec<(String, f64)>,
     /// Whether this job keeps its per-stride trace.
     pub traced: bool,
+    /// Its row in the sweep's `[design]`, if it has one.
+    pub design_row: Option<usize>,
 }
 
 /// A sweep expanded into jobs, computed on the fly: job `i` is replicate
@@ -95,7 +119,11 @@ pub struct Plan<'m> {
     pub trace_every: usize,
     canon: CanonicalValues,
     dims: Vec<usize>,
+    /// Cells: the grid's cells times the design's rows (1 without a design).
     cells: usize,
+    grid_cells: usize,
+    /// The `[design]` inside each grid cell, if any.
+    pub design: Option<PlannedDesign>,
     output: OutputSpec,
     /// The model that checked the values (it computes the multiples of a cell).
     model: &'m dyn Model,
@@ -185,10 +213,11 @@ fn as_f64(v: &toml::Value) -> Option<f64> {
 
 /// The number of jobs a spec expands to, without expanding it.
 pub fn job_count(spec: &SweepSpec) -> Result<usize, PlanError> {
+    let rows = design_of(spec)?.map_or(1, |d| d.rows());
     factors(spec)?
         .iter()
         .map(|f| f.len())
-        .try_fold(spec.replicates as usize, |acc, n| acc.checked_mul(n))
+        .try_fold(spec.replicates as usize * rows, |acc, n| acc.checked_mul(n))
         .ok_or(PlanError::Uncountable)
 }
 
@@ -227,7 +256,13 @@ fn canonical_values(factors: &[Factor], model: &dyn Model) -> Result<CanonicalVa
                 .values
                 .iter()
                 .map(|v| model.canonical(&a.path, v).map_err(|source| PlanError::Refused { path: path(), source }));
-            per_axis.push(vals.collect::<Result<Vec<_>, _>>()?);
+            let vals = vals.collect::<Result<Vec<_>, _>>()?;
+            // One column holds the axis: one kind of value.
+            if let Some(other) = vals.iter().find(|v| super::kind_of(v) != super::kind_of(&vals[0])) {
+                let (first, other) = (canonical_text(&vals[0]), canonical_text(other));
+                return Err(PlanError::MixedKinds { path: path(), first, other });
+            }
+            per_axis.push(vals);
         }
         canon.push(per_axis);
     }
@@ -371,7 +406,13 @@ impl<'m> Plan<'m> {
         let factors = factors(spec)?;
         let canon = canonical_values(&factors, model)?;
         let dims: Vec<usize> = factors.iter().map(|f| f.len()).collect();
-        let cells: usize = dims.iter().try_fold(1usize, |acc, n| acc.checked_mul(*n)).ok_or(PlanError::Uncountable)?;
+        let grid_cells: usize =
+            dims.iter().try_fold(1usize, |acc, n| acc.checked_mul(*n)).ok_or(PlanError::Uncountable)?;
+        let design = match design_of(spec)? {
+            Some(d) => Some(PlannedDesign::new(&d, spec.seed, model)?),
+            None => None,
+        };
+        let cells = grid_cells.checked_mul(design.as_ref().map_or(1, |d| d.rows())).ok_or(PlanError::Uncountable)?;
         cells.checked_mul(spec.replicates as usize).ok_or(PlanError::Uncountable)?;
         let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
         let multiple_paths: Vec<(String, String)> = factors
@@ -389,6 +430,8 @@ impl<'m> Plan<'m> {
             canon,
             dims,
             cells,
+            grid_cells,
+            design,
             output: spec.output.clone(),
             model,
         };
@@ -398,7 +441,10 @@ impl<'m> Plan<'m> {
             plan.check_multiples()?
         };
         match repeated {
-            Some(cell) => Err(PlanError::DuplicateJobs { job: describe(&plan.job(cell * plan.replicates as usize)) }),
+            Some(cell) => {
+                let first_job = cell * plan.design_rows() * plan.replicates as usize;
+                Err(PlanError::DuplicateJobs { job: describe(&plan.job(first_job)) })
+            }
             None => Ok(plan),
         }
     }
@@ -410,8 +456,8 @@ impl<'m> Plan<'m> {
     fn check_multiples(&self) -> Result<Option<usize>, PlanError> {
         let mut seen = std::collections::HashSet::new();
         let mut repeated = None;
-        for cell in 0..self.cells {
-            let (assignments, _) = self.try_cell(cell)?;
+        for cell in 0..self.grid_cells {
+            let (assignments, _) = self.try_grid_cell(cell)?;
             let key = id_key(&job_id(&assignments, 0)).expect("ids are 16 hex digits");
             if !seen.insert(key) && repeated.is_none() {
                 repeated = Some(cell);
@@ -420,13 +466,43 @@ impl<'m> Plan<'m> {
         Ok(repeated)
     }
 
-    fn try_cell(&self, cell: usize) -> Result<CellValues, PlanError> {
+    fn try_grid_cell(&self, cell: usize) -> Result<CellValues, PlanError> {
         expand_cell(&self.factors, &self.canon, &digits(cell, &self.dims), &self.swept, self.model)
     }
 
-    /// The swept values and multipliers of cell `cell` (checked when planned).
+    /// Rows of the design in each grid cell (1 without a design).
+    pub fn design_rows(&self) -> usize {
+        self.design.as_ref().map_or(1, |d| d.rows())
+    }
+
+    /// The design row of cell `cell`, if the sweep has a design.
+    pub fn design_row(&self, cell: usize) -> Option<usize> {
+        self.design.as_ref().map(|d| cell % d.rows())
+    }
+
+    /// The swept values and multipliers of cell `cell` (checked when
+    /// planned): its grid cell's, then its design row's parameters.
     pub fn cell(&self, cell: usize) -> CellValues {
-        self.try_cell(cell).expect("every cell was checked when planned")
+        let rows = self.design_rows();
+        let (mut assignments, multipliers) =
+            self.try_grid_cell(cell / rows).expect("every cell was checked when planned");
+        if let Some(d) = &self.design {
+            assignments.extend(d.values(cell % rows));
+        }
+        (assignments, multipliers)
+    }
+
+    /// What a job's id hashes besides its replicate: the cell's values, and
+    /// its design row.
+    fn id_assignments<'a>(&self, cell: usize, values: &'a CellValues) -> std::borrow::Cow<'a, [(String, toml::Value)]> {
+        match self.design_row(cell) {
+            None => std::borrow::Cow::Borrowed(&values.0),
+            Some(row) => {
+                let mut with_row = values.0.clone();
+                with_row.push((DESIGN_ROW.to_string(), toml::Value::Integer(row as i64)));
+                std::borrow::Cow::Owned(with_row)
+            }
+        }
     }
 
     /// Replicate `r` of cell `cell`, whose values are `values`: its id,
@@ -436,12 +512,13 @@ impl<'m> Plan<'m> {
         let (assignments, multipliers) = values;
         JobSpec {
             index: cell * self.replicates as usize + r as usize,
-            id: job_id(assignments, r),
+            id: job_id(&self.id_assignments(cell, values), r),
             replicate: r,
             seed: replicate_seed(self.master_seed, r),
             traced: traced(&self.output, r, assignments),
             assignments: assignments.clone(),
             multipliers: multipliers.clone(),
+            design_row: self.design_row(cell),
         }
     }
 
@@ -478,7 +555,8 @@ impl<'m> Plan<'m> {
     pub fn id_keys(&self) -> Vec<u64> {
         let mut keys = Vec::with_capacity(self.len());
         for c in 0..self.cells {
-            let ids = CellIds::new(&self.cell(c).0);
+            let values = self.cell(c);
+            let ids = CellIds::new(&self.id_assignments(c, &values));
             keys.extend((0..self.replicates).map(|r| ids.key(r)));
         }
         keys.sort_unstable();
@@ -493,7 +571,8 @@ impl<'m> Plan<'m> {
         (shard.index - 1..self.len()).step_by(shard.count).map(move |i| {
             let c = i / per;
             if cell.as_ref().is_none_or(|(at, _)| *at != c) {
-                cell = Some((c, CellIds::new(&self.cell(c).0)));
+                let values = self.cell(c);
+                cell = Some((c, CellIds::new(&self.id_assignments(c, &values))));
             }
             cell.as_ref().expect("made above").1.key((i % per) as u32)
         })
@@ -508,8 +587,11 @@ impl<'m> Plan<'m> {
                 let replicates = (0..self.replicates)
                     .filter(|r| self.output.trace_replicates.as_ref().is_none_or(|rs| rs.contains(r)))
                     .count();
-                let matching = (0..self.cells).filter(|&c| matches_where(&self.output.trace_where, &self.cell(c).0));
-                matching.count() * replicates
+                // `trace_where` names grid paths only: every design row of a grid cell matches alike.
+                let matching = (0..self.grid_cells).filter(|&c| {
+                    matches_where(&self.output.trace_where, &self.try_grid_cell(c).expect("checked when planned").0)
+                });
+                matching.count() * self.design_rows() * replicates
             }
         }
     }
@@ -526,10 +608,11 @@ impl<'m> Plan<'m> {
                 (0..self.replicates).find(|r| self.output.trace_replicates.as_ref().is_none_or(|rs| rs.contains(r)))?
             }
         };
-        (0..self.cells).find_map(|c| {
-            let values = self.cell(c);
-            traced(&self.output, r, &values.0).then(|| self.cell_job(c, r, &values))
-        })
+        let rows = self.design_rows();
+        let grid_cell = (0..self.grid_cells)
+            .find(|&c| traced(&self.output, r, &self.try_grid_cell(c).expect("checked when planned").0))?;
+        let cell = grid_cell * rows;
+        Some(self.cell_job(cell, r, &self.cell(cell)))
     }
 
     /// The jobs of shard `i` of `n` (1-based): every n-th job, a balanced

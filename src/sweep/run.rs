@@ -354,6 +354,12 @@ pub fn summary_schema(plan: &Plan, model: &dyn Model) -> Vec<ColumnSpec> {
     for (path, of) in &plan.multiple_paths {
         s.push(ColumnSpec::new(format!("{path}/{of}"), ColumnKind::F64));
     }
+    if let Some(d) = &plan.design {
+        s.push(ColumnSpec::new(super::design::DESIGN_ROW, ColumnKind::I64));
+        for (j, path) in d.parameters().into_iter().enumerate() {
+            s.push(ColumnSpec::new(path, if d.is_integer(j) { ColumnKind::I64 } else { ColumnKind::F64 }));
+        }
+    }
     s.push(ColumnSpec::new("status", ColumnKind::Str));
     s.push(ColumnSpec::new("status_stride", ColumnKind::I64));
     s.push(ColumnSpec::new("status_reason", ColumnKind::Str));
@@ -369,6 +375,12 @@ fn row_of(plan: &Plan, job: &JobSpec, out: &JobOutput) -> Vec<Cell> {
     for (path, _) in &plan.multiple_paths {
         row.push(job.multipliers.iter().find(|(p, _)| p == path).map_or(Cell::Null, |(_, m)| Cell::F64(*m)));
     }
+    if let Some(d) = &plan.design {
+        row.push(job.design_row.map_or(Cell::Null, |r| Cell::I64(r as i64)));
+        for path in d.parameters() {
+            row.push(job.assignments.iter().find(|(p, _)| *p == path).map_or(Cell::Null, |(_, v)| cell_of(v)));
+        }
+    }
     row.push(Cell::Str(out.status.as_str().into()));
     row.push(out.status_stride.map_or(Cell::Null, Cell::I64));
     row.push(Cell::Str(out.reason.clone()));
@@ -381,14 +393,19 @@ pub fn identity(loaded: &LoadedSpec, plan: &Plan, model: &dyn Model) -> String {
     let output = toml::to_string(&loaded.spec.output).expect("output spec serializes");
     let multiples: Vec<String> = plan.multiple_paths.iter().map(|(p, o)| format!("{p}/{o}")).collect();
     // The crate version too: a different model version's results must not mix with these.
-    hex16(&format!(
+    let mut text = format!(
         "gaitsweep sweep v1 {}\n{}\nswept={}\nmultiples={}\nseed={}\n{output}",
         env!("CARGO_PKG_VERSION"),
         model.base_description(),
         plan.swept.join(","),
         multiples.join(","),
         plan.master_seed
-    ))
+    );
+    // A sweep without a design keeps the identity it had before designs were.
+    if let Some(d) = &plan.design {
+        text.push_str(&format!("\n{}", d.identity_text()));
+    }
+    hex16(&text)
 }
 
 /// The manifest a run writes.

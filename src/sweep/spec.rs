@@ -11,7 +11,7 @@ use crate::diagnostics::{did_you_mean, nearest, printable, toml_message};
 
 /// Top-level keys of a sweep spec.
 pub const SPEC_KEYS: &[&str] =
-    &["name", "description", "base", "set", "grid", "zip", "replicates", "seed", "output", "locate"];
+    &["name", "description", "base", "set", "grid", "zip", "design", "replicates", "seed", "output", "locate"];
 
 /// Most values one range may produce.
 pub const MAX_RANGE_VALUES: i64 = 1_000_000;
@@ -63,7 +63,7 @@ pub enum SpecError {
     MultiplesOfChain { axis: String, of: String, of_of: String },
     #[error("{axis} is empty: an axis needs at least one value")]
     EmptyAxis { axis: String },
-    #[error("{axis}: value {value} is not a number or boolean")]
+    #[error("{axis}: value {value} is not a number, boolean or name")]
     NotNumberOrBoolean { axis: String, value: toml::Value },
     #[error("{axis}: value {value} is not a number (the values of a multiples_of axis are multipliers)")]
     NotNumber { axis: String, value: toml::Value },
@@ -137,6 +137,28 @@ pub enum SpecError {
     BadOutput { path: String, error: toml::de::Error },
     #[error("`{path}` is swept; override its values with {axis}=[...]")]
     SweptOverriddenAsFixed { path: String, axis: String },
+
+    // `[design]` (its own errors name their `design.<key>`).
+    #[error(transparent)]
+    Design(#[from] crate::design::DesignError),
+    #[error(
+        "a spec has a [design] or a [locate], not both: `gaitsweep locate` searches one axis within each grid cell, \
+         a design varies its parameters within each cell"
+    )]
+    DesignAndLocate,
+    #[error("`{path}` is both a design parameter and fixed in [set]; remove one")]
+    DesignParameterFixed { path: String },
+    #[error(
+        "axis `{axis}`: `multiples_of = \"{of}\"` names a design parameter, whose value changes from design row to \
+         row; give the axis its own values"
+    )]
+    MultiplesOfDesignParameter { axis: String, of: String },
+    #[error(
+        "`{path}`: use design.<key>=VALUE (e.g. design.samples=512) or design.parameters.<path>={{ range = [lo, hi] }}"
+    )]
+    DesignOverrideForm { path: String },
+    #[error("`{path}` is a design parameter; change its range with design.parameters.{path}={{ range = [lo, hi] }}")]
+    DesignParameterOverriddenAsFixed { path: String },
 }
 
 impl Blame for SpecError {
@@ -238,6 +260,9 @@ pub struct SweepSpec {
     /// The searched axis of `gaitsweep locate` (read by `search::spec`; `run` ignores it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub locate: Option<toml::Table>,
+    /// A study design inside each grid cell (read by [`super::design::design_of`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<toml::Table>,
 }
 
 fn one() -> u32 {
@@ -364,6 +389,7 @@ fn validate_shape(spec: &SweepSpec) -> Result<(), SpecError> {
         return Err(SpecError::ZeroTraceEvery);
     }
     let factors = factors(spec)?;
+    super::design::design_of(spec)?;
     let swept: Vec<&str> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.as_str())).collect();
     if let Some(path) = spec.output.trace_where.keys().find(|p| !swept.contains(&p.as_str())) {
         let nearest = nearest(path, swept.iter().copied()).map(str::to_string);
@@ -502,7 +528,8 @@ fn axis(location: &str, path: &str, def: &toml::Value) -> Result<Axis, SpecError
     for v in &values {
         let value = || v.clone();
         match (number(v), v, &multiples_of) {
-            (None, toml::Value::Boolean(_), None) => {}
+            // A name (of a model update, a protocol, a preset): the model checks it.
+            (None, toml::Value::Boolean(_) | toml::Value::String(_), None) => {}
             (None, _, None) => return Err(SpecError::NotNumberOrBoolean { axis: at(), value: value() }),
             (None, _, Some(_)) => return Err(SpecError::NotNumber { axis: at(), value: value() }),
             (Some(x), _, _) if !x.is_finite() => return Err(SpecError::NotFinite { axis: at(), value: value() }),
@@ -618,6 +645,8 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Spec
                 spec.grid.insert(axis_path.to_string(), value);
             } else if let Some(rest) = path.strip_prefix("zip.") {
                 override_zip(spec, path, rest, value)?;
+            } else if let Some(key) = path.strip_prefix("design.") {
+                override_design(spec, path, key, value)?;
             } else if let Some(key) = path.strip_prefix("locate.") {
                 // Checked by `gaitsweep locate` (search::spec), which reads the table.
                 spec.locate.get_or_insert_with(toml::Table::new).insert(key.to_string(), value);
@@ -627,6 +656,11 @@ pub fn apply_override(spec: &mut SweepSpec, assignment: &str) -> Result<(), Spec
                 spec.output = t.try_into().map_err(|error| SpecError::BadOutput { path: path.to_string(), error })?;
             } else {
                 let p = path.strip_prefix("set.").unwrap_or(path);
+                let in_design =
+                    |d: &toml::Table| d.get("parameters").and_then(|t| t.as_table()).is_some_and(|t| t.contains_key(p));
+                if spec.design.as_ref().is_some_and(in_design) {
+                    return Err(SpecError::DesignParameterOverriddenAsFixed { path: p.to_string() });
+                }
                 if let Some(axis) = swept_as(spec, p) {
                     return Err(SpecError::SweptOverriddenAsFixed { path: p.to_string(), axis });
                 }
@@ -661,11 +695,34 @@ fn override_zip(spec: &mut SweepSpec, path: &str, rest: &str, value: toml::Value
     Ok(())
 }
 
+/// `design.<key>` or `design.parameters.<path>` (`key` is what follows
+/// `design.`): sets that key of the `[design]` table (making it if needed).
+fn override_design(spec: &mut SweepSpec, path: &str, key: &str, value: toml::Value) -> Result<(), SpecError> {
+    let design = spec.design.get_or_insert_with(toml::Table::new);
+    match key.strip_prefix("parameters.") {
+        Some(parameter) if !parameter.is_empty() => {
+            let entry = design.entry("parameters").or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let toml::Value::Table(parameters) = entry else {
+                return Err(SpecError::DesignOverrideForm { path: path.to_string() });
+            };
+            parameters.insert(parameter.to_string(), value);
+        }
+        _ if key.is_empty() || key.contains('.') || key == "parameters" => {
+            return Err(SpecError::DesignOverrideForm { path: path.to_string() });
+        }
+        _ => {
+            design.insert(key.to_string(), value);
+        }
+    }
+    Ok(())
+}
+
 /// How to override the values of `path` if it is swept: `grid.<path>` or `zip.<i>.<path>`.
 fn swept_as(spec: &SweepSpec, path: &str) -> Option<String> {
     if spec.grid.contains_key(path) {
         return Some(format!("grid.{path}"));
     }
+
     spec.zip.iter().position(|g| g.contains_key(path)).map(|i| format!("zip.{i}.{path}"))
 }
 
@@ -727,12 +784,12 @@ mod tests {
             (
                 named("replicate = 2\n"),
                 "s.toml: unknown top-level key `replicate` (did you mean `replicates`?); valid keys: name, description, \
-                 base, set, grid, zip, replicates, seed, output, locate",
+                 base, set, grid, zip, design, replicates, seed, output, locate",
             ),
             (
                 named("qqqqqq = 2\n"),
                 "s.toml: unknown top-level key `qqqqqq`; valid keys: name, description, base, set, grid, zip, \
-                 replicates, seed, output, locate",
+                 design, replicates, seed, output, locate",
             ),
             (named("[grid\n"), "s.toml: TOML parse error at line 2, column 6 unclosed table, expected `]`"),
             (
@@ -804,8 +861,12 @@ mod tests {
             ),
             (named("[grid]\n\"a.b\" = []\n"), "s.toml: grid.\"a.b\" is empty: an axis needs at least one value"),
             (
-                named("[grid]\n\"a.b\" = [\"fast\"]\n"),
-                "s.toml: grid.\"a.b\": value \"fast\" is not a number or boolean",
+                named("[grid]\n\"a.b\" = [{ x = 1 }]\n"),
+                "s.toml: grid.\"a.b\": value { x = 1 } is not a number, boolean or name",
+            ),
+            (
+                named("[grid]\n\"a.b\" = { values = [\"fast\"], multiples_of = \"c\" }\n"),
+                "s.toml: grid.\"a.b\": value \"fast\" is not a number (the values of a multiples_of axis are multipliers)",
             ),
             (
                 named("[grid]\n\"a.b\" = { values = [true], multiples_of = \"c\" }\n"),
@@ -858,7 +919,7 @@ mod tests {
             ),
             (
                 named("[[zip]]\n\"a.b\" = [0]\n\"c.d\" = [[1]]\n"),
-                "s.toml: zip[0].\"c.d\": value [1] is not a number or boolean",
+                "s.toml: zip[0].\"c.d\": value [1] is not a number, boolean or name",
             ),
             (
                 named("[grid]\n\"a.b\" = { linspace = [0, 1, 3], logspace = [1, 2, 3] }\n"),

@@ -5,8 +5,6 @@
 //! later version, so a change to the ChaCha streams or to the order of the
 //! draws shows here.
 
-
-
 use super::fixtures::weight;
 use gaitsweep::design::{Design, Morris, Saltelli, Sample};
 use std::sync::Arc;

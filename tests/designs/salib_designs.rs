@@ -2,8 +2,6 @@
 //! script from the pinned SALib): Sobol' points, Saltelli layouts before
 //! and after scaling, the log scale, Morris' grid.
 
-
-
 use super::fixtures::{fixture, floats, ints, u64s, usize_of, weight};
 use gaitsweep::design::sobol::Points;
 use gaitsweep::design::{Design, Morris, Parameter, Problem, Saltelli, Scale, Sobol};

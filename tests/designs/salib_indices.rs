@@ -3,8 +3,6 @@
 //! script from the pinned SALib): point estimates to 1e-9 (absolute below
 //! 1, relative above), bootstrap half-widths of the same size.
 
-
-
 use super::fixtures::{close, fixture, floats, usize_of, worst};
 use std::sync::Arc;
 

@@ -12,7 +12,9 @@
 //! * [`learning_curves`] ([`LearningCurves`]): two stacked panels sharing the
 //!   stride axis, with the protocol's phases as shaded bands;
 //! * [`tongue`] ([`Tongue`]): heat-map panels on one colour scale, side by
-//!   side or in a grid (the Arnold tongue of entrainment).
+//!   side or in a grid (the Arnold tongue of entrainment);
+//! * [`indices`] ([`Indices`]): sensitivity indices per parameter with
+//!   their 95 % ranges.
 //!
 //! Shared pieces: `canvas` (the two backends, the embedded font, the files),
 //! `style` (sizes, palette, markers), `text` (titles and fitted labels),
@@ -46,6 +48,7 @@
 
 mod canvas;
 mod heat_map;
+mod indices;
 mod learning_curves;
 mod legend;
 mod line_chart;
@@ -61,6 +64,7 @@ use std::path::PathBuf;
 
 pub use canvas::files;
 pub use heat_map::{HeatMap, heat_map};
+pub use indices::{Indices, indices};
 pub use learning_curves::{LearningCurves, Panel, Phase, learning_curves};
 pub use line_chart::{LineChart, RefLine, line_chart};
 pub use tongue::{Tongue, tongue};

@@ -4,12 +4,15 @@
 //! gradient checks, pulse locking and final set-points, each column listed
 //! once with how it is read.
 
-use crate::config::{Config, ConfigError};
+pub mod variants;
+
+use crate::config::{Config, ConfigError, RECIPE_PARTS, names_of};
 use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::job::{Job, JobResult, Observer, Recorder};
 use crate::metrics::{ExponentialFit, PhaseMetrics, PhaseStats, fit_exponential};
 use crate::protocol::PhaseSpan;
 use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, ModelError, Status};
+pub use variants::Variant;
 
 /// Names of the per-phase metrics of the summary: the column of metric `m`
 /// of phase `label` is `label.m` ([`phase_column`]).
@@ -205,36 +208,129 @@ pub fn check_trace(strides: usize, every: usize) -> Result<(), TraceTooLarge> {
     if rows > MAX_TRACE_ROWS { Err(TraceTooLarge { rows, strides, every }) } else { Ok(()) }
 }
 
-/// The biped, its learner and a protocol, from a resolved base configuration.
-pub struct BipedModel {
-    pub base: Config,
+/// A configuration's result columns: how each is read from its own
+/// phases, and where it lies in the summary's columns.
+struct Layout {
     phases: Vec<PhaseSpan>,
     columns: Vec<SummaryColumn>,
+    at: Vec<usize>,
+}
+
+impl Layout {
+    fn of(config: &Config) -> Result<Layout, ConfigError> {
+        let phases = Job::new(config.clone())?.phases;
+        let columns = summary_columns(&phases);
+        Ok(Layout { phases, columns, at: Vec::new() })
+    }
+
+    fn specs(&self) -> Vec<ColumnSpec> {
+        self.columns.iter().map(|c| ColumnSpec::new(c.name.clone(), c.kind)).collect()
+    }
+}
+
+/// The biped, its learner and a protocol, from a resolved base
+/// configuration, and the variants of it that a sweep's preset or protocol
+/// axis builds jobs from ([`variants`]).
+pub struct BipedModel {
+    pub base: Config,
+    own: Layout,
+    variants: Vec<(Variant, Option<Layout>)>,
+    /// The summary's result columns: the base's, and those of the variants'
+    /// protocols it lacks.
+    schema: Vec<ColumnSpec>,
 }
 
 impl std::fmt::Debug for BipedModel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BipedModel").field("base", &self.base).field("phases", &self.phases).finish()
+        let names: Vec<_> = self.variants.iter().map(|(v, _)| (&v.preset, &v.protocol)).collect();
+        f.debug_struct("BipedModel").field("base", &self.base).field("variants", &names).finish()
     }
 }
 
 impl BipedModel {
     pub fn new(base: Config) -> Result<Self, ConfigError> {
-        let job = Job::new(base.clone())?;
-        let columns = summary_columns(&job.phases);
-        Ok(BipedModel { phases: job.phases, base, columns })
+        BipedModel::with_variants(base, Vec::new())
     }
 
-    /// The configuration of one job: the base with the job's assignments.
+    /// The model of `base` and of its `variants` (those that did not
+    /// compose refuse their axis value when the sweep is planned).
+    pub fn with_variants(base: Config, variants: Vec<Variant>) -> Result<Self, ConfigError> {
+        let mut own = Layout::of(&base)?;
+        let mut variants: Vec<(Variant, Option<Layout>)> = variants
+            .into_iter()
+            .map(|mut v| {
+                let layout = match &v.config {
+                    Ok(c) => match Layout::of(c) {
+                        Ok(l) => Some(l),
+                        Err(e) => {
+                            v.config = Err(e.to_string());
+                            None
+                        }
+                    },
+                    Err(_) => None,
+                };
+                (v, layout)
+            })
+            .collect();
+        let mut lists = vec![own.specs()];
+        lists.extend(variants.iter().filter_map(|(_, l)| l.as_ref().map(Layout::specs)));
+        let schema = variants::union(&lists);
+        let place = |l: &mut Layout| {
+            l.at =
+                l.columns.iter().map(|c| schema.iter().position(|s| s.name == c.name).expect("in the union")).collect()
+        };
+        place(&mut own);
+        variants.iter_mut().filter_map(|(_, l)| l.as_mut()).for_each(place);
+        Ok(BipedModel { base, own, variants, schema })
+    }
+
+    /// The model a [`BipedModel::description`] describes (a sweep folder's
+    /// stored `base_config`).
+    pub fn from_description(text: &str) -> Result<Self, ModelError> {
+        let (base, variants) = variants::read_description(text)?;
+        Ok(BipedModel::with_variants(base, variants)?)
+    }
+
+    /// The base configuration and the variants, as TOML
+    /// ([`variants::describe`]).
+    pub fn description(&self) -> String {
+        let vs: Vec<Variant> = self.variants.iter().map(|(v, _)| v.clone()).collect();
+        variants::describe(&self.base, &vs)
+    }
+
+    /// The variant a job's values name (its `preset` and `protocol`
+    /// values), or `None` for the base.
+    fn variant_of(&self, assignments: &[(String, toml::Value)]) -> Option<&(Variant, Option<Layout>)> {
+        let name = |part: &str| assignments.iter().find(|(p, _)| p == part).and_then(|(_, v)| v.as_str());
+        let (preset, protocol) = (name("preset"), name("protocol"));
+        if preset.is_none() && protocol.is_none() {
+            return None;
+        }
+        self.variants.iter().find(|(v, _)| v.is_for(preset, protocol))
+    }
+
+    /// The configuration of one job: its variant's (or the base) with the
+    /// job's other assignments.
     pub fn config_for(&self, job: &JobSpec) -> Result<Config, ConfigError> {
-        let mut c = self.base.clone();
-        c.set_many(&job.assignments)?;
+        let mut c = match self.variant_of(&job.assignments) {
+            None => self.base.clone(),
+            Some((v, _)) => v.config.clone().map_err(ConfigError::Variant)?,
+        };
+        let settings: Vec<(String, toml::Value)> =
+            job.assignments.iter().filter(|(p, _)| !RECIPE_PARTS.contains(&p.as_str())).cloned().collect();
+        c.set_many(&settings)?;
         Ok(c)
     }
 
-    /// The summary row of a job.
-    fn values(&self, result: &JobResult, phases: &[PhaseStats]) -> Vec<Cell> {
-        let fits: Vec<Fits> = self
+    /// The columns of a job's own configuration.
+    fn layout_for(&self, job: &JobSpec) -> &Layout {
+        self.variant_of(&job.assignments).and_then(|(_, l)| l.as_ref()).unwrap_or(&self.own)
+    }
+
+    /// The summary row of a job whose configuration has `layout`'s
+    /// columns: null in the others.
+    fn values(&self, layout: &Layout, result: &JobResult, phases: &[PhaseStats]) -> Vec<Cell> {
+        let fits: Vec<Fits> = layout
             .phases
             .iter()
             .zip(phases)
@@ -247,14 +343,38 @@ impl BipedModel {
             })
             .collect();
         let s = JobSummary { result, phases, fits: &fits };
-        self.columns.iter().map(|c| (c.read)(&s)).collect()
+        let mut row = vec![Cell::Null; self.schema.len()];
+        for (c, at) in layout.columns.iter().zip(&layout.at) {
+            row[*at] = (c.read)(&s);
+        }
+        row
+    }
+
+    /// The canonical value of `part` (`preset` or `protocol`): a name the
+    /// sweep's variants have, composed.
+    fn canonical_part(&self, part: &'static str, value: &toml::Value) -> Result<toml::Value, ModelError> {
+        let toml::Value::String(name) = value else {
+            return Err(ConfigError::PartNotAName { part, value: value.to_string() }.into());
+        };
+        match self.variants.iter().find(|(v, _)| v.name_of(part) == Some(name.as_str())) {
+            Some((v, _)) => v.config.as_ref().map(|_| value.clone()).map_err(|e| e.clone().into()),
+            None if part == "preset" => Err(ConfigError::UnknownPreset(name.clone()).into()),
+            None => Err(crate::protocol::ProtocolError::unknown(name, None).into()),
+        }
     }
 }
 
 impl Model for BipedModel {
     fn canonical(&self, path: &str, value: &toml::Value) -> Result<toml::Value, ModelError> {
+        if let Some(part) = RECIPE_PARTS.iter().find(|p| **p == path) {
+            return self.canonical_part(part, value);
+        }
         let mut c = self.base.clone();
         c.set(path, value.clone())?;
+        if names_of(path).is_some() && value.is_str() {
+            // A name stays a name: its summary column is a string column.
+            return Ok(value.clone());
+        }
         // A leaf written only where it differs from its default reads back as
         // absent when set to the default: its canonical value is the one given.
         let absent = || c.optional_leaves().into_iter().find(|l| l.path == path).map(|l| l.kind.coerce(value));
@@ -266,11 +386,11 @@ impl Model for BipedModel {
     }
 
     fn columns(&self) -> Vec<ColumnSpec> {
-        self.columns.iter().map(|c| ColumnSpec::new(c.name.clone(), c.kind)).collect()
+        self.schema.clone()
     }
 
     fn run(&self, spec: &JobSpec, trace_every: Option<usize>) -> JobOutput {
-        let width = self.columns.len();
+        let width = self.schema.len();
         let job = match self.config_for(spec).and_then(Job::new) {
             Ok(j) => j,
             Err(e) => return JobOutput::error(e.to_string(), width),
@@ -297,7 +417,7 @@ impl Model for BipedModel {
             status,
             status_stride,
             reason,
-            values: self.values(&result, &metrics.stats()),
+            values: self.values(self.layout_for(spec), &result, &metrics.stats()),
             trace: recorder.map(|r| trace_table(&r.into_records())),
             trace_metadata,
             wall_seconds: result.wall_seconds,
@@ -306,7 +426,7 @@ impl Model for BipedModel {
     }
 
     fn base_description(&self) -> String {
-        self.base.to_toml()
+        self.description()
     }
 
     fn check(&self, spec: &JobSpec, trace_every: Option<usize>) -> Result<(), ModelError> {
@@ -343,7 +463,7 @@ impl Model for BipedModel {
                     let started = std::time::Instant::now();
                     let mut metrics = PhaseMetrics::of(&job);
                     let r = job.run(spec.seed, &mut [&mut metrics]);
-                    let _ = self.values(&r, &metrics.stats());
+                    let _ = self.values(self.layout_for(spec), &r, &metrics.stats());
                     started.elapsed().as_secs_f64() * full as f64 / r.strides_walked.max(1) as f64
                 }
                 Err(_) => 0.0,
@@ -368,5 +488,64 @@ mod tests {
             "its trace would hold 1500001 rows (3000000 strides, every 2. kept), more than 1000000 per job; raise \
              output.trace_every or trace fewer strides"
         );
+    }
+
+    fn job(assignments: &[(&str, toml::Value)]) -> JobSpec {
+        JobSpec {
+            index: 0,
+            id: "0".repeat(16),
+            replicate: 0,
+            seed: 1,
+            assignments: assignments.iter().map(|(p, v)| (p.to_string(), v.clone())).collect(),
+            multipliers: Vec::new(),
+            traced: false,
+            design_row: None,
+        }
+    }
+
+    #[test]
+    fn names_stay_names_and_a_protocol_axis_picks_its_variant_with_the_union_of_columns() {
+        let short = |mut c: Config| {
+            c.protocol.strides = Some(60);
+            c
+        };
+        let base = short(Config::default());
+        let mut savings = base.clone();
+        savings.protocol = crate::protocol::Protocol::preset("split-savings").unwrap();
+        savings.protocol.strides = Some(60);
+        let variants = vec![
+            Variant { preset: None, protocol: Some("classic-split".into()), config: Ok(base.clone()) },
+            Variant { preset: None, protocol: Some("split-savings".into()), config: Ok(savings) },
+            Variant { preset: None, protocol: Some("nope".into()), config: Err("unknown protocol `nope`".into()) },
+        ];
+        let m = BipedModel::with_variants(base.clone(), variants).unwrap();
+        let s = |x: &str| toml::Value::String(x.into());
+        assert_eq!(m.canonical("learner.model_update", &s("rls")).unwrap(), s("rls"));
+        assert_eq!(m.canonical("learner.model_update", &toml::Value::Integer(1)).unwrap(), toml::Value::Integer(1));
+        assert!(m.canonical("learner.model_update", &s("lms")).unwrap_err().to_string().contains("unknown name"));
+        assert_eq!(m.canonical("protocol", &s("split-savings")).unwrap(), s("split-savings"));
+        assert_eq!(m.canonical("protocol", &s("nope")).unwrap_err().to_string(), "unknown protocol `nope`");
+        assert!(m.canonical("protocol", &toml::Value::Integer(2)).unwrap_err().to_string().contains("must be a name"));
+        let names: Vec<String> = m.columns().into_iter().map(|c| c.name).collect();
+        let at = |n: &str| names.iter().position(|c| c == n).unwrap_or_else(|| panic!("no column {n}"));
+        assert!(at("tied.sta_late") < at("split1.energy_early") && at("split1.sta_late") < at("split.energy_early"));
+        assert!(
+            at("washout.sta_late") < at("split2.energy_early") && at("split2.sta_late") < at("washout.sla_aftereffect")
+        );
+        let rate = ("learner.learning_rate", toml::Value::Float(2e-4));
+        let job = job(&[("protocol", s("split-savings")), rate]);
+        let c = m.config_for(&job).unwrap();
+        assert_eq!((c.protocol.name.as_str(), c.learner.learning_rate), ("split-savings", 2e-4));
+        let row = m.run(&job, None).values;
+        assert_eq!(row.len(), names.len());
+        assert!(matches!(row[at("split1.sla_late")], Cell::F64(_)) && row[at("split.sla_late")] == Cell::Null);
+        let classic = m.run(&super::tests::job(&[("protocol", s("classic-split"))]), None).values;
+        assert!(matches!(classic[at("split.sla_late")], Cell::F64(_)) && classic[at("split1.sla_late")] == Cell::Null);
+        // The base alone: its own columns, as before.
+        let plain = BipedModel::new(base).unwrap();
+        assert_eq!(plain.columns().len(), summary_columns(&plain.own.phases).len());
+        assert_eq!(plain.base_description(), plain.base.to_toml());
+        let again = BipedModel::from_description(&m.base_description()).unwrap();
+        assert_eq!((again.columns(), again.base_description()), (m.columns(), m.base_description()));
     }
 }
