@@ -158,6 +158,14 @@ fn plan_shows_the_design_and_its_json_holds_it() {
     let o = gaitsweep(&["plan", s(&write(&d, "g.toml", &format!("name = \"g\"\n{BASE}"))), "--json"]);
     ok(&o);
     assert!(stdout(&o).contains("\"design\":null"), "a grid's plan has no design");
+    let no_grid = BASE.replace("[grid]\n\"learner.trust_region\" = [0.0, 0.25]\n", "");
+    let o = gaitsweep(&["plan", s(&write(&d, "one.toml", &format!("name = \"one\"\n{no_grid}{SOBOL}")))]);
+    ok(&o);
+    assert!(
+        stdout(&o).contains("  16 cells (1 grid cell x 16 design rows) x 2 replicates = 32 jobs (0 with traces)"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]

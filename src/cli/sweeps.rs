@@ -216,10 +216,11 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
         }
         if let Some(d) = &plan.design {
             say!("  design: {}", describe_design(d));
+            let grid = plan.cells() / d.rows();
+            let grid = if grid == 1 { "1 grid cell".to_string() } else { format!("{grid} grid cells") };
             say!(
-                "  {} cells ({} grid cells x {} design rows) x {} replicates = {n} jobs ({traced} with traces)",
+                "  {} cells ({grid} x {} design rows) x {} replicates = {n} jobs ({traced} with traces)",
                 plan.cells(),
-                plan.cells() / d.rows(),
                 d.rows(),
                 plan.replicates
             );
