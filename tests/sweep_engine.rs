@@ -11,6 +11,7 @@ use common::*;
 use gaitsweep::config::{Config, Recipe};
 use gaitsweep::protocol::Protocol;
 use gaitsweep::summary::BipedModel;
+use gaitsweep::sweep::design::{PlannedDesign, design_of};
 use gaitsweep::sweep::plan::{canonical_text, job_id, replicate_seed};
 use gaitsweep::sweep::spec::{LoadedSpec, SweepSpec, factors, parse};
 use gaitsweep::sweep::{JobSpec, Model, Plan, Shard};
@@ -108,6 +109,9 @@ type Listed = (String, u32, u64, Vec<(String, String)>, Vec<(String, f64)>);
 /// of the cell's (or the base's) value, then every replicate.
 fn listed_the_old_way(spec: &SweepSpec, model: &dyn Model, limit: usize) -> Vec<Listed> {
     let factors = factors(spec).unwrap();
+    // A [design] runs inside each grid cell: its rows' values after the grid's, `design.row` in the id.
+    let design = design_of(spec).unwrap().map(|d| PlannedDesign::new(&d, spec.seed, model).unwrap());
+    let rows = design.as_ref().map_or(1, |d| d.rows());
     let swept: Vec<String> = factors.iter().flat_map(|f| f.axes.iter().map(|a| a.path.clone())).collect();
     let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
     let mut digit = vec![0usize; factors.len()];
@@ -132,12 +136,21 @@ fn listed_the_old_way(spec: &SweepSpec, model: &dyn Model, limit: usize) -> Vec<
             multipliers.push((path, m));
         }
         values.sort_by_key(|(p, _)| swept.iter().position(|s| s == p));
-        for r in 0..spec.replicates {
-            if out.len() == limit {
-                break 'cells;
+        for row in 0..rows {
+            let mut values = values.clone();
+            let mut id_values = values.clone();
+            if let Some(d) = &design {
+                values.extend(d.values(row));
+                id_values = values.clone();
+                id_values.push(("design.row".to_string(), toml::Value::Integer(row as i64)));
             }
-            let text = values.iter().map(|(p, v)| (p.clone(), canonical_text(v))).collect();
-            out.push((job_id(&values, r), r, replicate_seed(spec.seed, r), text, multipliers.clone()));
+            for r in 0..spec.replicates {
+                if out.len() == limit {
+                    break 'cells;
+                }
+                let text = values.iter().map(|(p, v)| (p.clone(), canonical_text(v))).collect();
+                out.push((job_id(&id_values, r), r, replicate_seed(spec.seed, r), text, multipliers.clone()));
+            }
         }
         // The odometer: the last factor fastest.
         let mut k = factors.len();
@@ -192,7 +205,8 @@ fn the_streamed_plan_lists_the_jobs_the_old_enumeration_did_on_every_shipped_spe
         let new: Vec<Listed> = plan.jobs().take(COMPARED).map(|j| listed(&j)).collect();
         assert!(old == new, "{}: the streamed plan differs", p.display());
         let cells: usize = factors(&loaded.spec).unwrap().iter().map(|f| f.len()).product();
-        assert_eq!(plan.len(), cells * loaded.spec.replicates as usize, "{}", p.display());
+        let rows = design_of(&loaded.spec).unwrap().map_or(1, |d| d.rows());
+        assert_eq!(plan.len(), cells * rows * loaded.spec.replicates as usize, "{}", p.display());
         // A job made on its own is the job of the list, to the last one.
         for i in [0, plan.len() / 3, plan.len() - 1] {
             assert_eq!(plan.job(i).index, i);
