@@ -335,6 +335,14 @@ impl Config {
             .collect::<Result<Vec<_>, ConfigError>>()?;
         let updated = crate::paths::set_many(self, &coded, &self.optional_leaves()).map_err(|(path, e)| match e {
             crate::paths::PathError::Unknown => self.unknown(&path),
+            // A word given to a number or boolean: shown as the word, as it was
+            // typed on a command line (it reads as a name only because names are
+            // values too).
+            crate::paths::PathError::NotAValue(word) => ConfigError::Type {
+                path,
+                value: word.clone(),
+                source: Box::new(crate::paths::PathError::NotAValue(word)),
+            },
             source => ConfigError::Type {
                 value: assignments.iter().find(|(p, _)| *p == path).map_or(String::new(), |(_, v)| value_text(v)),
                 path,
@@ -634,7 +642,7 @@ mod tests {
             "`learner.model_update` = \"lms\": unknown name; valid: window, rls, nlms (or their codes 0 to 2)"
         );
         let e = c.set_str("learner.learning_rate", "fast").unwrap_err();
-        assert_eq!(e.to_string(), "`learner.learning_rate` = \"fast\": `fast` is not a number or boolean");
+        assert_eq!(e.to_string(), "`learner.learning_rate` = fast: `fast` is not a number or boolean");
         assert_eq!(names_of("learner.model_update"), Some(&["window", "rls", "nlms"][..]));
         assert_eq!(names_of("learner.learning_rate"), None);
     }

@@ -49,11 +49,7 @@ fn a_model_update_is_named_in_set_in_a_config_file_and_refused_with_the_valid_na
     );
     let o = gaitsweep(&["simulate", "--set", "learner.learning_rate=fast", "--strides", "40"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("`learner.learning_rate` = \"fast\": `fast` is not a number or boolean"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("`learner.learning_rate` = fast: `fast` is not a number or boolean"), "{}", stderr(&o));
 }
 
 #[test]
