@@ -40,6 +40,49 @@ pub struct FitArgs {
 const MAX_START_POINTS: usize = 10_000;
 
 pub fn fit(a: FitArgs) -> Result<(), CliError> {
+    let (r, files) = fitted(&a).map_err(CliError::from)?;
+    if a.json {
+        say!("{}", crate::fit::output::fit_json(&r));
+    } else {
+        print_fit(&r);
+        for f in &files {
+            say!("wrote {}", f.display());
+        }
+    }
+    if let Some(w) = infinite_starts_warning(&r, a.start_points) {
+        tell!("warning: {w}");
+    }
+    Ok(())
+}
+
+/// Why `fit` failed: the command's error (the user's input, or the files
+/// of `--out` not written), or the fit itself (an input error, or a search
+/// that found no finite objective, which is the model's failure, not the
+/// disk's: the Python package tells them apart).
+#[derive(Debug)]
+pub enum FittedError {
+    Cli(CliError),
+    Fit(FitError),
+}
+
+impl From<CliError> for FittedError {
+    fn from(e: CliError) -> Self {
+        FittedError::Cli(e)
+    }
+}
+
+impl From<FittedError> for CliError {
+    fn from(e: FittedError) -> Self {
+        match e {
+            FittedError::Cli(e) => e,
+            FittedError::Fit(e) => fit_error(e),
+        }
+    }
+}
+
+/// `fit`'s work without the terminal: the fit, and the files written into
+/// `--out` (none without it).
+pub fn fitted(a: &FitArgs) -> Result<(FitResult, Vec<PathBuf>), FittedError> {
     let config = a.config.resolve()?;
     let free = a.free.iter().map(|s| parse_free(s)).collect::<Result<Vec<_>, _>>();
     let free = free.map_err(|e| CliError::input(e.to_string()))?;
@@ -50,35 +93,30 @@ pub fn fit(a: FitArgs) -> Result<(), CliError> {
         check_out_folder(dir).map_err(fit_error)?;
     }
     if !(1..=MAX_START_POINTS).contains(&a.start_points) {
-        return Err(CliError::input(format!(
+        return Err(FittedError::Cli(CliError::input(format!(
             "--start-points {}: must be at least 1 and at most {MAX_START_POINTS}",
             a.start_points
-        )));
+        ))));
     }
     let budget = Budget { start_points: a.start_points, iterations: a.max_iters, ..Budget::default() };
-    let req = FitRequest { config, data: a.data, free, replicates: a.replicates, seed: a.seed, budget };
-    let r = crate::fit::fit(&req).map_err(fit_error)?;
+    let req = FitRequest { config, data: a.data.clone(), free, replicates: a.replicates, seed: a.seed, budget };
+    let r = crate::fit::fit(&req).map_err(FittedError::Fit)?;
     let files = match &a.out {
         Some(dir) => crate::fit::output::write(dir, &r).map_err(|e| CliError::failure(e.to_string()))?,
         None => Vec::new(),
     };
-    if a.json {
-        say!("{}", crate::fit::output::fit_json(&r));
-    } else {
-        print_fit(&r);
-        for f in &files {
-            say!("wrote {}", f.display());
-        }
-    }
-    if let Some((at, why)) = &r.first_infinite {
-        tell!(
-            "warning: {} of {} start points have no finite objective (at the first, {at}: {why}); the fit is the best \
-             of the others",
-            r.infinite_starts,
-            req.budget.start_points
-        );
-    }
-    Ok(())
+    Ok((r, files))
+}
+
+/// What the user is told of start points without a finite objective, if
+/// any (`start_points` of them in all).
+pub fn infinite_starts_warning(r: &FitResult, start_points: usize) -> Option<String> {
+    let (at, why) = r.first_infinite.as_ref()?;
+    Some(format!(
+        "{} of {start_points} start points have no finite objective (at the first, {at}: {why}); the fit is the best \
+         of the others",
+        r.infinite_starts
+    ))
 }
 
 /// Exit 2 for what the user gave, 1 for a fit that failed.

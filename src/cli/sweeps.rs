@@ -5,13 +5,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
+use super::api::{RunRequest, RunSetup, SpecSource};
 use super::progress::Terminal;
 use super::slurm::sh_path;
 use crate::config::{Config, Recipe, RecipePart};
 use crate::protocol::Protocol;
 use crate::summary::{BipedModel, Variant};
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
-use crate::sweep::run::{RunOptions, summary_schema};
+use crate::sweep::run::summary_schema;
 use crate::sweep::store::Store;
 use crate::sweep::{Blame, LoadedSpec, Model, ModelError, Plan, Shard};
 
@@ -109,9 +110,7 @@ pub fn variants(loaded: &LoadedSpec) -> Result<Vec<Variant>, CliError> {
 }
 
 pub(super) fn load(spec: &Path, set: &[String]) -> Result<(LoadedSpec, BipedModel), CliError> {
-    let loaded = LoadedSpec::load(spec, set)?;
-    let model = BipedModel::with_variants(base_config(&loaded)?, variants(&loaded)?)?;
-    Ok((loaded, model))
+    SpecSource::File(spec.to_path_buf()).load(set)
 }
 
 fn default_threads() -> usize {
@@ -157,20 +156,43 @@ fn human_seconds(s: f64) -> String {
     }
 }
 
-pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
-    let (loaded, model) = load(spec, set)?;
-    let plan = Plan::of_loaded(&loaded, &model, yes)?;
+/// What `plan` shows, computed once for its text and its JSON.
+pub(super) struct Planned<'m> {
+    plan: Plan<'m>,
+    threads: usize,
+    per_job: f64,
+    seconds: f64,
+    bytes: f64,
+    /// Of `bytes`, the parts' (they stay beside the merged tables).
+    parts_bytes: f64,
+    columns: usize,
+}
+
+/// The plan of `loaded` and its estimates on `threads` (default: all
+/// cores), from a calibration run of sampled jobs.
+pub(super) fn planned<'m>(
+    loaded: &LoadedSpec,
+    model: &'m BipedModel,
+    yes: bool,
+    threads: Option<usize>,
+) -> Result<Planned<'m>, CliError> {
+    let plan = Plan::of_loaded(loaded, model, yes)?;
     let threads = threads.unwrap_or_else(default_threads);
     crate::sweep::run::check_threads(threads)?;
-    let n = plan.len();
-    let calibration = crate::sweep::run::calibrate(&plan, &model, threads)?;
+    let calibration = crate::sweep::run::calibrate(&plan, model, threads)?;
     let per_job = calibration.per_job();
-    let traced = plan.traced_jobs();
-    let columns = summary_schema(&plan, &model).len();
+    let columns = summary_schema(&plan, model).len();
     let footprint = crate::sweep::run::Footprint::of(&plan, columns, &calibration);
-    let bytes = footprint.total();
+    let (bytes, parts_bytes) = (footprint.total(), footprint.parts);
     let seconds = calibration.seconds(&plan, threads);
-    if json {
+    Ok(Planned { plan, threads, per_job, seconds, bytes, parts_bytes, columns })
+}
+
+impl Planned<'_> {
+    /// `plan --json`'s object.
+    pub(super) fn json(&self) -> serde_json::Value {
+        let plan = &self.plan;
+        let n = plan.len();
         let axes: Vec<_> = plan
             .factors
             .iter()
@@ -185,62 +207,23 @@ pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json
                 })
             })
             .collect();
-        let design = plan.design.as_ref().map(|d| d.describe_json());
-        let v = serde_json::json!({
-            "name": plan.name, "axes": axes, "design": design, "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
-            "traced_jobs": traced, "columns": columns, "threads": threads, "seconds_per_job": per_job,
-            "estimated_seconds": seconds, "estimated_bytes": bytes, "estimated_parts_bytes": footprint.parts,
-            "needs_yes": n > MAX_JOBS_WITHOUT_YES,
-        });
-        say!("{v}");
+        serde_json::json!({
+            "name": plan.name, "axes": axes, "design": plan.design.as_ref().map(|d| d.describe_json()),
+            "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
+            "traced_jobs": plan.traced_jobs(), "columns": self.columns, "threads": self.threads,
+            "seconds_per_job": self.per_job, "estimated_seconds": self.seconds, "estimated_bytes": self.bytes,
+            "estimated_parts_bytes": self.parts_bytes, "needs_yes": n > MAX_JOBS_WITHOUT_YES,
+        })
+    }
+}
+
+pub fn plan(spec: &Path, set: &[String], yes: bool, threads: Option<usize>, json: bool) -> Result<(), CliError> {
+    let (loaded, model) = load(spec, set)?;
+    let p = planned(&loaded, &model, yes, threads)?;
+    if json {
+        say!("{}", p.json());
     } else {
-        say!("sweep `{}` ({})", plan.name, loaded.path.display());
-        for (k, f) in plan.factors.iter().enumerate() {
-            let zipped = f.axes.len() > 1;
-            for a in &f.axes {
-                let vals: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
-                let shown = if vals.len() <= 6 {
-                    vals.join(", ")
-                } else {
-                    format!("{}, {}, ..., {}", vals[0], vals[1], vals[vals.len() - 1])
-                };
-                let of = a.multiples_of.as_ref().map(|m| format!(" x {m}")).unwrap_or_default();
-                say!(
-                    "  axis {}{}: {} ({} values{of}): {shown}",
-                    k + 1,
-                    if zipped { " (zipped)" } else { "" },
-                    a.path,
-                    a.values.len()
-                );
-            }
-        }
-        if let Some(d) = &plan.design {
-            say!("  design: {}", describe_design(d));
-            let grid = plan.cells() / d.rows();
-            let grid = if grid == 1 { "1 grid cell".to_string() } else { format!("{grid} grid cells") };
-            say!(
-                "  {} cells ({grid} x {} design rows) x {} replicates = {n} jobs ({traced} with traces)",
-                plan.cells(),
-                d.rows(),
-                plan.replicates
-            );
-        } else {
-            say!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
-        }
-        say!(
-            "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
-            human_seconds(seconds),
-            per_job * 1e3
-        );
-        say!(
-            "  estimated output: {} ({columns} summary columns; {} of it the parts, which stay beside the merged \
-             tables)",
-            human_bytes(bytes),
-            human_bytes(footprint.parts)
-        );
-        if n > MAX_JOBS_WITHOUT_YES {
-            say!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
-        }
+        print_plan(&loaded, &p);
     }
     Ok(())
 }
@@ -271,25 +254,72 @@ fn describe_design(d: &crate::sweep::design::PlannedDesign) -> String {
     format!("{kind}; parameters: {}", params.join("; "))
 }
 
+fn print_plan(loaded: &LoadedSpec, p: &Planned) {
+    let plan = &p.plan;
+    let (n, traced, threads) = (plan.len(), plan.traced_jobs(), p.threads);
+    say!("sweep `{}` ({})", plan.name, loaded.path.display());
+    for (k, f) in plan.factors.iter().enumerate() {
+        let zipped = f.axes.len() > 1;
+        for a in &f.axes {
+            let vals: Vec<String> = a.values.iter().map(|v| v.to_string()).collect();
+            let shown = if vals.len() <= 6 {
+                vals.join(", ")
+            } else {
+                format!("{}, {}, ..., {}", vals[0], vals[1], vals[vals.len() - 1])
+            };
+            let of = a.multiples_of.as_ref().map(|m| format!(" x {m}")).unwrap_or_default();
+            say!(
+                "  axis {}{}: {} ({} values{of}): {shown}",
+                k + 1,
+                if zipped { " (zipped)" } else { "" },
+                a.path,
+                a.values.len()
+            );
+        }
+    }
+    if let Some(d) = &plan.design {
+        say!("  design: {}", describe_design(d));
+        let grid = plan.cells() / d.rows();
+        let grid = if grid == 1 { "1 grid cell".to_string() } else { format!("{grid} grid cells") };
+        say!(
+            "  {} cells ({grid} x {} design rows) x {} replicates = {n} jobs ({traced} with traces)",
+            plan.cells(),
+            d.rows(),
+            plan.replicates
+        );
+    } else {
+        say!("  {} cells x {} replicates = {n} jobs ({traced} with traces)", plan.cells(), plan.replicates);
+    }
+    say!(
+        "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
+        human_seconds(p.seconds),
+        p.per_job * 1e3
+    );
+    say!(
+        "  estimated output: {} ({} summary columns; {} of it the parts, which stay beside the merged tables)",
+        human_bytes(p.bytes),
+        p.columns,
+        human_bytes(p.parts_bytes)
+    );
+    if n > MAX_JOBS_WITHOUT_YES {
+        say!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
+    }
+}
+
 /// `gaitsweep run`: the parsed arguments resolved into the engine's options.
 pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
-    let shard: Shard = match &c.shard {
-        Some(s) => s.parse::<Shard>()?,
-        None => Shard::ALL,
-    };
-    let max_jobs = c.max_jobs;
-    if let Some(out) = &c.out {
-        super::check_path_text("--out", out)?;
-    }
-    let (loaded, model) = load(&c.spec.spec, &c.spec.set)?;
-    let opts = RunOptions {
-        out: out_dir(&loaded, c.out),
-        threads: c.threads.unwrap_or_else(default_threads),
-        shard,
-        fresh: c.fresh,
+    let request = RunRequest {
+        spec: SpecSource::File(c.spec.spec),
+        set: c.spec.set,
         yes: c.spec.yes,
-        max_jobs,
+        out: c.out,
+        threads: c.threads,
+        shard: c.shard,
+        fresh: c.fresh,
+        max_jobs: c.max_jobs,
     };
+    let RunSetup { loaded, model, opts } = request.setup()?;
+    let (shard, max_jobs) = (opts.shard, opts.max_jobs);
     let stop = stop_on_ctrl_c();
     let mut progress = Terminal::new();
     let r = crate::sweep::run::run(&loaded, &model, &opts, &mut progress, &stop)?;
@@ -380,14 +410,21 @@ fn warn_set_aside(set_aside: &[(PathBuf, PathBuf)]) {
 
 /// Says how many journal lines were skipped as damaged, and the first few.
 fn warn_skipped(skipped: &[crate::sweep::store::SkippedLine]) {
+    if let Some(w) = skipped_warning(skipped) {
+        tell!("warning: {w}");
+    }
+}
+
+/// What the user is told of the journal lines skipped as damaged, if any.
+pub fn skipped_warning(skipped: &[crate::sweep::store::SkippedLine]) -> Option<String> {
     if skipped.is_empty() {
-        return;
+        return None;
     }
     let shown: Vec<String> = skipped.iter().take(3).map(|s| s.to_string()).collect();
     let more = if skipped.len() > 3 { format!("; and {} more", skipped.len() - 3) } else { String::new() };
-    tell!(
-        "warning: skipped {} damaged journal line(s) ({}{more}); their jobs count as not done and run again",
+    Some(format!(
+        "skipped {} damaged journal line(s) ({}{more}); their jobs count as not done and run again",
         skipped.len(),
         shown.join("; ")
-    );
+    ))
 }

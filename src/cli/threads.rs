@@ -56,13 +56,22 @@ pub fn pool_size(variable: Option<&std::ffi::OsStr>) -> Result<usize, ThreadsErr
     }
 }
 
-/// Builds rayon's global pool with [`pool_size`] threads.
+/// Builds rayon's global pool with [`pool_size`] threads, once per
+/// process: the binary calls it once, the Python package before each
+/// function that computes on the pool (a refused count can be corrected
+/// in `os.environ` and the call repeated).
 pub fn global_pool() -> Result<(), CliError> {
+    static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
+    let mut built = BUILT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    if *built {
+        return Ok(());
+    }
     let threads = pool_size(std::env::var_os(VARIABLE).as_deref())?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global()
         .map_err(|source| ThreadsError::Start { threads, source })?;
+    *built = true;
     Ok(())
 }
 
