@@ -268,8 +268,8 @@ pub enum Written {
     /// A search's folder (with `thresholds.parquet`): the boundary figure's
     /// stem (`.svg` and `.png`).
     Boundary(PathBuf),
-    /// A sweep's statistics and figures.
-    Sweep(Report),
+    /// A sweep's statistics and figures (boxed: a report is large beside a path).
+    Sweep(Box<Report>),
 }
 
 /// `report DIR`: the boundary of a search's folder, or the report of a sweep's.
@@ -278,6 +278,6 @@ pub fn write_report(dir: &Path, opts: &ReportOptions) -> Result<Written, CliErro
         return Ok(Written::Boundary(crate::search::figure::boundary(dir)?));
     }
     crate::report::report(dir, opts)
-        .map(Written::Sweep)
+        .map(|r| Written::Sweep(Box::new(r)))
         .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })
 }
