@@ -80,6 +80,13 @@ def test_a_design_dict_plans_as_the_file_does(cli: Cli, tmp_path: Path) -> None:
     assert ours["design"]["kind"] == "sobol" and ours["design"]["rows"] == 16
     assert ours["jobs"] == theirs["jobs"] == JOBS
     assert gaitsweep.plan(SPEC, set={"design.samples": 8})["jobs"] == 2 * JOBS
+    # A protocol axis builds each job from its protocol: the union of their summary columns.
+    protocols = {**SPEC, "grid": {"protocol": ["classic-split", "split-savings"]}}
+    axis = '"protocol" = ["classic-split", "split-savings"]'
+    spec.write_text(SPEC_FILE.replace('"learner.model_update" = ["window", "rls"]', axis))
+    ours, theirs = gaitsweep.plan(protocols, threads=2), cli.json("plan", spec, "--json", "--threads", 2)
+    assert ours["columns"] == theirs["columns"] and ours["jobs"] == theirs["jobs"] == JOBS
+    assert ours["columns"] > gaitsweep.plan(SPEC, threads=2)["columns"], "split1.* and split2.* beside split.*"
 
 
 def test_a_design_dict_runs_the_jobs_of_the_file_with_names_as_strings(
