@@ -165,6 +165,11 @@ fn an_entrainment_report_writes_the_listed_columns() {
 }
 
 #[test]
+fn design_sweeps_and_their_reports_write_the_listed_columns() {
+    written::design_reports(&columns::code_lists());
+}
+
+#[test]
 fn a_search_writes_the_listed_columns() {
     written::a_search(&columns::code_lists());
 }

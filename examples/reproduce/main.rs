@@ -5,8 +5,8 @@
 //! ```
 //!
 //! Every `<!-- table:NAME begin -->` ... `<!-- table:NAME end -->` region
-//! of `README.md` and `docs/guide/src/reproducing.md`, `searching.md` and
-//! `fitting.md` is
+//! of `README.md` and `docs/guide/src/reproducing.md`, `searching.md`,
+//! `fitting.md` and `designs.md` is
 //! made here: the sweeps it needs run (`gaitsweep run`, `locate`, `report`,
 //! through the command line itself, into `DIR/<sweep name>`, by default
 //! `results/`; a sweep already complete there is not run again), and the
@@ -19,8 +19,9 @@
 //! says what each table runs. Exit codes: 0 done (or up to date), 1 a
 //! region differs (`--check`) or a run failed, 2 bad arguments.
 //!
-//! All of them take about 25 minutes on two cores, most of it
-//! `sweeps/entrainment.toml` (9000 jobs) and the two 20-replicate grids.
+//! All of them take about 35 minutes on two cores, most of it
+//! `sweeps/entrainment.toml` (9000 jobs), the two 20-replicate grids and
+//! `sweeps/sensitivity.toml` (24,576 jobs).
 
 mod tables;
 

@@ -30,7 +30,7 @@ import os
 import re
 import tempfile
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union, overload
 
@@ -499,16 +499,23 @@ def report(
     rate: str | None = None,
     curve: Mapping[str, float | bool] | None = None,
     lock_threshold: float | None = None,
+    measures: Sequence[str] = (),
 ) -> Path:
     """Writes the statistics and figures of a sweep's folder (a search's:
-    the boundary figure) into ``folder/report`` as ``gaitsweep report``
-    does, and returns that folder. ``noise`` and ``rate`` name the
+    the boundary figure; a ``[design]`` sweep's: its sensitivity indices,
+    ``report/sensitivity.parquet``) into ``folder/report`` as ``gaitsweep
+    report`` does, and returns that folder. ``noise`` and ``rate`` name the
     unresolved-noise and learning-rate columns; ``curve`` picks the traced
-    cells of the learning curves (column = value, all must hold)."""
+    cells of the learning curves (column = value, all must hold);
+    ``measures`` are a design's measures, each one ``--measure COLUMN``
+    (a numeric summary column, ``"sla"`` or ``"fell"``; empty: the default
+    set)."""
     curves = []
     for column, v in (curve or {}).items():
         text = ("true" if v else "false") if isinstance(v, bool) else _number(v, f"curve[{column!r}]")
         curves.append(f"{column}={text}")
     if not isinstance(folder, (str, os.PathLike)):
         raise TypeError(f"folder: a path, not {type(folder).__name__}")
-    return Path(_native.report(os.fspath(folder), noise, rate, curves, lock_threshold))
+    if isinstance(measures, str) or not all(isinstance(m, str) for m in measures):
+        raise TypeError(f"measures: a list of column names, not {measures!r}")
+    return Path(_native.report(os.fspath(folder), noise, rate, curves, lock_threshold, list(measures)))

@@ -78,4 +78,5 @@ def report(
     rate: str | None,
     curves: list[str],
     lock_threshold: float | None,
+    measures: list[str],
 ) -> Path: ...

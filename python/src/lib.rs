@@ -269,9 +269,10 @@ fn optimum(
 }
 
 /// `report`: the statistics and figures of a sweep's folder (the boundary
-/// of a search's) written into `folder/report`; returns that folder.
+/// of a search's, a design's sensitivity indices of `measures`) written
+/// into `folder/report`; returns that folder.
 #[pyfunction]
-#[pyo3(signature = (folder, noise, rate, curves, lock_threshold))]
+#[pyo3(signature = (folder, noise, rate, curves, lock_threshold, measures))]
 fn report(
     py: Python<'_>,
     folder: PathBuf,
@@ -279,10 +280,11 @@ fn report(
     rate: Option<String>,
     curves: Vec<String>,
     lock_threshold: Option<f64>,
+    measures: Vec<String>,
 ) -> PyResult<PathBuf> {
     guarded(|| {
         py.detach(|| {
-            let opts = api::report_options(noise, rate, &curves, lock_threshold)?;
+            let opts = api::report_options(noise, rate, &curves, lock_threshold, measures)?;
             api::write_report(&folder, &opts).map(|_| ())
         })
         .map_err(Failed::from)?;

@@ -44,7 +44,9 @@ impl SpecSource {
             SpecSource::File(path) => LoadedSpec::load(path, set)?,
             SpecSource::Text { text, path } => LoadedSpec::from_text(text.clone(), path, set)?,
         };
-        let model = BipedModel::new(super::sweeps::base_config(&loaded)?)?;
+        // A preset or protocol axis builds its jobs from their variants of the base.
+        let variants = super::sweeps::variants(&loaded)?;
+        let model = BipedModel::with_variants(super::sweeps::base_config(&loaded)?, variants)?;
         Ok((loaded, model))
     }
 }
@@ -249,14 +251,16 @@ pub fn optimum_value(c: &Comparison, landscape: Option<&LandscapeFiles>) -> serd
 }
 
 /// `report`'s options from its flags (`--curve COLUMN=VALUE` read as the
-/// command reads it).
+/// command reads it; `measures`: a design's `--measure`s, empty for the
+/// default set).
 pub fn report_options(
     noise: Option<String>,
     rate: Option<String>,
     curves: &[String],
     lock_threshold: Option<f64>,
+    measures: Vec<String>,
 ) -> Result<ReportOptions, CliError> {
-    Ok(ReportOptions { noise, rate, curves: super::parse_curves(curves)?, lock_threshold })
+    Ok(ReportOptions { noise, rate, curves: super::parse_curves(curves)?, lock_threshold, measures })
 }
 
 /// What `report` wrote into `DIR/report/`.
@@ -264,8 +268,8 @@ pub enum Written {
     /// A search's folder (with `thresholds.parquet`): the boundary figure's
     /// stem (`.svg` and `.png`).
     Boundary(PathBuf),
-    /// A sweep's statistics and figures.
-    Sweep(Report),
+    /// A sweep's statistics and figures (boxed: a report is large beside a path).
+    Sweep(Box<Report>),
 }
 
 /// `report DIR`: the boundary of a search's folder, or the report of a sweep's.
@@ -274,6 +278,6 @@ pub fn write_report(dir: &Path, opts: &ReportOptions) -> Result<Written, CliErro
         return Ok(Written::Boundary(crate::search::figure::boundary(dir)?));
     }
     crate::report::report(dir, opts)
-        .map(Written::Sweep)
+        .map(|r| Written::Sweep(Box::new(r)))
         .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })
 }

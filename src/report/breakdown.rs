@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use super::data::{Data, SweepAxes, cmp_keys, distinct};
+use super::data::{Data, Labels, SweepAxes, cmp_keys, distinct, value_column};
 use super::measures::Named;
 use super::stats::{MeanCi, crossing, mean_ci};
 use crate::export::columns::ColumnDoc;
@@ -152,16 +152,21 @@ fn breakdown_of(
 /// The columns of `breakdown.csv` (its writer on no rows and one group
 /// column, `<group column>`).
 pub fn columns() -> Vec<ColumnDoc> {
-    crate::export::columns::of_table(&table(&[], &["<group column>".to_string()]))
+    let group = "<group column>";
+    let mut out = crate::export::columns::of_table(&table(&[], &[group.to_string()], &Labels::default()));
+    for c in out.iter_mut().filter(|c| c.name == group) {
+        c.types = super::data::VALUE_TYPES.to_vec();
+    }
+    out
 }
 
 /// The breakdown table: measure, group, noise-free learning, half levels, status.
-pub fn table(rows: &[Breakdown], group_names: &[String]) -> Table {
+pub fn table(rows: &[Breakdown], group_names: &[String], labels: &Labels) -> Table {
     let mut bt = Table::default();
     let f64s = |f: &dyn Fn(&Breakdown) -> f64| Column::F64(rows.iter().map(f).collect());
     bt.push("measure", Column::Str(rows.iter().map(|b| b.measure.clone()).collect()));
     for (j, g) in group_names.iter().enumerate() {
-        bt.push(g.clone(), f64s(&|b| b.group[j].1));
+        bt.push(g.clone(), value_column(labels, g, rows.iter().map(|b| b.group[j].1)));
     }
     bt.push("noise_free_learning.mean", f64s(&|b| b.noise_free.mean));
     bt.push("noise_free_learning.ci95", f64s(&|b| b.noise_free.half_width));

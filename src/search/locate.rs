@@ -344,6 +344,7 @@ impl<'a> Search<'a> {
             assignments,
             multipliers,
             traced: false,
+            design_row: None,
         })
     }
 

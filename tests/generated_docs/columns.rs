@@ -29,6 +29,7 @@ pub fn code_lists() -> Vec<(&'static str, Vec<ColumnDoc>)> {
         ("breakdown", report::breakdown::columns()),
         ("entrainment", entrainment),
         ("entrainment_periods", periods),
+        ("sensitivity", report::sensitivity::columns()),
         ("fit", fit::output::fit_columns()),
         ("landscape", landscape::landscape_columns()),
     ]

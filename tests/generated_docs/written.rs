@@ -22,12 +22,16 @@ fn parquet_columns(path: &Path) -> Vec<(String, DataType)> {
 }
 
 /// The columns `docs` stand for where each placeholder of `bindings`
-/// takes its values (a pattern without a binding is the test's mistake).
+/// takes its values (a pattern without a binding is the test's mistake);
+/// a name bound to no value is a column this run does not have
+/// (`design.row` without a design).
 fn expand(docs: &[ColumnDoc], bindings: &[(&str, Vec<String>)]) -> Vec<(String, Vec<DataType>)> {
     let mut out = Vec::new();
     for d in docs {
         if !d.is_pattern() {
-            out.push((d.name.clone(), d.types.clone()));
+            if !bindings.iter().any(|(k, v)| *k == d.name && v.is_empty()) {
+                out.push((d.name.clone(), d.types.clone()));
+            }
             continue;
         }
         let (key, values) = bindings
@@ -123,7 +127,9 @@ pub fn a_sweep_and_its_report(lists: &[(&str, Vec<ColumnDoc>)]) {
         ("<split phase>", strings(&["split"])),
         ("<tied phase after a split>", strings(&["washout"])),
     ];
-    let mut summary = vec![("<swept path>", swept.clone()), ("<path>/<of>", strings(&[multiplier]))];
+    let design_row = gaitsweep::sweep::design::DESIGN_ROW;
+    let mut summary =
+        vec![("<swept path>", swept.clone()), ("<path>/<of>", strings(&[multiplier])), (design_row, Vec::new())];
     summary.extend(phases);
     check("summary", &out.join("summary.parquet"), list("summary"), &summary, false);
     check("timings", &out.join("timings.parquet"), list("timings"), &[], false);
@@ -210,4 +216,43 @@ pub fn a_fit_a_landscape_and_a_trace(lists: &[(&str, Vec<ColumnDoc>)]) {
     let own: Vec<ColumnDoc> =
         list("traces").iter().filter(|c| c.name != gaitsweep::sweep::merge::TRACE_JOB_COLUMN).cloned().collect();
     check("traces (simulate --trace)", &trace, &own, &[], false);
+}
+
+/// A Sobol' and a Morris design inside a grid of one axis: their
+/// summaries (with `design.row`) and their reports' `sensitivity.csv`, each
+/// with its own method's columns.
+pub fn design_reports(lists: &[(&str, Vec<ColumnDoc>)]) {
+    let list = |n: &str| &lists.iter().find(|(t, _)| *t == n).unwrap().1;
+    let d = scratch("dictionary_design");
+    let parameters = "[design.parameters]\n\"learner.exploration_std\" = { range = [1e-4, 4e-4] }\n\
+                      \"noise.motor_unresolved\" = { range = [0.0, 1e-3] }\n";
+    let designs = [
+        ("sobol", false, "kind = \"sobol\"\nsamples = 4\nsecond_order = true\nscramble = false\n"),
+        ("morris", true, "kind = \"morris\"\ntrajectories = 3\n"),
+    ];
+    for (name, morris, design) in designs {
+        let spec = write(
+            &d,
+            &format!("{name}.toml"),
+            &format!(
+                "name = \"{name}\"\nreplicates = 1\nseed = 9\n[base]\npreset = \"reference\"\nprotocol = \"classic-split\"\n\
+                 [set]{SHORT_CLASSIC}[grid]\n\"learner.trust_region\" = [0.0, 0.25]\n[design]\n{design}{parameters}"
+            ),
+        );
+        let out = d.join(name);
+        ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
+        ok(&gaitsweep(&["report", s(&out)]));
+        let swept = strings(&["learner.trust_region", "learner.exploration_std", "noise.motor_unresolved"]);
+        let mut summary = vec![("<swept path>", swept), ("<path>/<of>", Vec::new())];
+        summary.extend([
+            ("<phase>", strings(&["baseline", "tied", "split", "washout"])),
+            ("<split phase>", strings(&["split"])),
+            ("<tied phase after a split>", strings(&["washout"])),
+        ]);
+        check("summary of a design", &out.join("summary.parquet"), list("summary"), &summary, false);
+        let own = gaitsweep::report::sensitivity::columns_of(morris);
+        assert!(own.iter().all(|c| list("sensitivity").contains(c)), "the dictionary lists every column of {name}'s");
+        let grid = [("<grid column>", strings(&["learner.trust_region"]))];
+        check("sensitivity", &out.join("report/sensitivity.parquet"), &own, &grid, true);
+    }
 }

@@ -17,6 +17,7 @@ pub mod half_levels;
 pub mod locate;
 pub mod recovery;
 pub mod regions;
+pub mod sensitivity;
 pub mod variants;
 
 use std::collections::BTreeMap;
@@ -128,6 +129,13 @@ pub fn all() -> Vec<Table> {
             quick: true,
             steps: &[],
             make: recovery::make,
+        },
+        Table {
+            name: "sensitivity_sla",
+            file: "docs/guide/src/designs.md",
+            quick: false,
+            steps: &[Run("sensitivity"), Report("sensitivity")],
+            make: sensitivity::sla,
         },
         Table {
             name: "entrainment_bands",
