@@ -61,8 +61,8 @@ impl Answer {
             Answer::Level { level, low, high } => format!(
                 "{} [{}, {}]",
                 short(*level),
-                low.map_or(format!("<{}", value(range.0)), |x| short(x)),
-                high.map_or(format!(">{}", value(range.1)), |x| short(x))
+                low.map_or(format!("<{}", value(range.0)), short),
+                high.map_or(format!(">{}", value(range.1)), short)
             ),
             Answer::Beyond { band_from: Some(x) } => {
                 format!("beyond {} (band from {})", value(range.1), short(*x))
