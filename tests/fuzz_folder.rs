@@ -253,12 +253,16 @@ impl Case {
 fn fuzz_rows(d: &Path, f: &Path, rel: &Path, originals: &BTreeMap<String, ()>) {
     let valid = std::fs::read(f.join(rel)).unwrap();
     let strategy = if rel.extension().is_some_and(|e| e == "jsonl") {
-        prop_oneof![1 => inputs(valid.clone()), 1 => rechecked(valid)].boxed()
+        prop_oneof![
+            1 => inputs(valid.clone()).prop_map(|b| (b, false)),
+            1 => rechecked(valid).prop_map(|b| (b, true)),
+        ]
+        .boxed()
     } else {
-        inputs(valid).boxed()
+        inputs(valid).prop_map(|b| (b, false)).boxed()
     };
     runner(CASES)
-        .run(&strategy, |bytes| {
+        .run(&strategy, |(bytes, rechecked)| {
             let case = Case::new(d, f, rel, &bytes);
             let store = Store::new(&case.dir);
             let m = store.read_manifest().unwrap().unwrap();
@@ -269,7 +273,23 @@ fn fuzz_rows(d: &Path, f: &Path, rel: &Path, originals: &BTreeMap<String, ()>) {
             match store.read_stored(&m.schema) {
                 Ok(stored) => {
                     for r in &stored.rows {
-                        prop_assert!(originals.contains_key(&key(r, &m.schema)), "a row that was never written: {r:?}");
+                        if rechecked {
+                            // A line edited and checked again is one the check
+                            // cannot tell from a written one when the edit leaves
+                            // valid values (a wall time of 9.12e-5 for 9.126e-5):
+                            // what must hold is that it is a row of this sweep's
+                            // jobs, never a job the folder does not have.
+                            let id = format!("{} ", r.id);
+                            prop_assert!(
+                                originals.keys().any(|k| k.starts_with(&id)),
+                                "a row of a job that was never run: {r:?}"
+                            );
+                        } else {
+                            prop_assert!(
+                                originals.contains_key(&key(r, &m.schema)),
+                                "a row that was never written: {r:?}"
+                            );
+                        }
                     }
                     for p in &stored.torn {
                         prop_assert!(p.starts_with(&case.dir));
