@@ -13,7 +13,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::diagnostics::{did_you_mean, toml_message};
-use crate::learner::{LearnerParams, ModelUpdate};
+use crate::learner::{LearnerParams, ModelUpdate, NlmsPreconditioner};
 pub use crate::model::{Body, Controller, Objective, Physics};
 use crate::model::{Exoskeleton, MidstanceState, PeriodicExo, PhaseSwitches, SwitchWindow, WalkerParams};
 pub use crate::noise::NoiseLevels;
@@ -105,7 +105,8 @@ pub const PRESET_NAMES: &[&str] = &["reference", "seed2021"];
 /// Settings whose value is a name, with their names: the configuration
 /// stores a name's position among them (its code), and a setting takes
 /// either, in a configuration file, a `--set` or a sweep axis.
-pub const NAME_SETTINGS: &[(&str, &[&str])] = &[("learner.model_update", &ModelUpdate::NAMES)];
+pub const NAME_SETTINGS: &[(&str, &[&str])] =
+    &[("learner.model_update", &ModelUpdate::NAMES), ("learner.nlms_preconditioner", &NlmsPreconditioner::NAMES)];
 
 /// The names `path` takes, if its value is a name.
 pub fn names_of(path: &str) -> Option<&'static [&'static str]> {
@@ -433,6 +434,7 @@ pub const OPTIONAL_PATHS: &[(&str, LeafKind)] = &[
     ("learner.model_update", LeafKind::Integer),
     ("learner.forgetting", LeafKind::Float),
     ("learner.nlms_step", LeafKind::Float),
+    ("learner.nlms_preconditioner", LeafKind::Integer),
     ("learner.adaptive_rate", LeafKind::Boolean),
     ("learner.adaptive_scale", LeafKind::Float),
 ];

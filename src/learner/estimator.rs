@@ -48,25 +48,77 @@ impl Serialize for ModelUpdate {
 
 impl<'de> Deserialize<'de> for ModelUpdate {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Visitor;
-        impl serde::de::Visitor<'_> for Visitor {
-            type Value = ModelUpdate;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                write!(f, "a model update: {VALID}")
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<ModelUpdate, E> {
-                let found = usize::try_from(v).ok().and_then(|i| NAMES.get(i));
-                found.map(|(m, _)| *m).ok_or_else(|| E::custom(format!("unknown model update {v}: expected {VALID}")))
-            }
-            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<ModelUpdate, E> {
-                self.visit_i64(i64::try_from(v).unwrap_or(i64::MAX))
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ModelUpdate, E> {
-                let found = NAMES.iter().find(|(_, n)| *n == v);
-                found.map(|(m, _)| *m).ok_or_else(|| E::custom(format!("unknown model update `{v}`: expected {VALID}")))
-            }
-        }
-        d.deserialize_any(Visitor)
+        d.deserialize_any(NameOrCode { names: &NAMES, what: "model update", valid: VALID })
+    }
+}
+
+/// `learner.nlms_preconditioner` (docs/model.md §5.9): how the NLMS step is
+/// scaled, by the inverse of each column's weighted variance (`diagonal`,
+/// the default) or by the inverse of the columns' whole weighted covariance
+/// (`covariance`). Named or coded (0, 1) as [`ModelUpdate`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NlmsPreconditioner {
+    #[default]
+    Diagonal,
+    Covariance,
+}
+
+const PRECONDITIONERS: [(NlmsPreconditioner, &str); 2] =
+    [(NlmsPreconditioner::Diagonal, "diagonal"), (NlmsPreconditioner::Covariance, "covariance")];
+
+/// What `learner.nlms_preconditioner` accepts, for the error messages.
+const VALID_PRECONDITIONERS: &str = "0 or \"diagonal\" (the inverse variances), 1 or \"covariance\"";
+
+impl NlmsPreconditioner {
+    /// The names, in the order of their codes.
+    pub const NAMES: [&'static str; 2] = [PRECONDITIONERS[0].1, PRECONDITIONERS[1].1];
+
+    /// The setting's numeric code.
+    pub fn code(self) -> u8 {
+        PRECONDITIONERS.iter().position(|(m, _)| *m == self).expect("every variant is named") as u8
+    }
+
+    pub fn name(self) -> &'static str {
+        PRECONDITIONERS[self.code() as usize].1
+    }
+}
+
+impl Serialize for NlmsPreconditioner {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(self.code())
+    }
+}
+
+impl<'de> Deserialize<'de> for NlmsPreconditioner {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let names = &PRECONDITIONERS;
+        d.deserialize_any(NameOrCode { names, what: "NLMS preconditioner", valid: VALID_PRECONDITIONERS })
+    }
+}
+
+/// Reads a setting whose value is one of `names`, by name or by its
+/// position among them (its code).
+struct NameOrCode<T: 'static> {
+    names: &'static [(T, &'static str)],
+    what: &'static str,
+    valid: &'static str,
+}
+
+impl<T: Copy> serde::de::Visitor<'_> for NameOrCode<T> {
+    type Value = T;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "a {}: {}", self.what, self.valid)
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<T, E> {
+        let found = usize::try_from(v).ok().and_then(|i| self.names.get(i));
+        found.map(|(m, _)| *m).ok_or_else(|| E::custom(format!("unknown {} {v}: expected {}", self.what, self.valid)))
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<T, E> {
+        self.visit_i64(i64::try_from(v).unwrap_or(i64::MAX))
+    }
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<T, E> {
+        let found = self.names.iter().find(|(_, n)| *n == v);
+        found.map(|(m, _)| *m).ok_or_else(|| E::custom(format!("unknown {} `{v}`: expected {}", self.what, self.valid)))
     }
 }
 
@@ -80,19 +132,22 @@ pub enum InternalModel {
 
 impl InternalModel {
     /// The model `update` with the window's `N`, RLS's forgetting `lambda`,
-    /// the NLMS step `mu`, `extra` exogenous inputs, and the window's solver.
+    /// the NLMS step `mu` and its preconditioner, `extra` exogenous inputs,
+    /// and the window's solver.
     pub fn new(
         update: ModelUpdate,
         memory_length: usize,
         forgetting: f64,
-        nlms_step: f64,
+        (nlms_step, preconditioner): (f64, NlmsPreconditioner),
         extra: usize,
         solver: LeastSquares,
     ) -> Self {
         match update {
             ModelUpdate::Window => InternalModel::Window(Window::with_solver(memory_length, extra, solver)),
             ModelUpdate::Rls => InternalModel::Rls(Box::new(Rls::new(forgetting, extra))),
-            ModelUpdate::Nlms => InternalModel::Nlms(Box::new(Nlms::new(nlms_step, forgetting, extra))),
+            ModelUpdate::Nlms => {
+                InternalModel::Nlms(Box::new(Nlms::with_preconditioner(nlms_step, forgetting, extra, preconditioner)))
+            }
         }
     }
 
@@ -146,7 +201,8 @@ mod tests {
         for (update, strides, tol) in
             [(ModelUpdate::Window, 40, 1e-8), (ModelUpdate::Rls, 300, 1e-7), (ModelUpdate::Nlms, 6000, 1e-6)]
         {
-            let mut m = InternalModel::new(update, 30, 1.0 - 1.0 / 30.0, 0.4, 0, LeastSquares::Updating);
+            let nlms = (0.4, NlmsPreconditioner::Diagonal);
+            let mut m = InternalModel::new(update, 30, 1.0 - 1.0 / 30.0, nlms, 0, LeastSquares::Updating);
             drive(strides, 8, |s, p, after, j| m.push_with(s, p, &[], after, j));
             assert_recovers(&m.fit().unwrap(), tol);
         }

@@ -19,7 +19,7 @@ pub mod updating;
 
 use serde::{Deserialize, Serialize};
 
-pub use estimator::{InternalModel, ModelUpdate};
+pub use estimator::{InternalModel, ModelUpdate, NlmsPreconditioner};
 pub use horizon::{MAX_GRADIENT_HORIZON, horizon_gradient};
 pub use lsq::{FitFailure, LeastSquares, LinearModel, Window};
 pub use memory::{Memory, cosine_to_descent, memory_weight};
@@ -88,6 +88,10 @@ pub struct LearnerParams {
     /// `mu`: the NLMS step (docs/model.md §5.9).
     #[serde(skip_serializing_if = "is_default_nlms_step")]
     pub nlms_step: f64,
+    /// How the NLMS step is scaled: per column (the default) or by the whole
+    /// covariance (docs/model.md §5.9).
+    #[serde(skip_serializing_if = "is_diagonal")]
+    pub nlms_preconditioner: NlmsPreconditioner,
     /// Seed variant: turn the learning rate down when the internal model
     /// predicts badly (docs/model.md §5.10).
     #[serde(skip_serializing_if = "is_false")]
@@ -106,6 +110,9 @@ fn is_zero(k: &usize) -> bool {
 }
 fn is_window(m: &ModelUpdate) -> bool {
     *m == ModelUpdate::Window
+}
+fn is_diagonal(p: &NlmsPreconditioner) -> bool {
+    *p == NlmsPreconditioner::Diagonal
 }
 fn is_default_forgetting(x: &f64) -> bool {
     *x == DEFAULT_FORGETTING
@@ -143,6 +150,7 @@ impl Default for LearnerParams {
             model_update: ModelUpdate::Window,
             forgetting: DEFAULT_FORGETTING,
             nlms_step: DEFAULT_NLMS_STEP,
+            nlms_preconditioner: NlmsPreconditioner::Diagonal,
             adaptive_rate: false,
             adaptive_scale: adaptive::DEFAULT_SCALE,
         }
@@ -272,7 +280,7 @@ impl Learner {
                 params.model_update,
                 params.memory_length,
                 params.forgetting,
-                params.nlms_step,
+                (params.nlms_step, params.nlms_preconditioner),
                 params.extra_inputs(),
                 if params.direct_least_squares { LeastSquares::Direct } else { LeastSquares::Updating },
             ),

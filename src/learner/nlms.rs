@@ -16,14 +16,32 @@
 //! fixed point whatever the variances are. With white regressors the error
 //! shrinks by about `1 - mu (2 - mu) / 12` per stride: `mu = 0.4` has a
 //! memory of about 30 strides, the window's `N`.
+//!
+//! The regressors are not white: the swing foot's speed follows the body's
+//! almost exactly, and in the split the weakest direction of their
+//! correlation, `theta_dot - v_swing`, has an eigenvalue near 1e-4. Along a
+//! direction of eigenvalue `l_k` the diagonal step corrects the error by
+//! about `mu l_k / 12` per stride, some 3e5 strides there, so the fitted
+//! `A` drifts along it unchecked (docs/model.md §5.9).
+//! `learner.nlms_preconditioner = "covariance"` scales the step by the
+//! inverse of the whole weighted covariance instead,
+//! `theta += mu C^-1 x e^T / (x^T C^-1 x)`, solved by the Cholesky factor
+//! of RLS ([`factor`]): every direction then converges at the white rate.
+//! It takes no step while that factor is rank-deficient (the first 12
+//! strides), and the fit reports the factor's failure.
 
+use super::NlmsPreconditioner;
 use super::lsq::{FitFailure, LinearModel, MAX_EXTRA, REGRESSORS};
-use super::rls::{Coefficients, MAX_COLS, Moments, OUTPUTS, Residuals, linear_model, row};
+use super::rls::{Coefficients, MAX_COLS, Moments, OUTPUTS, Residuals, factor, linear_model, row};
 
 /// The normalised LMS filter of step `mu` (docs/model.md §5.9).
 #[derive(Debug, Clone)]
 pub struct Nlms {
     step: f64,
+    preconditioner: NlmsPreconditioner,
+    /// With the covariance preconditioner, why the last stride's factor
+    /// failed, if it did.
+    unresolved: Option<FitFailure>,
     extra: usize,
     moments: Moments,
     residuals: Residuals,
@@ -34,9 +52,16 @@ impl Nlms {
     /// Step `mu` in (0, 2), forgetting `lambda` of the means and variances
     /// in (0, 1], `extra` exogenous inputs (at most [`MAX_EXTRA`]).
     pub fn new(step: f64, forgetting: f64, extra: usize) -> Self {
+        Nlms::with_preconditioner(step, forgetting, extra, NlmsPreconditioner::Diagonal)
+    }
+
+    /// The filter with the step scaled by `preconditioner`.
+    pub fn with_preconditioner(step: f64, forgetting: f64, extra: usize, preconditioner: NlmsPreconditioner) -> Self {
         assert!(extra <= MAX_EXTRA);
         Nlms {
             step,
+            preconditioner,
+            unresolved: None,
             extra,
             moments: Moments::new(forgetting, REGRESSORS + extra),
             residuals: Residuals::new(forgetting),
@@ -58,10 +83,22 @@ impl Nlms {
         if m.weight > 1.0 {
             self.residuals.add(&e);
         }
-        let dx: [f64; MAX_COLS] = std::array::from_fn(|j| {
-            let var = if j < n { m.sxx[j][j] / m.weight } else { 0.0 };
-            if var > 0.0 { xc[j] / var } else { 0.0 }
-        });
+        let dx = match self.preconditioner {
+            NlmsPreconditioner::Diagonal => std::array::from_fn(|j| {
+                let var = if j < n { m.sxx[j][j] / m.weight } else { 0.0 };
+                if var > 0.0 { xc[j] / var } else { 0.0 }
+            }),
+            NlmsPreconditioner::Covariance => match factor(m) {
+                Ok(f) => {
+                    self.unresolved = None;
+                    f.solve(&xc)
+                }
+                Err(failure) => {
+                    self.unresolved = Some(failure);
+                    [0.0; MAX_COLS]
+                }
+            },
+        };
         let norm: f64 = (0..n).map(|j| dx[j] * xc[j]).sum();
         if norm > 0.0 && norm.is_finite() {
             for (row, &d) in self.theta.iter_mut().zip(&dx).take(n) {
@@ -78,14 +115,52 @@ impl Nlms {
         if let Some(column) = (0..self.moments.cols).find(|&j| !(self.moments.sxx[j][j] > 0.0)) {
             return Err(FitFailure::RankDeficient { column });
         }
+        if let Some(failure) = self.unresolved {
+            return Err(failure);
+        }
         Ok(linear_model(&self.theta, &self.residuals))
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::{SVector, Vector4};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, StandardNormal};
+
     use super::*;
-    use crate::learner::rls::tests::{assert_recovers, drive};
+    use crate::learner::rls::Rls;
+    use crate::learner::rls::tests::{assert_recovers, drive, known};
+
+    /// [`drive`]'s known system with nearly collinear states, as the
+    /// walker's body speed and swing-foot speed are: the fourth state is
+    /// the first plus 1e-5 of noise.
+    fn drive_collinear(strides: usize, mut push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64)) {
+        let m = known();
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
+        let mut s = [0.1, 0.2, -0.1, 0.1];
+        for i in 0..strides {
+            let p: [f64; 8] = std::array::from_fn(|k| 0.3 + 1e-3 * k as f64 + 1e-6 * i as f64 + 2e-4 * n());
+            let (sv, pv) = (Vector4::from_column_slice(&s), SVector::<f64, 8>::from_column_slice(&p));
+            let next = m.a * sv + m.b * pv + Vector4::repeat(0.01);
+            let j = (m.f * sv + m.h * pv)[0] + 0.05;
+            push(&s, &p, &[next[0], next[1], next[2], next[3]], j);
+            s = std::array::from_fn(|k| next[k] + 1e-3 * n());
+            s[3] = s[0] + 1e-5 * n();
+        }
+    }
+
+    /// The error of the fitted state coefficients along `e1 - e4` and
+    /// `e1 + e4` (the collinear pair's difference and sum), for every
+    /// output: `A`'s rows and `F`.
+    fn pair_errors(m: &LinearModel) -> (f64, f64) {
+        let want = known();
+        let (da, df) = (m.a - want.a, m.f - want.f);
+        let rows = (0..4).map(|i| [da[(i, 0)], da[(i, 3)]]).chain([[df[0], df[3]]]);
+        rows.fold((0.0f64, 0.0f64), |(diff, sum), [x1, x4]| (diff.max((x1 - x4).abs()), sum.max((x1 + x4).abs())))
+    }
 
     #[test]
     fn recovers_a_known_linear_system() {
@@ -108,5 +183,50 @@ mod tests {
             nlms.push_with(&s, &[0.33 + 1e-4 * (i as f64).cos(); 8], &[], &s, 0.05);
         }
         assert_eq!(nlms.fit().unwrap_err(), FitFailure::RankDeficient { column: 3 });
+    }
+
+    #[test]
+    fn the_diagonal_step_cannot_identify_a_collinear_pair_and_the_covariance_step_can() {
+        // With the coefficients starting at 0 the initial errors along the
+        // pair's difference and sum are the known system's own.
+        let (diff0, sum0) = pair_errors(&linear_model(&[[0.0; OUTPUTS]; MAX_COLS], &Residuals::new(0.9)));
+        let mut diagonal = Nlms::new(0.4, 1.0 - 1.0 / 30.0, 0);
+        let mut covariance = Nlms::with_preconditioner(0.4, 1.0 - 1.0 / 30.0, 0, NlmsPreconditioner::Covariance);
+        let mut rls = Rls::new(1.0 - 1.0 / 30.0, 0);
+        drive_collinear(3000, |s, p, after, j| {
+            diagonal.push_with(s, p, &[], after, j);
+            covariance.push_with(s, p, &[], after, j);
+            rls.push_with(s, p, &[], after, j);
+        });
+        // Per direction the diagonal step corrects about mu l_k / 12 per
+        // stride: fast along the sum, hardly at all along the difference,
+        // whose correlation eigenvalue is about 1e-4.
+        let (diff, sum) = pair_errors(&diagonal.fit().unwrap());
+        assert!(diff > 0.5 * diff0, "the difference's error fell from {diff0} to {diff}");
+        assert!(sum < 0.01 * sum0, "the sum's error fell from {sum0} to only {sum}");
+        // The covariance step converges along every direction, as RLS does.
+        assert_recovers(&rls.fit().unwrap(), 1e-6);
+        assert_recovers(&covariance.fit().unwrap(), 1e-6);
+    }
+
+    #[test]
+    fn the_covariance_step_waits_for_a_full_rank_factor() {
+        let mut nlms = Nlms::with_preconditioner(0.4, 1.0 - 1.0 / 30.0, 0, NlmsPreconditioner::Covariance);
+        drive(12, 1, |s, p, after, j| nlms.push_with(s, p, &[], after, j));
+        // Twelve centred strides span eleven directions: no step yet.
+        assert_eq!(nlms.fit().unwrap_err(), FitFailure::RankDeficient { column: 11 });
+        assert!(nlms.theta.iter().flatten().all(|t| *t == 0.0));
+        drive(1, 2, |s, p, after, j| nlms.push_with(s, p, &[], after, j));
+        assert!(nlms.fit().is_ok());
+        assert!(nlms.theta.iter().flatten().any(|t| *t != 0.0));
+    }
+
+    #[test]
+    fn the_covariance_step_recovers_a_known_linear_system() {
+        let mut nlms = Nlms::with_preconditioner(0.4, 1.0 - 1.0 / 30.0, 0, NlmsPreconditioner::Covariance);
+        drive(2000, 3, |s, p, after, j| nlms.push_with(s, p, &[], after, j));
+        let m = nlms.fit().unwrap();
+        assert_recovers(&m, 1e-6);
+        assert!(m.cost_residual < 1e-8 && m.dynamics_residual < 1e-8, "{} {}", m.cost_residual, m.dynamics_residual);
     }
 }

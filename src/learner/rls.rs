@@ -156,9 +156,17 @@ pub(crate) fn linear_model(beta: &Coefficients, residuals: &Residuals) -> Linear
     LinearModel { a, b, f, h, cost_residual, dynamics_residual }
 }
 
-/// Solves the centred normal equations `Sxx beta = Sxy` on unit-scaled
-/// columns by Cholesky, with the rank test of [`GRAM_TOLERANCE`].
-pub(crate) fn solve(m: &Moments) -> Result<Coefficients, FitFailure> {
+/// The Cholesky factor `L Lᵀ` of the centred Gram matrix `Sxx` on
+/// unit-scaled columns (`D⁻¹ Sxx D⁻¹`, `D = diag(sqrt(Sxx_jj))`).
+pub(crate) struct Factor {
+    n: usize,
+    scale: [f64; MAX_COLS],
+    l: [[f64; MAX_COLS]; MAX_COLS],
+}
+
+/// Factors the moments' Gram matrix, with the rank test of
+/// [`GRAM_TOLERANCE`] and [`COLUMN_TOLERANCE`].
+pub(crate) fn factor(m: &Moments) -> Result<Factor, FitFailure> {
     let n = m.cols;
     // Centred, k strides span at most k - 1 directions: the k-th column on cannot be resolved.
     if m.strides <= n {
@@ -187,18 +195,36 @@ pub(crate) fn solve(m: &Moments) -> Result<Coefficients, FitFailure> {
             l[i][j] = (g(i, j) - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / l[j][j];
         }
     }
-    let mut beta = [[0.0; OUTPUTS]; MAX_COLS];
-    for c in 0..OUTPUTS {
-        // L z = Sxy (scaled), then L^T b = z.
+    Ok(Factor { n, scale, l })
+}
+
+impl Factor {
+    /// `Sxx⁻¹ b`: `L z = D⁻¹ b`, then `Lᵀ w = z`, then `D⁻¹ w`.
+    pub fn solve(&self, b: &[f64; MAX_COLS]) -> [f64; MAX_COLS] {
+        let (n, l, scale) = (self.n, &self.l, &self.scale);
         let mut z = [0.0; MAX_COLS];
         for i in 0..n {
-            z[i] = (m.sxy[i][c] / scale[i] - (0..i).map(|k| l[i][k] * z[k]).sum::<f64>()) / l[i][i];
+            z[i] = (b[i] / scale[i] - (0..i).map(|k| l[i][k] * z[k]).sum::<f64>()) / l[i][i];
         }
         for i in (0..n).rev() {
             z[i] = (z[i] - (i + 1..n).map(|k| l[k][i] * z[k]).sum::<f64>()) / l[i][i];
         }
         for i in 0..n {
-            beta[i][c] = z[i] / scale[i];
+            z[i] /= scale[i];
+        }
+        z
+    }
+}
+
+/// Solves the centred normal equations `Sxx beta = Sxy` on unit-scaled
+/// columns by Cholesky, with the rank test of [`GRAM_TOLERANCE`].
+pub(crate) fn solve(m: &Moments) -> Result<Coefficients, FitFailure> {
+    let f = factor(m)?;
+    let mut beta = [[0.0; OUTPUTS]; MAX_COLS];
+    for c in 0..OUTPUTS {
+        let column = f.solve(&std::array::from_fn(|i| m.sxy[i][c]));
+        for i in 0..m.cols {
+            beta[i][c] = column[i];
         }
     }
     Ok(beta)

@@ -15,6 +15,7 @@ pub mod fit_recipe;
 pub mod format;
 pub mod half_levels;
 pub mod locate;
+pub mod nlms;
 pub mod recovery;
 pub mod regions;
 pub mod sensitivity;
@@ -122,6 +123,13 @@ pub fn all() -> Vec<Table> {
             quick: true,
             steps: &[Run("variants"), Report("variants")],
             make: variants::make,
+        },
+        Table {
+            name: "nlms_preconditioner",
+            file: "docs/guide/src/reproducing.md",
+            quick: true,
+            steps: &[Run("nlms_preconditioner"), Report("nlms_preconditioner")],
+            make: nlms::make,
         },
         Table {
             name: "fit_recovery",
