@@ -34,6 +34,10 @@ const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05]
 /// the optimum nearest the start without moving the cost measurably.
 pub(crate) const ANCHOR: f64 = 1e-6;
 
+/// Nelder–Mead iterations of `gaitsweep optimum` unless `--max-iters` says
+/// otherwise (and of the report's convergence table).
+pub const DEFAULT_MAX_ITERS: u64 = 4000;
+
 /// Most Nelder–Mead iterations (each settles a gait: ~0.2 ms).
 pub const MAX_ITERS: u64 = 1_000_000;
 

@@ -160,6 +160,11 @@ fn a_sweep_with_traces_and_its_report_write_the_listed_columns() {
 }
 
 #[test]
+fn a_convergence_table_writes_the_listed_columns() {
+    written::a_convergence_table(&columns::code_lists());
+}
+
+#[test]
 fn an_entrainment_report_writes_the_listed_columns() {
     written::an_entrainment_report(&columns::code_lists());
 }

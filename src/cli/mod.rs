@@ -200,7 +200,7 @@ struct OptimumArgs {
     #[arg(long, default_value_t = 1, value_parser = seed_value)]
     seed: u64,
     /// Nelder-Mead iterations at most.
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = crate::optimum::DEFAULT_MAX_ITERS)]
     max_iters: u64,
     /// Print one JSON object.
     #[arg(long)]

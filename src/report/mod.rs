@@ -9,12 +9,14 @@
 //! checked there), [`measures`] gives learning per job, [`aggregate`] the
 //! per-cell table, [`breakdown`] the half-learning levels, [`entrainment`]
 //! the bands of locking to the pulse, [`plots`] and
-//! [`curves`] choose the figures, [`notes`] words `report.md`, [`output`]
+//! [`curves`] choose the figures, [`convergence`] times the approach to the
+//! steady-state optimum in the split, [`notes`] words `report.md`, [`output`]
 //! writes it all, [`format`] writes every number, [`figures`] draws.
 //! Everything is computed before the first file is written.
 
 pub mod aggregate;
 pub mod breakdown;
+pub mod convergence;
 pub mod curves;
 pub mod data;
 pub mod entrainment;
@@ -138,6 +140,12 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     if let Some(curves) = curves::learning_curves(&data, &manifest, &axes, &opts.curves, &mut notes)? {
         figures.push(Named { name: "learning_curves".into(), plot: Plot::Curves(curves) });
     }
+    let convergence = convergence::compute(&data, &manifest, &mut notes)?;
+    if let Some(c) = &convergence {
+        for (k, f) in c.figures.iter().enumerate() {
+            figures.push(Named { name: format!("convergence_{k}"), plot: Plot::Curves(f.clone()) });
+        }
+    }
 
     // Everything is known: write.
     let out = Output::new(dir, &manifest);
@@ -152,6 +160,9 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     if let Some((table, rows)) = breakdown {
         rep.files.extend(out.table("breakdown", &table)?);
         rep.breakdown = rows;
+    }
+    if let Some(c) = &convergence {
+        rep.files.extend(out.table("convergence", &c.table)?);
     }
     for fig in &figures {
         rep.files.extend(out.figure(fig)?);

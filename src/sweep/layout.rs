@@ -123,11 +123,12 @@ fn is_sweep_name(s: &str) -> bool {
 }
 
 /// The report's tables.
-const REPORT_TABLES: [&str; 5] = ["aggregate", "breakdown", "entrainment", "entrainment_periods", "sensitivity"];
+const REPORT_TABLES: [&str; 6] =
+    ["aggregate", "breakdown", "convergence", "entrainment", "entrainment_periods", "sensitivity"];
 
 /// A figure's stem as the report names it.
 fn is_figure_stem(s: &str) -> bool {
-    if s == "entrainment_tongue" || s == "learning_curves" {
+    if s == "entrainment_tongue" || s == "learning_curves" || s.strip_prefix("convergence_").is_some_and(digits) {
         return true;
     }
     let prefixes = ["breakdown_", "heatmap_", "sobol_", "morris_"];
@@ -379,6 +380,8 @@ mod tests {
             (Place::ReportFigures, "breakdown_sla_0.svg", false, Role::ReportFigure),
             (Place::ReportFigures, "heatmap_stl_2.png", false, Role::ReportFigure),
             (Place::ReportFigures, "learning_curves.svg", false, Role::ReportFigure),
+            (Place::Report, "convergence.csv", false, Role::ReportFile),
+            (Place::ReportFigures, "convergence_3.png", false, Role::ReportFigure),
             (Place::Report, "sensitivity.parquet", false, Role::ReportFile),
             (Place::ReportFigures, "sobol_split_energy_reduction_1.svg", false, Role::ReportFigure),
             (Place::ReportFigures, "morris_sla_0.png", false, Role::ReportFigure),
@@ -407,6 +410,7 @@ mod tests {
             (Place::Report, "breakdown.json", false),
             (Place::Report, "mine.csv", false),
             (Place::ReportFigures, "mine.svg", false),
+            (Place::ReportFigures, "convergence_x.svg", false),
         ];
         for (place, name, folder) in foreign {
             assert_eq!(role(place, name, folder), None, "{place:?} {name}");

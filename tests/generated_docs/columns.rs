@@ -27,6 +27,7 @@ pub fn code_lists() -> Vec<(&'static str, Vec<ColumnDoc>)> {
         ("thresholds", search::locate::threshold_columns()),
         ("aggregate", report::aggregate::columns()),
         ("breakdown", report::breakdown::columns()),
+        ("convergence", report::convergence::columns()),
         ("entrainment", entrainment),
         ("entrainment_periods", periods),
         ("sensitivity", report::sensitivity::columns()),

@@ -142,6 +142,27 @@ pub fn a_sweep_and_its_report(lists: &[(&str, Vec<ColumnDoc>)]) {
     check("breakdown", &out.join("report/breakdown.parquet"), list("breakdown"), &breakdown, true);
 }
 
+/// A short split with every stride traced, over a name axis and a number
+/// axis: its report's convergence table.
+pub fn a_convergence_table(lists: &[(&str, Vec<ColumnDoc>)]) {
+    let list = |n: &str| &lists.iter().find(|(t, _)| *t == n).unwrap().1;
+    let d = scratch("dictionary_convergence");
+    let spec = write(
+        &d,
+        "sweep.toml",
+        &format!(
+            "name = \"convergence\"\nreplicates = 2\nseed = 3\n[base]\npreset = \"reference\"\nprotocol = \"classic-split\"\n\
+             [set]{SHORT_CLASSIC}[grid]\n\"learner.model_update\" = [\"window\", \"rls\"]\n\"learner.learning_rate\" = [1e-4]\n\
+             [output]\ntraces = \"all\"\n"
+        ),
+    );
+    let out = d.join("out");
+    ok(&gaitsweep(&["run", s(&spec), "--out", s(&out)]));
+    ok(&gaitsweep(&["report", s(&out)]));
+    let swept = [("<swept path>", strings(&["learner.model_update", "learner.learning_rate"]))];
+    check("convergence", &out.join("report/convergence.parquet"), list("convergence"), &swept, true);
+}
+
 /// A sweep over the pulse's period and magnitude in two learner modes (a
 /// switch and a rate), and its report's entrainment tables.
 pub fn an_entrainment_report(lists: &[(&str, Vec<ColumnDoc>)]) {

@@ -9,6 +9,7 @@
 //! in a shell), into `RESULTS/<sweep name>`: a sweep already complete there
 //! is not run again (the command resumes it, with nothing left to do).
 
+pub mod convergence;
 pub mod data;
 pub mod entrainment;
 pub mod fit_recipe;
@@ -130,6 +131,13 @@ pub fn all() -> Vec<Table> {
             quick: true,
             steps: &[Run("nlms_preconditioner"), Report("nlms_preconditioner")],
             make: nlms::make,
+        },
+        Table {
+            name: "convergence",
+            file: "docs/guide/src/reproducing.md",
+            quick: false,
+            steps: &[Run("convergence"), Report("convergence")],
+            make: convergence::make,
         },
         Table {
             name: "fit_recovery",
