@@ -1573,6 +1573,33 @@ fn damaged_journal_lines_are_reported_and_their_jobs_rerun() {
     }
 }
 
+/// Unmounts `path`: a few tries (a just-exited process may still hold the
+/// mount for a moment: "Device or resource busy"), then a lazy unmount, which
+/// detaches it at once, so that no mount outlives the test's temporary folder.
+fn unmount(path: &Path) {
+    for _ in 0..5 {
+        if Command::new("umount").arg(path).status().is_ok_and(|s| s.success()) || !is_mount_point(path) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    let _ = Command::new("umount").arg("--lazy").arg(path).status();
+}
+
+/// Whether `path` (canonical) is a mount point, from /proc/self/mountinfo
+/// (its fifth field, with spaces and the like written as octal escapes).
+fn is_mount_point(path: &Path) -> bool {
+    let info = std::fs::read_to_string("/proc/self/mountinfo").unwrap();
+    let want = path
+        .to_str()
+        .unwrap()
+        .replace('\\', "\\134")
+        .replace(' ', "\\040")
+        .replace('\t', "\\011")
+        .replace('\n', "\\012");
+    info.lines().any(|l| l.split(' ').nth(4) == Some(want.as_str()))
+}
+
 /// A full disk (a 64 kB tmpfs): the run fails with a message naming the file
 /// and the cause, exit 1; moved to a roomy disk, the same command resumes to
 /// the bytes of a clean run.
@@ -1587,19 +1614,22 @@ fn a_full_disk_fails_cleanly_and_resumes_to_the_same_bytes() {
     std::fs::create_dir_all(&small).unwrap();
     let mount = Command::new("mount").args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"]).arg(&small).status();
     assert!(mount.is_ok_and(|s| s.success()), "this test mounts a small tmpfs (needs root)");
+    let small = small.canonicalize().unwrap();
     struct Unmount(PathBuf);
     impl Drop for Unmount {
         fn drop(&mut self) {
-            let _ = Command::new("umount").arg(&self.0).status();
+            unmount(&self.0);
         }
     }
     let guard = Unmount(small.clone());
+    assert!(is_mount_point(&small), "{} is mounted", small.display());
     let o = gaitsweep_in(d, &["run", "s.toml", "--out", "small/out", "--threads", "1"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     let err = text(&o.stderr);
     assert!(err.contains("small/out/") && err.contains("No space left on device"), "{err}");
     copy_dir(&small.join("out"), &d.join("moved"));
     drop(guard);
+    assert!(!is_mount_point(&small), "{} is still a mount point after the unmount", small.display());
     ok(&gaitsweep_in(d, &["run", "s.toml", "--out", "moved"]));
     for f in ["summary.parquet", "traces/traces.parquet"] {
         assert!(
