@@ -115,7 +115,8 @@ fn a_known_crossing_is_found_within_precision_and_a_cell_that_never_crosses_says
     let e = found.estimate;
     assert!((e.level / CROSSING - 1.0).abs() < 0.15, "{e:?}");
     assert!(e.low <= CROSSING && CROSSING <= e.high, "{e:?}");
-    assert!(found.jobs <= 300 && found.jobs == found.probes * 6, "{found:?}");
+    // Round 0's 4 levels x 6 replicates, then pairs (a level and level 0) of 6 or 12 fresh replicates.
+    assert!(found.jobs <= 300 && (found.jobs - 24).is_multiple_of(12), "{found:?}");
     let beyond = &r.thresholds[1];
     assert_eq!((beyond.outcome, beyond.outcome.status()), (Outcome::Beyond(0.1), "beyond 0.1".to_string()));
     assert!(beyond.estimate.level.is_nan());
@@ -250,8 +251,13 @@ fn every_probe_is_the_grid_job_at_its_level() {
     let (gs, xs) = (floats(&t, "g"), floats(&t, "x"));
     let model = Synthetic::plain();
     for i in 0..t.rows() {
-        let grid =
-            format!("name = \"synthetic\"\nseed = 7\nreplicates = 6\n[grid]\ng = [{:?}]\nx = [{:?}]\n", gs[i], xs[i]);
+        // A grid of one cell with enough replicates to hold the probe's.
+        let grid = format!(
+            "name = \"synthetic\"\nseed = 7\nreplicates = {}\n[grid]\ng = [{:?}]\nx = [{:?}]\n",
+            replicates[i] + 1,
+            gs[i],
+            xs[i]
+        );
         let plan = Plan::new(&parse(&grid, "grid.toml").unwrap(), &model).unwrap();
         let job = plan.job(replicates[i] as usize);
         assert_eq!(
@@ -350,4 +356,35 @@ fn walk(d: &Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
         }
     }
     out
+}
+
+/// The case round-0.2.0 searches stopped at: the cell of
+/// `sweeps/locate_motor.toml` at learning rate 1e-4, exploration 2e-4,
+/// trust region on (4 replicates, precision 0.15, max_jobs 100) ended as
+/// "found, wider than precision" at 5.97 [5.24, 7.31] after 40 jobs, its
+/// bracket narrow and its budget unspent. Spending the budget on the range,
+/// it now ends `found`, within +-15 %, in at most 100 jobs.
+#[test]
+fn the_motor_noise_cell_that_stopped_wide_is_now_found_within_precision() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/locate_motor.toml")).unwrap();
+    let spec = shipped
+        .replace("[1e-5, 3e-5, 1e-4, 5e-4]", "[1e-4]")
+        .replace("[1e-4, 2e-4, 4e-4]", "[2e-4]")
+        .replace("[0.25, 0.0]", "[0.25]");
+    assert!(spec.contains("replicates = 4") && spec.contains("max_jobs = 100") && spec.contains("precision = 0.15"));
+    std::fs::write(tmp.path().join("cell.toml"), spec).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_gaitsweep"))
+        .current_dir(tmp.path())
+        .args(["locate", "cell.toml", "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (t, _) = read_parquet(&tmp.path().join("out/thresholds.parquet")).unwrap();
+    let (level, low, high) = (floats(&t, "level")[0], floats(&t, "level_low")[0], floats(&t, "level_high")[0]);
+    assert_eq!(strings(&t, "status"), ["found"], "{level} [{low}, {high}]");
+    assert!(high <= level * 1.15 && low >= level / 1.15, "{level} [{low}, {high}]");
+    assert!(integers(&t, "jobs")[0] <= 100);
+    // The dense reference (sweeps/locate_motor_reference.toml, 40 replicates a level) puts it at 6.14 [5.93, 6.37].
+    assert!(low <= 6.14 && 6.14 <= high, "{level} [{low}, {high}]");
 }

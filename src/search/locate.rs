@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::probe::{Estimate, Next, Outcome, Probe, assess, first_round};
+use super::probe::{Batch, Estimate, Next, Outcome, Probe, assess, first_round};
 use super::spec::{LEARNING, LocateSpec, LocateSpecError};
 use crate::diagnostics::{did_you_mean, nearest};
 use crate::export::columns::ColumnDoc;
@@ -132,12 +132,12 @@ enum Reading {
     Column(usize),
 }
 
-/// A cell of the search: its values, and its probes (level, job ids).
+/// A cell of the search: its values, and its probe jobs (level, replicate, job id) in the order planned.
 struct CellSearch {
     assignments: Vec<(String, toml::Value)>,
     multipliers: Vec<(String, f64)>,
-    probes: Vec<(f64, Vec<String>)>,
-    next: Vec<f64>,
+    jobs: Vec<(f64, u32, String)>,
+    next: Vec<Batch>,
     done: Option<(Estimate, Outcome)>,
 }
 
@@ -211,7 +211,7 @@ pub fn locate(
     }
     writer.compact()?;
     if !report.interrupted {
-        let ids: Vec<String> = cells.iter().flat_map(|c| c.probes.iter().flat_map(|(_, ids)| ids.clone())).collect();
+        let ids: Vec<String> = cells.iter().flat_map(CellSearch::ids).collect();
         let m = Manifest { jobs: ids.len(), ..m };
         store.write_manifest(&m)?;
         merge(&store, &m, &Wanted::ids(&ids))?;
@@ -251,7 +251,7 @@ pub fn merge_search(store: &Store, m: &Manifest, model: &dyn Model) -> Result<Me
             search.assess(c, &rows);
         }
     }
-    let ids: Vec<String> = cells.iter().flat_map(|c| c.probes.iter().flat_map(|(_, ids)| ids.clone())).collect();
+    let ids: Vec<String> = cells.iter().flat_map(CellSearch::ids).collect();
     let merged = merge(store, m, &Wanted::ids(&ids))?;
     let thresholds: Vec<Threshold> = cells.into_iter().map(CellSearch::threshold).collect();
     write_thresholds(store, m, &search, &thresholds)?;
@@ -287,7 +287,7 @@ impl<'a> Search<'a> {
         let cells: Vec<CellSearch> = (0..plan.cells())
             .map(|c| {
                 let (assignments, multipliers) = plan.cell(c);
-                CellSearch { assignments, multipliers, probes: Vec::new(), next: first_round(&locate), done: None }
+                CellSearch { assignments, multipliers, jobs: Vec::new(), next: first_round(&locate), done: None }
             })
             .collect();
         plan.swept.push(locate.axis.clone());
@@ -348,16 +348,17 @@ impl<'a> Search<'a> {
         })
     }
 
-    /// The jobs of this round: every unfinished cell's next levels, each
-    /// with all replicates (recorded as the cell's probes).
+    /// The jobs of this round: every unfinished cell's next batches, each
+    /// level with its replicates (recorded as the cell's probe jobs).
     fn round_jobs(&self, cells: &mut [CellSearch]) -> Result<Vec<JobSpec>, LocateError> {
         let mut jobs = Vec::new();
         for c in cells.iter_mut().filter(|c| c.done.is_none()) {
-            for level in std::mem::take(&mut c.next) {
-                let probe: Vec<JobSpec> =
-                    (0..self.locate.replicates).map(|r| self.job(c, level, r)).collect::<Result<_, _>>()?;
-                c.probes.push((level, probe.iter().map(|j| j.id.clone()).collect()));
-                jobs.extend(probe);
+            for batch in std::mem::take(&mut c.next) {
+                for r in batch.replicates {
+                    let job = self.job(c, batch.level, r)?;
+                    c.jobs.push((batch.level, r, job.id.clone()));
+                    jobs.push(job);
+                }
             }
         }
         for (i, j) in jobs.iter_mut().enumerate() {
@@ -383,17 +384,25 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Reads the cell's probes from `rows` and decides its next round.
+    /// Reads the cell's probes from `rows` (one per level, level 0 the
+    /// reference) and decides its next round.
     fn assess(&self, cell: &mut CellSearch, rows: &HashMap<String, Vec<Cell>>) {
-        let probe = |(level, ids): &(f64, Vec<String>)| Probe {
-            level: *level,
-            values: ids.iter().map(|id| self.value(rows.get(id))).collect(),
-        };
-        let reference = probe(&cell.probes[0]);
-        let probes: Vec<Probe> = cell.probes[1..].iter().map(probe).collect();
-        let jobs = cell.probes.len() * self.locate.replicates as usize;
-        match assess(&self.locate, &reference, &probes, jobs) {
-            (_, Next::Probe(levels)) => cell.next = levels,
+        let mut reference = Probe { level: 0.0, replicates: Vec::new(), values: Vec::new() };
+        let mut probes: Vec<Probe> = Vec::new();
+        for (level, r, id) in &cell.jobs {
+            let p = if *level == 0.0 {
+                &mut reference
+            } else if let Some(i) = probes.iter().position(|p| p.level == *level) {
+                &mut probes[i]
+            } else {
+                probes.push(Probe { level: *level, replicates: Vec::new(), values: Vec::new() });
+                probes.last_mut().expect("pushed")
+            };
+            p.replicates.push(*r);
+            p.values.push(self.value(rows.get(id)));
+        }
+        match assess(&self.locate, &reference, &probes, cell.jobs.len()) {
+            (_, Next::Probe(batches)) => cell.next = batches,
             (estimate, Next::Done(outcome)) => cell.done = Some((estimate, outcome)),
         }
     }
@@ -402,15 +411,22 @@ impl<'a> Search<'a> {
 impl CellSearch {
     fn threshold(self) -> Threshold {
         let (estimate, outcome) = self.done.expect("every cell is done");
-        let jobs = self.probes.iter().map(|(_, ids)| ids.len()).sum();
+        let mut levels: Vec<u64> = self.jobs.iter().map(|(l, _, _)| l.to_bits()).collect();
+        levels.sort_unstable();
+        levels.dedup();
         Threshold {
             assignments: self.assignments,
             multipliers: self.multipliers,
             estimate,
             outcome,
-            probes: self.probes.len(),
-            jobs,
+            probes: levels.len(),
+            jobs: self.jobs.len(),
         }
+    }
+
+    /// The ids of the cell's probe jobs, in the order planned.
+    fn ids(&self) -> impl Iterator<Item = String> + '_ {
+        self.jobs.iter().map(|(_, _, id)| id.clone())
     }
 }
 

@@ -4,7 +4,8 @@
 //! (seeded, journaled, resumable).
 //!
 //! By concern: [`spec`] reads the `[locate]` table, [`probe`] decides a
-//! cell's next probes from its results, [`locate`] runs the rounds and
+//! cell's next probes from its results (with [`psi`], the posterior of its
+//! crossing and the choice of probes), [`locate`] runs the rounds and
 //! writes the tables, [`merge`] merges a search's folder as `gaitsweep
 //! merge` does any, [`figure`] draws the boundary.
 
@@ -12,6 +13,7 @@ pub mod figure;
 pub mod locate;
 pub mod merge;
 pub mod probe;
+pub mod psi;
 pub mod spec;
 
 pub use locate::{LocateError, LocateOptions, LocateReport, Threshold, locate};
