@@ -145,6 +145,22 @@ fn column<'t>(t: &'t Table, name: &str) -> &'t Column {
     t.get(name).unwrap_or_else(|| panic!("no column {name}"))
 }
 
+/// The rows `at` of a column, in that order.
+fn pick(c: &Column, at: &[usize]) -> Column {
+    fn of<T: Clone>(v: &[T], at: &[usize]) -> Vec<T> {
+        at.iter().map(|i| v[*i].clone()).collect()
+    }
+    match c {
+        Column::F64(v) => Column::F64(of(v, at)),
+        Column::I64(v) => Column::I64(of(v, at)),
+        Column::U32(v) => Column::U32(of(v, at)),
+        Column::Bool(v) => Column::Bool(of(v, at)),
+        Column::Str(v) => Column::Str(of(v, at)),
+        Column::OptI64(v) => Column::OptI64(of(v, at)),
+        Column::OptBool(v) => Column::OptBool(of(v, at)),
+    }
+}
+
 fn texts(t: &Table, name: &str) -> Vec<String> {
     match column(t, name) {
         Column::Str(v) => v.clone(),
@@ -179,23 +195,30 @@ fn locate_runs_through_the_binary_and_its_folder_merges_to_the_same_tables() {
     assert!((6..=24).contains(&jobs), "{jobs}");
     assert_eq!(summary.rows(), jobs);
 
-    // Each probed level as a grid: the same jobs.
+    // Each probed level as a grid with as many replicates as the search
+    // used (later probes take fresh replicates): every probe is its job.
+    let replicates = numbers(&summary, "replicate").iter().fold(0.0f64, |a, b| a.max(*b)) as usize + 1;
     let levels = numbers(&summary, "noise.motor_unresolved/learner.exploration_std");
     let mut distinct = levels.clone();
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
     let values = format!("[{}]", distinct.iter().map(|l| format!("{l:?}")).collect::<Vec<_>>().join(", "));
     let grid = format!(
-        "name = \"ls\"\nseed = 11\nreplicates = 2\n[base]\nprotocol = \"short.toml\"\n[grid]\n\
+        "name = \"ls\"\nseed = 11\nreplicates = {replicates}\n[base]\nprotocol = \"short.toml\"\n[grid]\n\
          \"learner.learning_rate\" = [5e-4]\n\
          \"noise.motor_unresolved\" = {{ values = {values}, multiples_of = \"learner.exploration_std\" }}\n"
     );
     std::fs::write(d.join("grid.toml"), &grid).unwrap();
     ok(&run(command(&d, &["run", "grid.toml", "--out", "grid"])));
     let (dense, _) = read_parquet(&d.join("grid/summary.parquet")).unwrap();
-    assert_eq!(dense.rows(), jobs, "{grid}");
+    assert_eq!(dense.rows(), distinct.len() * replicates, "{grid}");
+    let dense_ids = texts(&dense, "job_id");
+    let at: Vec<usize> = texts(&summary, "job_id")
+        .iter()
+        .map(|id| dense_ids.iter().position(|d| d == id).unwrap_or_else(|| panic!("probe {id} is no job of {grid}")))
+        .collect();
     for name in ["job_id", "replicate", "seed", "noise.motor_unresolved", "status", "split.sla_late"] {
-        assert_eq!(format!("{:?}", column(&summary, name)), format!("{:?}", column(&dense, name)), "{name}");
+        assert_eq!(format!("{:?}", column(&summary, name)), format!("{:?}", pick(column(&dense, name), &at)), "{name}");
     }
 
     // A merge keeps every probe and writes the search's bytes again.
