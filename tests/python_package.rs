@@ -364,3 +364,54 @@ fn run_from_returns_the_exit_code_without_ending_the_process() {
     assert_eq!(run(&["gaitsweep", "simulate", "--strides", "0"]), 2);
     assert_eq!(run(&["gaitsweep", "simulate", "--strides", "5", "--json"]), 0);
 }
+
+/// The packages of a build as `cargo tree` resolves them, each with the
+/// features it is compiled with (a package seen both as a host and a
+/// target dependency: the union).
+fn resolved_features(args: &[&str]) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut tree = Command::new(cargo);
+    tree.args(["tree", "--offline", "--locked", "--prefix", "none", "--format", "{p} [{f}]"]).args(args);
+    let o = succeed("cargo tree", tree.current_dir(root()));
+    let mut out: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = Default::default();
+    for line in stdout(&o).lines() {
+        let (Some(open), Some(close)) = (line.find(" ["), line.rfind(']')) else { continue };
+        let package = line.split(' ').take(2).collect::<Vec<_>>().join(" ");
+        let features = line[open + 2..close].split(',').filter(|f| !f.is_empty()).map(str::to_string);
+        out.entry(package).or_default().extend(features);
+    }
+    out
+}
+
+/// `pip install .` builds the compiled module in cargo's dev profile, and
+/// reuses the engine and the dependencies `cargo test` compiled only where
+/// every package the two builds share has the same features in both
+/// (python/Cargo.toml's and the root's build-dependencies see to that).
+/// A dependency that gains a feature on one side only fails here, by name,
+/// instead of making the package's build compile the engine a second time.
+#[test]
+fn the_package_build_gives_shared_dependencies_the_test_builds_features() {
+    let tests = resolved_features(&["-p", "gaitsweep", "--edges", "normal,build,dev"]);
+    let package = resolved_features(&["-p", "gaitsweep-python", "--edges", "normal,build"]);
+    let engine = format!("gaitsweep v{}", env!("CARGO_PKG_VERSION"));
+    let shared = package.keys().filter(|p| tests.contains_key(*p)).count();
+    assert!(tests.contains_key(&engine) && package.contains_key(&engine) && shared > 50, "{shared} shared packages");
+    let differ: Vec<String> = package
+        .iter()
+        .filter_map(|(p, f)| {
+            let t = tests.get(p)?;
+            (t != f).then(|| {
+                let only = |a: &std::collections::BTreeSet<String>, b: &std::collections::BTreeSet<String>| {
+                    a.difference(b).cloned().collect::<Vec<_>>().join(",")
+                };
+                format!("{p}: only in the tests' build [{}], only in the package's [{}]", only(t, f), only(f, t))
+            })
+        })
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "the package's build would compile these (and all above them) again; give the features to the other side \
+         (python/Cargo.toml for a target dependency, the root's build-dependencies for a proc-macro's):\n{}",
+        differ.join("\n")
+    );
+}
