@@ -258,6 +258,19 @@ pub struct ExponentialFit {
     pub r2: f64,
 }
 
+/// Fewest finite points an exponential is fitted to.
+const MIN_FIT_POINTS: usize = 10;
+/// The search range of the time constant: from this many strides...
+const TAU_LOW: f64 = 0.5;
+/// ...to this many times the number of points...
+const TAU_HIGH_PER_POINT: f64 = 20.0;
+/// ...in this many steps of `ln tau` (the grid that brackets the minimum).
+const TAU_GRID: usize = 80;
+/// Brent's absolute tolerance on `ln tau` (its relative one is
+/// `sqrt(f64::EPSILON)`), and its most iterations.
+const BRENT_ABSOLUTE: f64 = 1e-12;
+const BRENT_ITERATIONS: u64 = 200;
+
 /// Fits `y_i = a + b exp(-i / tau)` by least squares: for each `tau` the
 /// best `(a, b)` is linear, so the fit is a one-dimensional search over
 /// `ln tau` (a grid from 0.5 to 20 n strides, then Brent's method in the
@@ -279,14 +292,14 @@ pub fn fit_exponential(y: &[f64]) -> Option<ExponentialFit> {
     let pts: Vec<(f64, f64)> =
         y.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| (i as f64, *v)).collect();
     let n = pts.len();
-    if n < 10 {
+    if n < MIN_FIT_POINTS {
         return None;
     }
     let mean = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
     let sst: f64 = pts.iter().map(|p| (p.1 - mean).powi(2)).sum();
     let series = Centred::new(&pts, mean);
-    let (lo, hi) = (math::ln(0.5), math::ln(20.0 * n as f64));
-    let grid = 80;
+    let (lo, hi) = (math::ln(TAU_LOW), math::ln(TAU_HIGH_PER_POINT * n as f64));
+    let grid = TAU_GRID;
     let at = |k: usize| lo + (hi - lo) * k as f64 / grid as f64;
     let on_grid: Vec<f64> = (0..=grid).map(|k| series.sse_from_sums(math::exp(at(k)), sst)).collect();
     let best = (0..=grid).min_by(|&i, &j| on_grid[i].total_cmp(&on_grid[j])).expect("non-empty");
@@ -323,8 +336,11 @@ fn refine(series: &Centred, sst: f64, (a, b): (f64, f64)) -> f64 {
             Ok(self.series.sse(math::exp(*ln_tau), self.sst))
         }
     }
-    let solver = BrentOpt::new(a, b).set_tolerance(f64::EPSILON.sqrt(), 1e-12);
-    let run = Executor::new(Objective { series, sst }, solver).configure(|s| s.max_iters(200)).timer(false).run();
+    let solver = BrentOpt::new(a, b).set_tolerance(f64::EPSILON.sqrt(), BRENT_ABSOLUTE);
+    let run = Executor::new(Objective { series, sst }, solver)
+        .configure(|s| s.max_iters(BRENT_ITERATIONS))
+        .timer(false)
+        .run();
     // The objective cannot fail, nor the solver on a finite bracket; were
     // it to, the bracket's middle (the grid's best, inside the grid).
     run.ok().and_then(|r| r.state().get_best_param().copied()).unwrap_or(0.5 * (a + b))
@@ -332,6 +348,10 @@ fn refine(series: &Centred, sst: f64, (a, b): (f64, f64)) -> f64 {
 
 /// Decays below this are 0 (no subnormals), and so are all after them.
 const DECAY_FLOOR: f64 = 1e-250;
+
+/// A 2 x 2 normal-equation determinant below this in magnitude is singular
+/// (the decay is constant over the points): the fit is the mean.
+const SINGULAR: f64 = 1e-300;
 
 /// The values of a series centred on their mean, with the stride gaps
 /// between them (all 1 without skipped points).
@@ -472,7 +492,7 @@ impl Centred {
     /// three sums alone (`sst` is the sum of squares of the centred values).
     fn sse_from_sums(&self, tau: f64, sst: f64) -> f64 {
         let (_, _, sey, det) = self.sums(tau);
-        if det.abs() < 1e-300 {
+        if det.abs() < SINGULAR {
             return sst;
         }
         sst - self.values.len() as f64 * sey * sey / det
@@ -482,7 +502,7 @@ impl Centred {
     /// residuals summed one by one.
     fn sse(&self, tau: f64, sst: f64) -> f64 {
         let (se, _, sey, det) = self.sums(tau);
-        if det.abs() < 1e-300 {
+        if det.abs() < SINGULAR {
             return sst;
         }
         let nn = self.values.len() as f64;
@@ -512,7 +532,7 @@ fn solve_at(pts: &[(f64, f64)], tau: f64, mean: f64, sst: f64) -> (f64, f64, f64
     let sy: f64 = pts.iter().map(|p| p.1).sum();
     let nn = pts.len() as f64;
     let det = nn * see - se * se;
-    if det.abs() < 1e-300 {
+    if det.abs() < SINGULAR {
         return (mean, 0.0, sst);
     }
     let b = (nn * sey - se * sy) / det;
@@ -535,7 +555,7 @@ fn decays_and_sums(pts: &[(f64, f64)], tau: f64, e: &mut [f64]) -> (f64, f64, f6
         for _ in 0..gap as usize {
             v *= r;
         }
-        if v < 1e-250 {
+        if v < DECAY_FLOOR {
             v = 0.0;
         }
         *ek = v;

@@ -34,6 +34,18 @@ const SIMPLEX_STEPS: [f64; 8] = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.05]
 /// the optimum nearest the start without moving the cost measurably.
 pub(crate) const ANCHOR: f64 = 1e-6;
 
+/// The Nelder–Mead stops when the sample sd of its simplex's costs falls
+/// below this (the costs are about 1: close to the rounding of a settled gait).
+const SPREAD: f64 = 1e-13;
+
+/// The comparison learning run: the tied minute at the mean speed before
+/// the constant speeds (s), the ramp between them (s), and the model time of
+/// a stride the protocol's length is reckoned with (a generous upper bound,
+/// so that the run has its strides before the protocol ends).
+const LEARN_TIED: f64 = 60.0;
+const LEARN_RAMP: f64 = 10.0;
+const STRIDE_TIME_BOUND: f64 = 5.0 * TAU;
+
 /// Most Nelder–Mead iterations (each settles a gait: ~0.2 ms).
 pub const MAX_ITERS: u64 = 1_000_000;
 
@@ -120,7 +132,7 @@ pub fn optimum(
 }
 
 /// argmin's Nelder–Mead on `problem` from `start` (initial steps
-/// [`SIMPLEX_STEPS`], stopping at a cost spread of 1e-13 or `max_iters`):
+/// [`SIMPLEX_STEPS`], stopping at a cost spread of [`SPREAD`] or `max_iters`):
 /// the best set-points and the iterations taken. Shared by the optimum and
 /// the landscape's held points (docs/model.md §10, §10.1).
 pub(crate) fn nelder_mead<P>(problem: P, start: &SetPoints, max_iters: u64) -> Result<(SetPoints, u64), OptimumError>
@@ -133,7 +145,7 @@ where
         v[k] += step;
         simplex.push(v);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-13).map_err(|e| OptimumError::Solver(e.to_string()))?;
+    let solver = NelderMead::new(simplex).with_sd_tolerance(SPREAD).map_err(|e| OptimumError::Solver(e.to_string()))?;
     let res = Executor::new(problem, solver)
         .configure(|s| s.max_iters(max_iters))
         .run()
@@ -217,7 +229,7 @@ pub struct OptimumRequest {
 /// speed, then these speeds (10 s ramp) for the rest.
 fn constant_speed_protocol(config: &mut Config, speeds: [f64; 2], fast: Belt, strides: usize) {
     let mean = 0.5 * (speeds[0] + speeds[1]);
-    let long = strides as f64 * 5.0 * TAU;
+    let long = strides as f64 * STRIDE_TIME_BOUND;
     let phase = |label: &str, duration: f64, belt1: f64, belt2: f64| ProtocolPhase {
         label: Some(label.into()),
         duration,
@@ -230,8 +242,8 @@ fn constant_speed_protocol(config: &mut Config, speeds: [f64; 2], fast: Belt, st
     };
     let p = &mut config.protocol;
     p.knots = None;
-    p.transition = 10.0;
-    p.phases = vec![phase("approach", 60.0, mean, mean), phase("constant", long, speeds[0], speeds[1])];
+    p.transition = LEARN_RAMP;
+    p.phases = vec![phase("approach", LEARN_TIED, mean, mean), phase("constant", long, speeds[0], speeds[1])];
     p.strides = Some(strides);
     p.fast_belt = Some(if fast == Belt::Two { 2 } else { 1 });
     p.name = "constant".into();

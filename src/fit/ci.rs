@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
 
 use super::objective::Objective;
-use super::search::{Found, UnitCost, nelder_mead};
+use super::search::{Found, UnitCost, nelder_mead, stopping_tolerance};
 
 /// First step out from the optimum, in unit coordinates; steps double.
 const FIRST_STEP: f64 = 0.01;
@@ -38,6 +38,19 @@ const FIRST_STEP: f64 = 0.01;
 const BISECTIONS: usize = 4;
 /// Nelder–Mead iterations re-optimizing the other parameters at each step.
 const INNER_ITERATIONS: u64 = 15;
+/// Initial simplex step of that re-optimization, in unit coordinates.
+const INNER_STEP: f64 = 0.05;
+/// It stops once its simplex's objectives differ (sd) by this fraction of
+/// the threshold's rise.
+const INNER_TOLERANCE: f64 = 0.01;
+/// The ranges' confidence level: the profile's threshold is the χ²₁
+/// quantile at it, the Monte Carlo half-width Student's t at its two-sided
+/// quantile [`TWO_SIDED`].
+const LEVEL: f64 = 0.95;
+/// `1 - (1 - LEVEL) / 2`.
+const TWO_SIDED: f64 = 0.975;
+/// Initial simplex step of a refit under other seeds, from the optimum.
+const REFIT_STEP: f64 = 0.02;
 
 /// One side of a parameter's range, in unit coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +68,7 @@ pub fn threshold(sse: f64, n: usize, k: usize) -> f64 {
     if n <= k {
         return f64::NAN;
     }
-    let chi2 = ChiSquared::new(1.0).expect("one degree of freedom").inverse_cdf(0.95);
+    let chi2 = ChiSquared::new(1.0).expect("one degree of freedom").inverse_cdf(LEVEL);
     chi2 * sse / (n - k) as f64
 }
 
@@ -67,7 +80,7 @@ fn profile(objective: &Objective, j: usize, u: f64, others: &[f64], tolerance: f
     if others.is_empty() {
         return (cost.at(&[u]), Vec::new());
     }
-    let Found { u: full, sse } = nelder_mead(cost, others, 0.05, INNER_ITERATIONS, tolerance);
+    let Found { u: full, sse } = nelder_mead(cost, others, INNER_STEP, INNER_ITERATIONS, tolerance);
     let mut rest = full;
     rest.remove(j);
     (sse, rest)
@@ -78,8 +91,7 @@ fn profile(objective: &Objective, j: usize, u: f64, others: &[f64], tolerance: f
 /// bisection of the last one, the crossing interpolated linearly.
 pub fn side(objective: &Objective, best: &Found, j: usize, dir: f64, rise: f64) -> Side {
     let level = best.sse + rise;
-    // The re-optimization stops once its simplex differs by a hundredth of the rise.
-    let tolerance = 0.01 * rise;
+    let tolerance = INNER_TOLERANCE * rise;
     let u0 = best.u[j];
     let mut others: Vec<f64> = best.u.iter().enumerate().filter(|&(i, _)| i != j).map(|(_, &v)| v).collect();
     let (mut inside, mut inside_f) = (0.0, best.sse);
@@ -133,12 +145,13 @@ pub const SEED_REFITS: u32 = 4;
 /// of other common random numbers, in parallel; each with the evaluations
 /// it took.
 pub fn refits(objective: &Objective, best: &Found, iterations: u64) -> Vec<(Found, usize)> {
-    let tolerance = 1e-6 * best.sse.abs().max(1e-12);
+    let tolerance = stopping_tolerance(best.sse);
     (1..=SEED_REFITS)
         .into_par_iter()
         .map(|set| {
             let other = objective.reseeded(set);
-            let found = nelder_mead(UnitCost { objective: &other, fixed: None }, &best.u, 0.02, iterations, tolerance);
+            let found =
+                nelder_mead(UnitCost { objective: &other, fixed: None }, &best.u, REFIT_STEP, iterations, tolerance);
             (found, other.evaluations())
         })
         .collect()
@@ -154,7 +167,7 @@ pub fn monte_carlo(best: &Found, refits: &[Found]) -> Vec<f64> {
     if n < 2 {
         return vec![f64::NAN; best.u.len()];
     }
-    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).expect("positive degrees of freedom").inverse_cdf(0.975);
+    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).expect("positive degrees of freedom").inverse_cdf(TWO_SIDED);
     (0..best.u.len())
         .map(|j| {
             let mean = optima.iter().map(|f| f.u[j]).sum::<f64>() / n as f64;

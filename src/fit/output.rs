@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde_json::{Value, json};
+use statrs::distribution::{ContinuousCDF, Normal};
 
 use super::FitResult;
 use super::data::Measure;
@@ -137,8 +138,8 @@ fn panel(m: &Measure, mean: &[f64], residual: bool) -> Panel {
         return Panel { y_label: format!("{} residual", m.column), series: vec![s] };
     }
     let y: Vec<f64> = pts.iter().map(|&i| data[i]).collect();
-    // The legend calls the band a 95 % interval: the value ± 1.96 sd.
-    let z = 1.959964;
+    // The legend calls the band a 95 % interval: the value ± z sd, z the standard normal's 0.975 quantile.
+    let z = Normal::standard().inverse_cdf(0.975);
     let band = m.weighted.then(|| {
         (pts.iter().map(|&i| data[i] - z * sd[i]).collect(), pts.iter().map(|&i| data[i] + z * sd[i]).collect())
     });

@@ -22,6 +22,22 @@ use super::objective::Objective;
 /// objective there (a step of 0.1 outside costs 10 times the objective).
 const OUTSIDE: f64 = 1e3;
 
+/// A local search stops when the sample sd of its simplex's objectives is
+/// below this fraction of the objective it started from (so the stop does
+/// not depend on the data's units)...
+pub const RELATIVE_TOLERANCE: f64 = 1e-6;
+/// ...of at least this much (an objective of 0 still stops).
+pub const TOLERANCE_FLOOR: f64 = 1e-12;
+
+/// The sd at which a local search from an objective of `sse` stops.
+pub fn stopping_tolerance(sse: f64) -> f64 {
+    RELATIVE_TOLERANCE * sse.abs().max(TOLERANCE_FLOOR)
+}
+
+/// Initial simplex step of a local search from a start point: half the
+/// start points' spacing along an axis (`0.5 / start_points`), at least this.
+const MIN_START_STEP: f64 = 0.02;
+
 /// How much searching a fit may do.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Budget {
@@ -161,8 +177,8 @@ pub fn search(objective: &Objective, budget: &Budget, seed: u64) -> Searched {
     let mut order: Vec<usize> = (0..starts.len()).collect();
     order.sort_by(|&a, &b| starts[a].sse.total_cmp(&starts[b].sse).then(a.cmp(&b)));
     let best_start = starts[order[0]].sse;
-    let tolerance = if best_start.is_finite() { 1e-6 * best_start.abs().max(1e-12) } else { 0.0 };
-    let step = (0.5 / budget.start_points.max(1) as f64).max(0.02);
+    let tolerance = if best_start.is_finite() { stopping_tolerance(best_start) } else { 0.0 };
+    let step = (0.5 / budget.start_points.max(1) as f64).max(MIN_START_STEP);
     let chosen: Vec<&Found> = order.iter().take(budget.local_searches.max(1)).map(|&i| &starts[i]).collect();
     let locals: Vec<Found> = chosen
         .par_iter()

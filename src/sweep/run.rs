@@ -217,6 +217,15 @@ impl Calibration {
     }
 }
 
+/// Bytes per value of a summary, part or timings row in the estimate of a
+/// folder's size (Parquet's plain 8-byte values, and their share of the
+/// definition levels and page headers)...
+const BYTES_PER_VALUE: f64 = 9.0;
+/// ...and per row besides (its keys' and status's share of the pages).
+const BYTES_PER_ROW: f64 = 40.0;
+/// Columns of the timings table.
+const TIMINGS_COLUMNS: f64 = 4.0;
+
 /// What a sweep folder will hold once every job has run and been merged,
 /// in bytes: the parts (`parts/`: the rows and the trace parts) stay beside
 /// the merged tables (the summary, timings and traces), so the results are
@@ -238,9 +247,10 @@ impl Footprint {
         });
         let traces = plan.traced_jobs() as f64 * trace;
         let jobs = plan.len() as f64;
-        let summary = jobs * (columns as f64 * 9.0 + 40.0);
-        // A part's rows: the summary's columns and two more; the timings: four columns.
-        let (parts, timings) = (jobs * ((columns + 2) as f64 * 9.0 + 40.0), jobs * 4.0 * 9.0);
+        let summary = jobs * (columns as f64 * BYTES_PER_VALUE + BYTES_PER_ROW);
+        // A part's rows: the summary's columns and two more.
+        let parts = jobs * ((columns + 2) as f64 * BYTES_PER_VALUE + BYTES_PER_ROW);
+        let timings = jobs * TIMINGS_COLUMNS * BYTES_PER_VALUE;
         Footprint { parts: parts + traces, merged: summary + timings + traces }
     }
 
