@@ -118,6 +118,14 @@ pub fn names_of(path: &str) -> Option<&'static [&'static str]> {
 /// recipe, and the configuration is composed from it as always.
 pub const RECIPE_PARTS: [&str; 2] = ["preset", "protocol"];
 
+/// Why a variant of a sweep's base (a value of its `preset` or `protocol`
+/// axis) could not be composed: its configuration's error, as the message
+/// the plan shows under the axis value. Kept as text: every job of the
+/// variant is refused with it, and the error it comes from is not `Clone`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct VariantError(pub String);
+
 /// A configuration error; `Display` is what the user reads.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -150,9 +158,9 @@ pub enum ConfigError {
         else { format!("a built-in protocol ({}) or a protocol file", Protocol::preset_names().join(", ")) }
     )]
     PartNotAName { part: &'static str, value: String },
-    /// A variant of a sweep's base that could not be composed (its message).
-    #[error("{0}")]
-    Variant(String),
+    /// A variant of a sweep's base that could not be composed.
+    #[error(transparent)]
+    Variant(VariantError),
     /// A configuration file naming another preset than the one given.
     #[error("{file}: names preset `{named}`, but the preset given is `{given}`: give one of them")]
     TwoPresets { file: String, named: String, given: String },

@@ -5,6 +5,23 @@
 //! configuration file, a protocol file or a `--set` path is reported the same
 //! way everywhere.
 
+/// Whose an I/O error reading a file the user named is (the exit-code rule:
+/// bad input 2, a failure 1): a path that does not exist or is a folder,
+/// and a file that is not text, are the user's to fix; any other error
+/// (permissions, the device, the operating system) is an I/O failure.
+pub fn io_error_is_input(kind: std::io::ErrorKind) -> bool {
+    use std::io::ErrorKind::{InvalidData, IsADirectory, NotFound};
+    matches!(kind, NotFound | IsADirectory | InvalidData)
+}
+
+/// The I/O error's kind of a `csv` error, if it is one.
+pub fn csv_io_kind(e: &csv::Error) -> Option<std::io::ErrorKind> {
+    match e.kind() {
+        csv::ErrorKind::Io(io) => Some(io.kind()),
+        _ => None,
+    }
+}
+
 /// A TOML parse error (with its line and column) as one line: the source
 /// excerpt and the caret line that `toml` adds are dropped.
 pub fn toml_message(e: &toml::de::Error) -> String {

@@ -18,11 +18,31 @@ use crate::protocol::Knots;
 #[derive(Debug, thiserror::Error)]
 pub enum ReferenceError {
     #[error("{path}: {message}")]
-    Read { path: String, message: String },
+    Read { path: String, message: String, kind: std::io::ErrorKind },
     #[error("{path}: {message}")]
     Format { path: String, message: String },
     #[error("{path}: {source}")]
     Config { path: String, source: ConfigError },
+}
+
+impl ReferenceError {
+    /// Whether the user's input is at fault (exit 2): a malformed case, or
+    /// a path that does not exist; a file that exists but cannot be read
+    /// is an I/O failure (exit 1).
+    pub fn is_input(&self) -> bool {
+        match self {
+            ReferenceError::Read { kind, .. } => crate::diagnostics::io_error_is_input(*kind),
+            ReferenceError::Format { .. } | ReferenceError::Config { .. } => true,
+        }
+    }
+
+    fn of_csv(path: &str, e: csv::Error) -> ReferenceError {
+        let (path, message) = (path.to_string(), e.to_string());
+        match crate::diagnostics::csv_io_kind(&e) {
+            Some(kind) => ReferenceError::Read { path, message, kind },
+            None => ReferenceError::Format { path, message },
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -117,17 +137,12 @@ struct Table {
 impl Table {
     fn read(path: &Path) -> Result<Table, ReferenceError> {
         let p = path.display().to_string();
-        let mut rdr = csv::Reader::from_path(path)
-            .map_err(|e| ReferenceError::Read { path: p.clone(), message: e.to_string() })?;
-        let headers: Vec<String> = rdr
-            .headers()
-            .map_err(|e| ReferenceError::Format { path: p.clone(), message: e.to_string() })?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let mut rdr = csv::Reader::from_path(path).map_err(|e| ReferenceError::of_csv(&p, e))?;
+        let headers: Vec<String> =
+            rdr.headers().map_err(|e| ReferenceError::of_csv(&p, e))?.iter().map(str::to_string).collect();
         let mut rows = Vec::new();
         for (i, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|e| ReferenceError::Format { path: p.clone(), message: e.to_string() })?;
+            let rec = rec.map_err(|e| ReferenceError::of_csv(&p, e))?;
             let row = rec
                 .iter()
                 .enumerate()
@@ -177,8 +192,11 @@ pub fn sidecar_path(csv: &Path) -> PathBuf {
 /// Replays the case in `csv` (with its sidecar) and compares.
 pub fn verify(csv: &Path) -> Result<Report, ReferenceError> {
     let side_path = sidecar_path(csv);
-    let text = std::fs::read_to_string(&side_path)
-        .map_err(|e| ReferenceError::Read { path: side_path.display().to_string(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(&side_path).map_err(|e| ReferenceError::Read {
+        path: side_path.display().to_string(),
+        message: e.to_string(),
+        kind: e.kind(),
+    })?;
     let sidecar: Sidecar =
         toml::from_str(&text).map_err(|e| format_err(&side_path, crate::diagnostics::toml_message(&e)))?;
     let mut config = Config::default();

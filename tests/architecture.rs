@@ -1,7 +1,8 @@
 //! The shape of the code, checked: the physics and the learner import
 //! nothing above them, the top-level modules import each other without
 //! cycles, no function in `src/` is over 100 lines and no file over 800
-//! lines of non-test code.
+//! lines of non-test code, and no `Result` of non-test code has a bare
+//! `String` for its error.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -202,6 +203,48 @@ fn functions_and_files_are_of_a_size_a_person_can_hold() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The `Result`s of non-test code whose error type is a bare `String`, as
+/// `file: line` (errors are typed enums or structs: a message to match on
+/// is not an error a caller can tell apart, or a test pin down).
+fn string_errors(path: &str, lines: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        let mut rest = l.as_str();
+        while let Some(k) = rest.find("Result<") {
+            rest = &rest[k + "Result<".len()..];
+            // The generic arguments up to the matching `>`, split at top-level commas.
+            let (mut depth, mut args, mut arg) = (0i32, Vec::new(), String::new());
+            for c in rest.chars() {
+                match c {
+                    '<' | '(' | '[' => depth += 1,
+                    '>' | ')' | ']' if depth == 0 => break,
+                    '>' | ')' | ']' => depth -= 1,
+                    ',' if depth == 0 => {
+                        args.push(std::mem::take(&mut arg));
+                        continue;
+                    }
+                    _ => {}
+                }
+                arg.push(c);
+            }
+            args.push(arg);
+            if args.len() == 2 && ["String", "std::string::String"].contains(&args[1].trim()) {
+                out.push(format!("{path}: {}: {}", i + 1, l.trim()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_result_has_a_string_for_its_error() {
+    let mut bad = Vec::new();
+    for (_, path, lines) in files() {
+        bad.extend(string_errors(&path.display().to_string(), &lines));
+    }
+    assert!(bad.is_empty(), "errors are typed (thiserror), not strings: {bad:#?}");
+}
+
 #[test]
 fn the_checks_themselves_see_what_they_check() {
     let text =
@@ -210,4 +253,16 @@ fn the_checks_themselves_see_what_they_check() {
     assert_eq!(imports(&lines), BTreeSet::from(["model".to_string()]));
     assert_eq!(functions(&lines), vec![("a".to_string(), 3)]);
     assert!(files().iter().any(|(top, _, _)| top == "model"));
+    let results = [
+        "fn a() -> Result<(), String> {",
+        "static X: OnceLock<Result<Vec<(u8, u8)>, std::string::String>> = OnceLock::new();",
+        "fn b() -> Result<Option<String>, E> {",
+        "fn c() -> Result<(Vec<u8>, Option<String>), E> {",
+        "fn d() -> std::io::Result<String> {",
+    ];
+    let lines: Vec<String> = results.iter().map(|l| l.to_string()).collect();
+    assert_eq!(
+        string_errors("x.rs", &lines),
+        vec![format!("x.rs: 1: {}", results[0]), format!("x.rs: 2: {}", results[1])]
+    );
 }

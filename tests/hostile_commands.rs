@@ -238,3 +238,41 @@ fn a_merge_of_an_unfinished_search_is_refused_and_writes_nothing() {
     );
     assert_eq!(listing(&d), before);
 }
+
+/// The exit-code rule for the files `fit` and `verify-reference` read: a
+/// path that does not exist is bad input (2); a file that exists but fails
+/// to read is an I/O failure (1). `/proc/self/mem` read from its start fails
+/// with EIO in every process, root's too. Neither writes anything.
+#[test]
+fn a_file_that_fails_to_read_is_an_io_failure_and_a_missing_one_bad_input() {
+    let d = scratch("io-blame");
+    let mem = Path::new("/proc/self/mem");
+    if !mem.exists() {
+        panic!("this test needs Linux's /proc/self/mem");
+    }
+    std::os::unix::fs::symlink(mem, d.join("mem.csv")).unwrap();
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/stride_map.toml"), d.join("mem.toml"))
+        .unwrap();
+    let free = ["--free", "learner.learning_rate=1e-5..1e-3", "--out", "out"];
+    let cases: [(Vec<&str>, i32, &str); 4] = [
+        (
+            [&["fit", "mem.csv"][..], &free].concat(),
+            1,
+            "error: mem.csv: cannot read: Input/output error (os error 5)\n",
+        ),
+        (
+            [&["fit", "none.csv"][..], &free].concat(),
+            2,
+            "error: none.csv: cannot read: No such file or directory (os error 2)\n",
+        ),
+        (vec!["verify-reference", "mem.csv"], 1, "error: mem.csv: Input/output error (os error 5)\n"),
+        (vec!["verify-reference", "none.csv"], 2, "error: none.toml: No such file or directory (os error 2)\n"),
+    ];
+    // The paths only: reading the link itself fails.
+    let before = files_under(&d);
+    for (args, code, message) in cases {
+        let o = run(command(&d, &args));
+        assert_eq!((o.status.code(), stderr(&o).as_str()), (Some(code), message), "{args:?}");
+    }
+    assert_eq!(files_under(&d), before, "a refused or failed read writes nothing");
+}

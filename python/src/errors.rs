@@ -65,7 +65,7 @@ impl From<FittedError> for Failed {
     /// model's failure; the rest as the command line's exit code says.
     fn from(e: FittedError) -> Self {
         let failure = match &e {
-            FittedError::Fit(f) if !f.is_input() => Failure::Model,
+            FittedError::Fit(f) if f.is_model_failure() => Failure::Model,
             _ => Failure::Os,
         };
         Failed { error: CliError::from(e), failure }

@@ -715,7 +715,8 @@ fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliErro
 }
 
 fn verify_reference(csv: &Path) -> Result<(), CliError> {
-    let report = crate::reference::verify(csv).map_err(|e| CliError::input(e.to_string()))?;
+    let report = crate::reference::verify(csv)
+        .map_err(|e| if e.is_input() { CliError::input(e.to_string()) } else { CliError::failure(e.to_string()) })?;
     say!("{} case {}: {} rows", report.kind, csv.display(), report.rows);
     say!("{:<22} {:>12} {:>6}  {:<22} {:>9}", "column", "max |diff|", "row", "tolerance", "of tol");
     for c in &report.columns {

@@ -8,7 +8,7 @@ use super::CliError;
 use super::api::{RunRequest, RunSetup, SpecSource};
 use super::progress::Terminal;
 use super::slurm::sh_path;
-use crate::config::{Config, Recipe, RecipePart};
+use crate::config::{Config, Recipe, RecipePart, VariantError};
 use crate::protocol::Protocol;
 use crate::summary::{BipedModel, Variant};
 use crate::sweep::plan::MAX_JOBS_WITHOUT_YES;
@@ -101,7 +101,7 @@ pub fn variants(loaded: &LoadedSpec) -> Result<Vec<Variant>, CliError> {
                 let origin = format!("{}: ", loaded.path.display());
                 let message = e.message.strip_prefix(&origin).unwrap_or(&e.message);
                 let part = ["base.protocol: ", "base.preset: "].iter().find_map(|p| message.strip_prefix(p));
-                part.unwrap_or(message).to_string()
+                VariantError(part.unwrap_or(message).to_string())
             });
             out.push(Variant { preset: preset.clone(), protocol: protocol.clone(), config });
         }

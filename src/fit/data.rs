@@ -22,7 +22,7 @@ use crate::job::{Job, RecordKind, record_columns};
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum DataError {
     #[error("{}: cannot read: {message}", file.display())]
-    Read { file: PathBuf, message: String },
+    Read { file: PathBuf, message: String, kind: std::io::ErrorKind },
     #[error("{}: row {row}: {message}", file.display())]
     Csv { file: PathBuf, row: u64, message: String },
     #[error("{}: the file has no rows of data", file.display())]
@@ -221,14 +221,13 @@ fn number_cell(file: &Path, row: u64, column: &str, s: &str) -> Result<f64, Data
 }
 
 fn read_raw(file: &Path) -> Result<Raw, DataError> {
-    let read = |message: String| DataError::Read { file: file.into(), message };
-    let mut reader = csv::ReaderBuilder::new().flexible(false).from_path(file).map_err(|e| read(e.to_string()))?;
-    let names: Vec<String> = reader
-        .headers()
-        .map_err(|e| DataError::Csv { file: file.into(), row: 1, message: e.to_string() })?
-        .iter()
-        .map(|s| s.trim().to_string())
-        .collect();
+    // An I/O error is the file's, not a row's (a folder, or a device that fails).
+    let read = |e: csv::Error, row: u64| match crate::diagnostics::csv_io_kind(&e) {
+        Some(kind) => DataError::Read { file: file.into(), message: e.to_string(), kind },
+        None => DataError::Csv { file: file.into(), row, message: e.to_string() },
+    };
+    let mut reader = csv::ReaderBuilder::new().flexible(false).from_path(file).map_err(|e| read(e, 0))?;
+    let names: Vec<String> = reader.headers().map_err(|e| read(e, 1))?.iter().map(|s| s.trim().to_string()).collect();
     if names.iter().all(String::is_empty) {
         return Err(DataError::Empty { file: file.into() });
     }
@@ -245,7 +244,7 @@ fn read_raw(file: &Path) -> Result<Raw, DataError> {
                 row,
                 message: format!("{len} fields, but the header has {expected_len}"),
             },
-            _ => DataError::Csv { file: file.into(), row, message: e.to_string() },
+            _ => read(e, row),
         })?;
         let key = match (h.stride, h.phase, h.in_phase) {
             (Some(c), _, _) => StrideKey::Stride(stride_cell(file, row, "stride", &record[c])?),

@@ -77,10 +77,21 @@ pub enum FitError {
 }
 
 impl FitError {
-    /// Whether the user's input is at fault; a search that finds no finite
-    /// objective is a failed fit (its input may be well formed).
+    /// Whether the user's input is at fault (exit 2). A search that finds no
+    /// finite objective is a failed fit (its input may be well formed), and
+    /// a data file that exists but cannot be read an I/O failure (exit 1).
     pub fn is_input(&self) -> bool {
-        !matches!(self, FitError::NoFiniteObjective { .. })
+        match self {
+            FitError::NoFiniteObjective { .. } => false,
+            FitError::Data(DataError::Read { kind, .. }) => crate::diagnostics::io_error_is_input(*kind),
+            _ => true,
+        }
+    }
+
+    /// Whether the model failed the fit (no finite objective), rather than
+    /// the input or the disk.
+    pub fn is_model_failure(&self) -> bool {
+        matches!(self, FitError::NoFiniteObjective { .. })
     }
 }
 

@@ -179,7 +179,7 @@ mod tests {
             (
                 ReportError::Figure {
                     stem: "out/x/report/figures/learning_curves".into(),
-                    source: FigureError::Draw("no font".into()),
+                    source: FigureError::Draw(crate::report::figures::DrawError("no font".into())),
                 },
                 "out/x/report/figures/learning_curves: drawing failed: no font",
             ),

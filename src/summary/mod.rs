@@ -6,7 +6,7 @@
 
 pub mod variants;
 
-use crate::config::{Config, ConfigError, RECIPE_PARTS, names_of};
+use crate::config::{Config, ConfigError, RECIPE_PARTS, VariantError, names_of};
 use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::job::{Job, JobResult, Observer, Recorder};
 use crate::metrics::{ExponentialFit, PhaseMetrics, PhaseStats, fit_exponential};
@@ -326,7 +326,7 @@ impl BipedModel {
                     Ok(c) => match Layout::of(c) {
                         Ok(l) => Some(l),
                         Err(e) => {
-                            v.config = Err(e.to_string());
+                            v.config = Err(VariantError(e.to_string()));
                             None
                         }
                     },
@@ -579,7 +579,11 @@ mod tests {
         let variants = vec![
             Variant { preset: None, protocol: Some("classic-split".into()), config: Ok(base.clone()) },
             Variant { preset: None, protocol: Some("split-savings".into()), config: Ok(savings) },
-            Variant { preset: None, protocol: Some("nope".into()), config: Err("unknown protocol `nope`".into()) },
+            Variant {
+                preset: None,
+                protocol: Some("nope".into()),
+                config: Err(VariantError("unknown protocol `nope`".into())),
+            },
         ];
         let m = BipedModel::with_variants(base.clone(), variants).unwrap();
         let s = |x: &str| toml::Value::String(x.into());

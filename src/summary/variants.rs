@@ -19,17 +19,17 @@
 //! column, and a column of one protocol's phase is null, not a wrong value,
 //! in another's rows.
 
-use crate::config::Config;
+use crate::config::{Config, VariantError};
 use crate::sweep::ColumnSpec;
 
 /// One variant: the names it puts in place of the base's preset and
 /// protocol (`None`: the base's), and its configuration, or why it could
-/// not be composed (the message is the configuration's error).
+/// not be composed.
 #[derive(Debug, Clone)]
 pub struct Variant {
     pub preset: Option<String>,
     pub protocol: Option<String>,
-    pub config: Result<Config, String>,
+    pub config: Result<Config, VariantError>,
 }
 
 impl Variant {
@@ -183,7 +183,8 @@ mod tests {
         assert_eq!(describe(&base, &[]), base.to_toml());
         let savings =
             Config { protocol: crate::protocol::Protocol::preset("split-savings").unwrap(), ..Config::default() };
-        let failed = Variant { preset: None, protocol: Some("nope".into()), config: Err("unknown".into()) };
+        let failed =
+            Variant { preset: None, protocol: Some("nope".into()), config: Err(VariantError("unknown".into())) };
         let v =
             vec![Variant { preset: None, protocol: Some("split-savings".into()), config: Ok(savings.clone()) }, failed];
         let text = describe(&base, &v);

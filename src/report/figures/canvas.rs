@@ -83,27 +83,30 @@ pub fn text_width(s: &str, size: f64) -> f64 {
 
 /// Registers the embedded font with plotters (once per process).
 fn ensure_font() -> Result<(), FigureError> {
-    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_BYTES)
-                .map_err(|_| "the embedded DejaVuSans.ttf could not be parsed".to_string())
-        })
-        .clone()
-        .map_err(FigureError::Font)
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let registered =
+        REGISTERED.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_BYTES).is_ok());
+    if *registered { Ok(()) } else { Err(FigureError::Font) }
 }
 
-/// What drawing returns: plotters' errors as text (they differ per backend).
-pub type Drawn = Result<(), String>;
+/// A drawing error of plotters: its message. Each backend has an error type
+/// of its own (the SVG's and the bitmap's), and a figure is drawn on both
+/// by one generic function, so the error it returns is the message.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
 
-/// plotters' drawing errors as [`Drawn`] errors.
+/// What drawing returns.
+pub type Drawn = Result<(), DrawError>;
+
+/// plotters' drawing errors as [`DrawError`]s.
 pub trait OrDraw<T> {
-    fn or_draw(self) -> Result<T, String>;
+    fn or_draw(self) -> Result<T, DrawError>;
 }
 
 impl<T, E: std::error::Error + Send + Sync> OrDraw<T> for Result<T, DrawingAreaErrorKind<E>> {
-    fn or_draw(self) -> Result<T, String> {
-        self.map_err(|e| e.to_string())
+    fn or_draw(self) -> Result<T, DrawError> {
+        self.map_err(|e| DrawError(e.to_string()))
     }
 }
 

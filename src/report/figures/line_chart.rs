@@ -13,7 +13,7 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, DrawError, Drawn, Figure, OrDraw, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
@@ -161,7 +161,7 @@ impl LineChart {
         c: &Canvas<DB>,
         chart: &mut Chart<'_, DB>,
         l: &Layout,
-    ) -> Result<bool, String> {
+    ) -> Result<bool, DrawError> {
         let dodge = self.dodge(l);
         let du = |i: usize| dodge(i) * l.x.per_px(l.plot_w);
         let points: Vec<Vec<Point>> = self.series.iter().enumerate().map(|(i, s)| points(s, l, du(i))).collect();

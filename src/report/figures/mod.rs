@@ -62,7 +62,7 @@ mod tongue;
 
 use std::path::PathBuf;
 
-pub use canvas::files;
+pub use canvas::{DrawError, files};
 pub use heat_map::{HeatMap, heat_map};
 pub use indices::{Indices, indices};
 pub use learning_curves::{LearningCurves, Panel, Phase, learning_curves};
@@ -151,11 +151,11 @@ pub enum FigureError {
     #[error("invalid figure input: {0}")]
     InvalidInput(String),
     /// The embedded font could not be loaded by plotters.
-    #[error("font error: {0}")]
-    Font(String),
+    #[error("font error: the embedded DejaVuSans.ttf could not be parsed")]
+    Font,
     /// plotters reported a drawing error.
     #[error("drawing failed: {0}")]
-    Draw(String),
+    Draw(DrawError),
     /// A file or folder could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Io {

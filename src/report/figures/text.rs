@@ -10,7 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::canvas::{Canvas, OrDraw, text_width};
+use super::canvas::{Canvas, DrawError, OrDraw, text_width};
 use super::style::{LINE_SPACING, MARGIN, MIN_TITLE_SIZE, TEXT, TITLE_SIZE};
 
 /// Greedy word wrap of `text` (explicit '\n' respected) to lines of at most `max_w` px.
@@ -97,7 +97,7 @@ impl Fitted {
 }
 
 /// Draws `title` centred at the top (at most two lines) and returns the area below it.
-pub fn title<DB: DrawingBackend>(c: &Canvas<DB>, title: &str) -> Result<DrawingArea<DB, Shift>, String> {
+pub fn title<DB: DrawingBackend>(c: &Canvas<DB>, title: &str) -> Result<DrawingArea<DB, Shift>, DrawError> {
     title_in(c, &c.root, title, (TITLE_SIZE, MIN_TITLE_SIZE))
 }
 
@@ -108,7 +108,7 @@ pub fn title_in<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     (pref, min): (f64, f64),
-) -> Result<DrawingArea<DB, Shift>, String> {
+) -> Result<DrawingArea<DB, Shift>, DrawError> {
     let (w, _) = area.dim_in_pixel();
     let (size, lines) = fit_text(title, pref, min, f64::from(w) - 2.0 * MARGIN, 2);
     if lines.is_empty() {
