@@ -9,9 +9,9 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::Config;
 use gaitsweep::job::Job;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::run::{RunOptions, Silent, run};
 use gaitsweep::sweep::spec::{LoadedSpec, parse};
 use gaitsweep::sweep::{Model, Plan, Shard};

@@ -6,8 +6,8 @@ use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::Config;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::run::{RunOptions, Silent, run};
 use gaitsweep::sweep::spec::{LoadedSpec, parse};
 use gaitsweep::sweep::{Model, Plan, Shard};

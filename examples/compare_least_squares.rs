@@ -17,9 +17,9 @@
 
 use std::path::PathBuf;
 
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::Config;
 use gaitsweep::protocol::Protocol;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::{Cell, JobOutput, LoadedSpec, Model, Plan};
 use rayon::prelude::*;
 

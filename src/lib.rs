@@ -1,6 +1,7 @@
 //! gaitsweep: reproducible parameter sweeps of an exploration-based model of
 //! human locomotor adaptation (see docs/model.md).
 
+pub mod biped;
 pub mod cli;
 pub mod config;
 pub mod design;
@@ -23,6 +24,5 @@ pub mod reference;
 pub mod report;
 pub mod search;
 pub mod sensitivity;
-pub mod summary;
 pub mod sweep;
 pub mod validate;

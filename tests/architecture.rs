@@ -14,7 +14,7 @@ const MAX_FILE_LINES: usize = 800;
 
 /// Modules the model and the learner must not import.
 const ABOVE_MODEL_AND_LEARNER: [&str; 9] =
-    ["job", "config", "sweep", "report", "export", "cli", "summary", "optimum", "landscape"];
+    ["job", "config", "sweep", "report", "export", "cli", "biped", "optimum", "landscape"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -264,5 +264,33 @@ fn the_checks_themselves_see_what_they_check() {
     assert_eq!(
         string_errors("x.rs", &lines),
         vec![format!("x.rs: 1: {}", results[0]), format!("x.rs: 2: {}", results[1])]
+    );
+}
+
+/// CONTRIBUTING.md's architecture map has a row (`| `NAME` | role |
+/// imports |`) for every module of `src/lib.rs`, and none for a module that
+/// is gone.
+#[test]
+fn the_architecture_map_names_every_module() {
+    let lib = std::fs::read_to_string(src().join("lib.rs")).unwrap();
+    let modules: BTreeSet<String> = lib
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod ").or_else(|| l.trim().strip_prefix("mod ")))
+        .map(|m| m.trim_end_matches(';').to_string())
+        .collect();
+    let map = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("CONTRIBUTING.md")).unwrap();
+    let section = map.split("### Every module").nth(1).expect("CONTRIBUTING.md has its module map");
+    let section = section.split("\n#").next().unwrap();
+    let rows: BTreeSet<String> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `")?.split('`').next().map(str::to_string))
+        .filter(|name| !name.contains('/'))
+        .collect();
+    assert!(modules.len() > 20 && modules.contains("sweep"), "{modules:?}");
+    let missing: Vec<&String> = modules.difference(&rows).collect();
+    let stale: Vec<&String> = rows.difference(&modules).collect();
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "CONTRIBUTING.md's map lacks {missing:?}, names no module {stale:?}"
     );
 }

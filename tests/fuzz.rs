@@ -12,12 +12,12 @@
 //! inputs are bounded in size, and a plan is only expanded when small, so
 //! that no case can hang.
 
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::Config;
 use gaitsweep::fit::data::{At, load};
 use gaitsweep::job::Job;
 use gaitsweep::protocol::{MAX_STRIDES, Protocol, valid_belt_speed};
 use gaitsweep::search::LocateSpec;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::plan::{Plan, check_job_count};
 use gaitsweep::sweep::spec::{LoadedSpec, apply_overrides, factors, parse};
 use std::sync::atomic::{AtomicUsize, Ordering};

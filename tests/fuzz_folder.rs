@@ -14,8 +14,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use common::*;
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::Config;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::store::{Manifest, Store, StoredRow};
 use gaitsweep::sweep::{Cell, ColumnKind, ColumnSpec, Model, ModelError};
 use proptest::prelude::*;

@@ -8,9 +8,9 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::*;
+use gaitsweep::biped::BipedModel;
 use gaitsweep::config::{Config, Recipe};
 use gaitsweep::protocol::Protocol;
-use gaitsweep::summary::BipedModel;
 use gaitsweep::sweep::design::{PlannedDesign, design_of};
 use gaitsweep::sweep::plan::{canonical_text, job_id, replicate_seed};
 use gaitsweep::sweep::spec::{LoadedSpec, SweepSpec, factors, parse};

@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{CliError, ConfigArgs};
+use crate::biped::{BipedModel, MAX_TRACE_ROWS};
 use crate::config::Config;
 use crate::export::Table;
 use crate::export::trace::{CONFIG_KEY, trace_table};
@@ -19,7 +20,6 @@ use crate::optimum::{Comparison, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
 use crate::report::{Report, ReportOptions};
 use crate::search::LocateOptions;
-use crate::summary::{BipedModel, MAX_TRACE_ROWS};
 use crate::sweep::run::{RunOptions, cores, summary_schema};
 use crate::sweep::{LoadedSpec, Plan, Shard, rows_to_table};
 

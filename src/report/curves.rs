@@ -144,8 +144,8 @@ fn choose(
 
 /// The protocol's phases in strides, from the times of job `first`'s trace.
 fn phases(manifest: &Manifest, traces: &Traces, first: &str) -> Result<Vec<Phase>, ReportError> {
-    let base = crate::summary::variants::base_of_description(&manifest.base_config)
-        .map_err(|e| ReportError::BaseConfig(e.0))?;
+    let base =
+        crate::biped::variants::base_of_description(&manifest.base_config).map_err(|e| ReportError::BaseConfig(e.0))?;
     let rows = traces.rows_of(first);
     let last = rows.last().map_or(f64::NAN, |&k| traces.stride[k]);
     let to_stride =

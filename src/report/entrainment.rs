@@ -21,10 +21,10 @@ use super::error::ReportError;
 use super::figures::{HeatMap, Tongue};
 use super::format::number;
 use super::plots::{Named, Plot};
+use crate::biped::metric;
 use crate::config::Config;
 use crate::export::columns::{ColumnDoc, of_table};
 use crate::export::{Column, Table};
-use crate::summary::metric;
 use crate::sweep::ColumnKind;
 use crate::sweep::store::Manifest;
 
@@ -424,8 +424,8 @@ pub fn compute(
         ));
         return Ok(None);
     };
-    let base: Config = crate::summary::variants::base_of_description(&manifest.base_config)
-        .map_err(|e| ReportError::BaseConfig(e.0))?;
+    let base: Config =
+        crate::biped::variants::base_of_description(&manifest.base_config).map_err(|e| ReportError::BaseConfig(e.0))?;
     let source = match opts.lock_threshold {
         Some(_) => ThresholdSource::Option,
         None if data.swept.iter().any(|c| c == LOCK_THRESHOLD) => ThresholdSource::Swept,

@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 
 use super::data::{Data, SweepAxes};
-use crate::summary::{metric, phase_column};
+use crate::biped::{metric, phase_column};
 use crate::sweep::ColumnSpec;
 
 /// The two measures of learning in a job, and what they are.

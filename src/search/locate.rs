@@ -20,11 +20,11 @@ use std::time::Instant;
 
 use super::probe::{Estimate, Next, Outcome, Probe, assess, first_round};
 use super::spec::{LEARNING, LocateSpec, LocateSpecError};
+use crate::biped::{metric, phase_column};
 use crate::diagnostics::{did_you_mean, nearest};
 use crate::export::columns::ColumnDoc;
 use crate::export::write_parquet;
 use crate::report::measures::split_phase;
-use crate::summary::{metric, phase_column};
 use crate::sweep::merge::{MergeReport, Wanted, merge};
 use crate::sweep::plan::{job_id, replicate_seed};
 use crate::sweep::platforms::{check_parts, merged_metadata};

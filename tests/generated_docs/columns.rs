@@ -16,12 +16,12 @@ use gaitsweep::export::columns::ColumnDoc;
 
 /// Every documented table, by region name: its columns as the code lists them.
 pub fn code_lists() -> Vec<(&'static str, Vec<ColumnDoc>)> {
-    use gaitsweep::{fit, landscape, report, search, summary, sweep};
+    use gaitsweep::{biped, fit, landscape, report, search, sweep};
     let [entrainment, periods] = report::entrainment::columns();
     let mut traces = vec![ColumnDoc::new(sweep::merge::TRACE_JOB_COLUMN, DataType::Utf8)];
     traces.extend(gaitsweep::export::trace::trace_columns());
     vec![
-        ("summary", sweep::run::summary_columns(summary::result_columns())),
+        ("summary", sweep::run::summary_columns(biped::result_columns())),
         ("timings", sweep::merge::timings_columns()),
         ("traces", traces),
         ("thresholds", search::locate::threshold_columns()),
