@@ -225,6 +225,16 @@ pub struct OptimumRequest {
     pub max_iters: u64,
 }
 
+impl Default for OptimumRequest {
+    /// `gaitsweep optimum`'s defaults: tied belts at the controller's
+    /// nominal speed, a comparison learning run of 20,000 strides with seed
+    /// 1, and at most 4000 iterations.
+    fn default() -> Self {
+        let v = crate::model::Controller::default().v_nominal;
+        OptimumRequest { speeds: [v, v], learn_strides: 20_000, seed: 1, max_iters: 4000 }
+    }
+}
+
 /// The protocol of the comparison learning run: a minute tied at the mean
 /// speed, then these speeds (10 s ramp) for the rest.
 fn constant_speed_protocol(config: &mut Config, speeds: [f64; 2], fast: Belt, strides: usize) {

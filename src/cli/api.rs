@@ -196,7 +196,7 @@ pub fn simulate_job(config: Config, seed: u64, trace: bool) -> Result<Simulation
 impl Simulation {
     /// `simulate --json`'s object.
     pub fn json(&self) -> serde_json::Value {
-        super::simulate_json(&self.job, &self.result, &self.phases, self.seed)
+        super::simulate::simulate_json(&self.job, &self.result, &self.phases, self.seed)
     }
 
     /// The trace table and its metadata as `--trace` writes them (none
@@ -240,7 +240,7 @@ pub fn optimum_answer(
 
 /// `optimum --json`'s object.
 pub fn optimum_value(c: &Comparison, landscape: Option<&LandscapeFiles>) -> serde_json::Value {
-    let mut v = super::optimum_json(c);
+    let mut v = super::optimum::optimum_json(c);
     if let Some((files, l)) = landscape {
         v["landscape"] = serde_json::json!({
             "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
@@ -260,7 +260,7 @@ pub fn report_options(
     lock_threshold: Option<f64>,
     measures: Vec<String>,
 ) -> Result<ReportOptions, CliError> {
-    Ok(ReportOptions { noise, rate, curves: super::parse_curves(curves)?, lock_threshold, measures })
+    Ok(ReportOptions { noise, rate, curves: super::report::parse_curves(curves)?, lock_threshold, measures })
 }
 
 /// What `report` wrote into `DIR/report/`.
