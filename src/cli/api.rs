@@ -240,12 +240,23 @@ pub fn optimum_answer(
 
 /// `optimum --json`'s object.
 pub fn optimum_value(c: &Comparison, landscape: Option<&LandscapeFiles>) -> serde_json::Value {
+    /// The landscape's part of `optimum --json` (keys in order of name, as serde_json writes them).
+    #[derive(serde::Serialize)]
+    struct LandscapeJson<'a> {
+        curvature_step_length: Option<f64>,
+        curvature_step_time: Option<f64>,
+        points: usize,
+        files: &'a [PathBuf],
+    }
     let mut v = super::optimum::optimum_json(c);
     if let Some((files, l)) = landscape {
-        v["landscape"] = serde_json::json!({
-            "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
-            "points": l.points.len(), "files": files,
-        });
+        let part = LandscapeJson {
+            curvature_step_length: l.curvature[0],
+            curvature_step_time: l.curvature[1],
+            points: l.points.len(),
+            files,
+        };
+        v["landscape"] = serde_json::to_value(part).expect("plain data serializes");
     }
     v
 }

@@ -2,6 +2,7 @@
 //! compared with where learning ends, and its cost landscape.
 
 use clap::Args;
+use serde::Serialize;
 
 use super::{CliError, ConfigArgs, api, seed_value, whole_number};
 use crate::landscape::{LandscapeError, LandscapeRequest};
@@ -95,28 +96,67 @@ impl From<LandscapeError> for CliError {
     }
 }
 
-fn gait_json(g: &crate::model::steady::SteadyGait, p: &crate::model::SetPoints) -> serde_json::Value {
-    serde_json::json!({
-        "objective": g.objective, "energy_rate": g.energy_rate,
-        "step_length_asymmetry": g.step_length_asymmetry, "step_time_asymmetry": g.step_time_asymmetry,
-        "theta_end": g.theta_end, "set_points": p,
-    })
+/// A steady gait as `optimum --json` writes it (serde_json writes keys in
+/// order of name).
+#[derive(Serialize)]
+struct GaitJson<'a> {
+    objective: f64,
+    energy_rate: f64,
+    step_length_asymmetry: f64,
+    step_time_asymmetry: f64,
+    theta_end: [f64; 2],
+    set_points: &'a crate::model::SetPoints,
+}
+
+impl<'a> GaitJson<'a> {
+    fn of(g: &crate::model::steady::SteadyGait, p: &'a crate::model::SetPoints) -> Self {
+        GaitJson {
+            objective: g.objective,
+            energy_rate: g.energy_rate,
+            step_length_asymmetry: g.step_length_asymmetry,
+            step_time_asymmetry: g.step_time_asymmetry,
+            theta_end: g.theta_end,
+            set_points: p,
+        }
+    }
+}
+
+/// Where the comparison learning run ended (`steady`: its steady gait, if
+/// it walked to the end and settled).
+#[derive(Serialize)]
+struct LearnedJson<'a> {
+    strides: usize,
+    fell: bool,
+    steady: Option<GaitJson<'a>>,
+}
+
+/// `optimum --json`'s object (without `landscape`, which `api::optimum_value` adds).
+#[derive(Serialize)]
+struct OptimumJson<'a> {
+    speeds: [f64; 2],
+    start: Option<GaitJson<'a>>,
+    optimum: GaitJson<'a>,
+    iterations: u64,
+    learned: Option<LearnedJson<'a>>,
 }
 
 pub(super) fn optimum_json(c: &Comparison) -> serde_json::Value {
-    let learned = c.learned.as_ref().map(|l| {
-        serde_json::json!({
-            "strides": l.strides, "fell": l.fall.is_some(),
-            "steady": match (&l.gait, &l.p) { (Some(g), Some(p)) => gait_json(g, p), _ => serde_json::Value::Null },
-        })
+    let learned = c.learned.as_ref().map(|l| LearnedJson {
+        strides: l.strides,
+        fell: l.fall.is_some(),
+        steady: match (&l.gait, &l.p) {
+            (Some(g), Some(p)) => Some(GaitJson::of(g, p)),
+            _ => None,
+        },
     });
-    serde_json::json!({
-        "speeds": c.speeds,
-        "start": c.start.1.as_ref().map(|g| gait_json(g, &c.start.0)),
-        "optimum": gait_json(&c.optimum.gait, &c.optimum.p),
-        "iterations": c.optimum.iterations,
-        "learned": learned,
-    })
+    let value = OptimumJson {
+        speeds: c.speeds,
+        start: c.start.1.as_ref().map(|g| GaitJson::of(g, &c.start.0)),
+        optimum: GaitJson::of(&c.optimum.gait, &c.optimum.p),
+        iterations: c.optimum.iterations,
+        learned,
+    };
+    serde_json::to_value(value).expect("plain data serializes")
 }
 
 fn print_optimum(c: &Comparison) {

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use serde::Serialize;
 
 use super::{CliError, ConfigArgs, api, check_path_text, seed_value, whole_number};
 use crate::export::write_parquet;
@@ -58,50 +59,95 @@ pub fn check_output_path(path: &Path, ext: &str) -> Result<(), CliError> {
     Ok(())
 }
 
-fn fall_json(result: &JobResult) -> serde_json::Value {
-    match &result.fall {
-        None => serde_json::Value::Null,
-        Some(f) => serde_json::json!({
-            "stride": f.stride,
-            "reason": f.fall.fall.kind,
-            "detail": f.to_string(),
-        }),
+/// `simulate --json`'s object (serde_json writes its keys in order of name).
+#[derive(Serialize)]
+struct SimulateJson<'a> {
+    protocol: &'a str,
+    seed: u64,
+    strides: usize,
+    strides_requested: usize,
+    fell: bool,
+    fall: Option<FallJson>,
+    fit_failures: usize,
+    first_fit_failure: Option<FitFailureJson>,
+    wall_seconds: f64,
+    /// Null when not finite (no stride walked), as every non-finite number.
+    us_per_stride: f64,
+    phases: Vec<PhaseJson<'a>>,
+}
+
+/// Where and why the job fell.
+#[derive(Serialize)]
+struct FallJson {
+    stride: u32,
+    reason: crate::model::FallKind,
+    detail: String,
+}
+
+/// The first stride whose internal-model fit failed.
+#[derive(Serialize)]
+struct FitFailureJson {
+    stride: u32,
+    reason: String,
+}
+
+/// One phase's early and late window means (null where not finite).
+#[derive(Serialize)]
+struct PhaseJson<'a> {
+    label: &'a str,
+    first_stride: u32,
+    last_stride: u32,
+    early: Means,
+    late: Means,
+}
+
+#[derive(Serialize)]
+struct Means {
+    energy_rate: f64,
+    step_length_asymmetry: f64,
+    step_time_asymmetry: f64,
+}
+
+impl From<&crate::metrics::WindowMeans> for Means {
+    fn from(m: &crate::metrics::WindowMeans) -> Self {
+        Means {
+            energy_rate: m.energy_rate,
+            step_length_asymmetry: m.step_length_asymmetry,
+            step_time_asymmetry: m.step_time_asymmetry,
+        }
     }
 }
 
 pub(super) fn simulate_json(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u64) -> serde_json::Value {
-    let finite = |x: f64| {
-        if x.is_finite() { serde_json::json!(x) } else { serde_json::Value::Null }
-    };
-    let phase_json: Vec<_> = phases
-        .iter()
-        .map(|p| {
-            let w = |m: &crate::metrics::WindowMeans| {
-                serde_json::json!({
-                    "energy_rate": finite(m.energy_rate),
-                    "step_length_asymmetry": finite(m.step_length_asymmetry),
-                    "step_time_asymmetry": finite(m.step_time_asymmetry),
-                })
-            };
-            serde_json::json!({
-                "label": p.label, "first_stride": p.first_stride, "last_stride": p.last_stride,
-                "early": w(&p.early), "late": w(&p.late),
+    let value = SimulateJson {
+        protocol: &job.config.protocol.name,
+        seed,
+        strides: result.strides_walked,
+        strides_requested: result.strides_requested,
+        fell: result.fell(),
+        fall: result.fall.as_ref().map(|f| FallJson {
+            stride: f.stride,
+            reason: f.fall.fall.kind,
+            detail: f.to_string(),
+        }),
+        fit_failures: result.fit_failures,
+        first_fit_failure: result
+            .first_fit_failure
+            .map(|(s, why)| FitFailureJson { stride: s, reason: why.to_string() }),
+        wall_seconds: result.wall_seconds,
+        us_per_stride: result.us_per_stride(),
+        phases: phases
+            .iter()
+            .map(|p| PhaseJson {
+                label: &p.label,
+                first_stride: p.first_stride,
+                last_stride: p.last_stride,
+                early: (&p.early).into(),
+                late: (&p.late).into(),
             })
-        })
-        .collect();
-    serde_json::json!({
-        "protocol": job.config.protocol.name,
-        "seed": seed,
-        "strides": result.strides_walked,
-        "strides_requested": result.strides_requested,
-        "fell": result.fell(),
-        "fall": fall_json(result),
-        "fit_failures": result.fit_failures,
-        "first_fit_failure": result.first_fit_failure.map(|(s, why)| serde_json::json!({"stride": s, "reason": why.to_string()})),
-        "wall_seconds": result.wall_seconds,
-        "us_per_stride": finite(result.us_per_stride()),
-        "phases": phase_json,
-    })
+            .collect(),
+    };
+    serde_json::to_value(value).expect("plain data serializes")
 }
 
 fn print_simulate(job: &Job, result: &JobResult, phases: &[PhaseSummary], seed: u64) {

@@ -188,32 +188,70 @@ pub(super) fn planned<'m>(
     Ok(Planned { plan, threads, per_job, seconds, bytes, parts_bytes, columns })
 }
 
+/// `plan --json`'s object (serde_json writes its keys in order of name).
+#[derive(serde::Serialize)]
+struct PlanJson<'a> {
+    name: &'a str,
+    axes: Vec<AxisJson<'a>>,
+    design: Option<serde_json::Value>,
+    cells: usize,
+    replicates: u32,
+    jobs: usize,
+    traced_jobs: usize,
+    columns: usize,
+    threads: usize,
+    seconds_per_job: f64,
+    estimated_seconds: f64,
+    estimated_bytes: f64,
+    estimated_parts_bytes: f64,
+    needs_yes: bool,
+}
+
+/// One axis of a plan: its factor, its number of values and its first and last.
+#[derive(serde::Serialize)]
+struct AxisJson<'a> {
+    path: &'a str,
+    factor: usize,
+    values: usize,
+    first: Option<String>,
+    last: Option<String>,
+    multiples_of: Option<&'a str>,
+}
+
 impl Planned<'_> {
     /// `plan --json`'s object.
     pub(super) fn json(&self) -> serde_json::Value {
         let plan = &self.plan;
         let n = plan.len();
-        let axes: Vec<_> = plan
-            .factors
-            .iter()
-            .enumerate()
+        let axes = (plan.factors.iter().enumerate())
             .flat_map(|(k, f)| {
-                f.axes.iter().map(move |a| {
-                    serde_json::json!({
-                        "path": a.path, "factor": k, "values": a.values.len(),
-                        "first": a.values.first().map(|v| v.to_string()), "last": a.values.last().map(|v| v.to_string()),
-                        "multiples_of": a.multiples_of,
-                    })
+                f.axes.iter().map(move |a| AxisJson {
+                    path: &a.path,
+                    factor: k,
+                    values: a.values.len(),
+                    first: a.values.first().map(|v| v.to_string()),
+                    last: a.values.last().map(|v| v.to_string()),
+                    multiples_of: a.multiples_of.as_deref(),
                 })
             })
             .collect();
-        serde_json::json!({
-            "name": plan.name, "axes": axes, "design": plan.design.as_ref().map(|d| d.describe_json()),
-            "cells": plan.cells(), "replicates": plan.replicates, "jobs": n,
-            "traced_jobs": plan.traced_jobs(), "columns": self.columns, "threads": self.threads,
-            "seconds_per_job": self.per_job, "estimated_seconds": self.seconds, "estimated_bytes": self.bytes,
-            "estimated_parts_bytes": self.parts_bytes, "needs_yes": n > MAX_JOBS_WITHOUT_YES,
-        })
+        let value = PlanJson {
+            name: &plan.name,
+            axes,
+            design: plan.design.as_ref().map(|d| d.describe_json()),
+            cells: plan.cells(),
+            replicates: plan.replicates,
+            jobs: n,
+            traced_jobs: plan.traced_jobs(),
+            columns: self.columns,
+            threads: self.threads,
+            seconds_per_job: self.per_job,
+            estimated_seconds: self.seconds,
+            estimated_bytes: self.bytes,
+            estimated_parts_bytes: self.parts_bytes,
+            needs_yes: n > MAX_JOBS_WITHOUT_YES,
+        };
+        serde_json::to_value(value).expect("plain data serializes")
     }
 }
 

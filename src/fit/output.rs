@@ -4,10 +4,11 @@
 //! figure `fit.svg` / `fit.png` of data and fit (the chart layer of
 //! `report::figures`; the strides of docs/model.md §8.2's phases shaded).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use serde_json::{Value, json};
+use serde_json::Value;
 use statrs::distribution::{ContinuousCDF, Normal};
 
 use super::FitResult;
@@ -28,45 +29,75 @@ pub enum OutputError {
     Config(#[from] crate::config::ConfigError),
 }
 
-/// A number for JSON: null where not finite.
-fn num(x: f64) -> Value {
-    if x.is_finite() { json!(x) } else { Value::Null }
+/// `fit --json`'s object and `fit.json` (serde_json writes its keys in
+/// order of name; every number that is not finite is null).
+#[derive(serde::Serialize)]
+struct FitJson<'a> {
+    data: String,
+    parameters: BTreeMap<&'a str, ParameterJson<'a>>,
+    objective: f64,
+    start_objective: f64,
+    threshold: f64,
+    residual_rms: BTreeMap<&'a str, f64>,
+    values: usize,
+    evaluations: usize,
+    jobs: usize,
+    replicates: u32,
+    seed: u64,
+    infinite_starts: usize,
+    range: String,
+}
+
+/// One free parameter's answer, its range and whether the range reached a bound.
+#[derive(serde::Serialize)]
+struct ParameterJson<'a> {
+    value: f64,
+    low: f64,
+    high: f64,
+    low_at_bound: bool,
+    high_at_bound: bool,
+    refits: &'a [f64],
+    bounds: [f64; 2],
+    scale: &'static str,
 }
 
 /// The answer as one JSON object; `parameters` maps each free path to
 /// `{value, low, high}` (and whether the range reached a bound).
 pub fn fit_json(r: &FitResult) -> Value {
-    let mut parameters = serde_json::Map::new();
-    for p in &r.parameters {
-        parameters.insert(
-            p.free.path.clone(),
-            json!({
-                "value": num(p.value), "low": num(p.low), "high": num(p.high),
-                "low_at_bound": p.low_at_bound, "high_at_bound": p.high_at_bound,
-                "refits": p.refits.iter().map(|&v| num(v)).collect::<Vec<_>>(),
-                "bounds": [p.free.low, p.free.high], "scale": if p.free.log() { "log" } else { "linear" },
-            }),
-        );
-    }
-    let rms: serde_json::Map<String, Value> = r.residual_rms.iter().map(|(m, v)| (m.clone(), num(*v))).collect();
-    json!({
-        "data": r.data.file.display().to_string(),
-        "parameters": parameters,
-        "objective": num(r.objective),
-        "start_objective": num(r.start_objective),
-        "threshold": num(r.threshold),
-        "residual_rms": rms,
-        "values": r.values,
-        "evaluations": r.evaluations,
-        "jobs": r.jobs,
-        "replicates": r.replicates,
-        "seed": r.seed,
-        "infinite_starts": r.infinite_starts,
-        "range": format!(
+    let parameters = (r.parameters.iter())
+        .map(|p| {
+            let json = ParameterJson {
+                value: p.value,
+                low: p.low,
+                high: p.high,
+                low_at_bound: p.low_at_bound,
+                high_at_bound: p.high_at_bound,
+                refits: &p.refits,
+                bounds: [p.free.low, p.free.high],
+                scale: if p.free.log() { "log" } else { "linear" },
+            };
+            (p.free.path.as_str(), json)
+        })
+        .collect();
+    let value = FitJson {
+        data: r.data.file.display().to_string(),
+        parameters,
+        objective: r.objective,
+        start_objective: r.start_objective,
+        threshold: r.threshold,
+        residual_rms: r.residual_rms.iter().map(|(m, v)| (m.as_str(), *v)).collect(),
+        values: r.values,
+        evaluations: r.evaluations,
+        jobs: r.jobs,
+        replicates: r.replicates,
+        seed: r.seed,
+        infinite_starts: r.infinite_starts,
+        range: format!(
             "95 %: profile (objective rise chi2_1(0.95) * SSE / (n - k)) and Monte Carlo error (t(0.975, {s}) * sd of the optima under {s} other seed sets) added in quadrature",
             s = crate::fit::ci::SEED_REFITS
         ),
-    })
+    };
+    serde_json::to_value(value).expect("plain data serializes")
 }
 
 /// The fitted model over the whole protocol: each replicate's records.
