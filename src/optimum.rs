@@ -46,6 +46,10 @@ const LEARN_TIED: f64 = 60.0;
 const LEARN_RAMP: f64 = 10.0;
 const STRIDE_TIME_BOUND: f64 = 5.0 * TAU;
 
+/// Nelder–Mead iterations of `gaitsweep optimum` unless `--max-iters` says
+/// otherwise (and of the report's convergence table).
+pub const DEFAULT_MAX_ITERS: u64 = 4000;
+
 /// Most Nelder–Mead iterations (each settles a gait: ~0.2 ms).
 pub const MAX_ITERS: u64 = 1_000_000;
 
@@ -231,7 +235,7 @@ impl Default for OptimumRequest {
     /// 1, and at most 4000 iterations.
     fn default() -> Self {
         let v = crate::model::Controller::default().v_nominal;
-        OptimumRequest { speeds: [v, v], learn_strides: 20_000, seed: 1, max_iters: 4000 }
+        OptimumRequest { speeds: [v, v], learn_strides: 20_000, seed: 1, max_iters: DEFAULT_MAX_ITERS }
     }
 }
 

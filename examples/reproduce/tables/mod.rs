@@ -9,12 +9,14 @@
 //! in a shell), into `RESULTS/<sweep name>`: a sweep already complete there
 //! is not run again (the command resumes it, with nothing left to do).
 
+pub mod convergence;
 pub mod data;
 pub mod entrainment;
 pub mod fit_recipe;
 pub mod format;
 pub mod half_levels;
 pub mod locate;
+pub mod nlms;
 pub mod recovery;
 pub mod regions;
 pub mod sensitivity;
@@ -122,6 +124,20 @@ pub fn all() -> Vec<Table> {
             quick: true,
             steps: &[Run("variants"), Report("variants")],
             make: variants::make,
+        },
+        Table {
+            name: "nlms_preconditioner",
+            file: "docs/guide/src/reproducing.md",
+            quick: true,
+            steps: &[Run("nlms_preconditioner"), Report("nlms_preconditioner")],
+            make: nlms::make,
+        },
+        Table {
+            name: "convergence",
+            file: "docs/guide/src/reproducing.md",
+            quick: false,
+            steps: &[Run("convergence"), Report("convergence")],
+            make: convergence::make,
         },
         Table {
             name: "fit_recovery",
