@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{CliError, ConfigArgs};
+use crate::biped::{BipedModel, MAX_TRACE_ROWS};
 use crate::config::Config;
 use crate::export::Table;
 use crate::export::trace::{CONFIG_KEY, trace_table};
@@ -19,7 +20,6 @@ use crate::optimum::{Comparison, OptimumRequest};
 use crate::protocol::MAX_STRIDES;
 use crate::report::{Report, ReportOptions};
 use crate::search::LocateOptions;
-use crate::summary::{BipedModel, MAX_TRACE_ROWS};
 use crate::sweep::run::{RunOptions, cores, summary_schema};
 use crate::sweep::{LoadedSpec, Plan, Shard, rows_to_table};
 
@@ -196,7 +196,7 @@ pub fn simulate_job(config: Config, seed: u64, trace: bool) -> Result<Simulation
 impl Simulation {
     /// `simulate --json`'s object.
     pub fn json(&self) -> serde_json::Value {
-        super::simulate_json(&self.job, &self.result, &self.phases, self.seed)
+        super::simulate::simulate_json(&self.job, &self.result, &self.phases, self.seed)
     }
 
     /// The trace table and its metadata as `--trace` writes them (none
@@ -240,12 +240,23 @@ pub fn optimum_answer(
 
 /// `optimum --json`'s object.
 pub fn optimum_value(c: &Comparison, landscape: Option<&LandscapeFiles>) -> serde_json::Value {
-    let mut v = super::optimum_json(c);
+    /// The landscape's part of `optimum --json` (keys in order of name, as serde_json writes them).
+    #[derive(serde::Serialize)]
+    struct LandscapeJson<'a> {
+        curvature_step_length: Option<f64>,
+        curvature_step_time: Option<f64>,
+        points: usize,
+        files: &'a [PathBuf],
+    }
+    let mut v = super::optimum::optimum_json(c);
     if let Some((files, l)) = landscape {
-        v["landscape"] = serde_json::json!({
-            "curvature_step_length": l.curvature[0], "curvature_step_time": l.curvature[1],
-            "points": l.points.len(), "files": files,
-        });
+        let part = LandscapeJson {
+            curvature_step_length: l.curvature[0],
+            curvature_step_time: l.curvature[1],
+            points: l.points.len(),
+            files,
+        };
+        v["landscape"] = serde_json::to_value(part).expect("plain data serializes");
     }
     v
 }
@@ -260,7 +271,7 @@ pub fn report_options(
     lock_threshold: Option<f64>,
     measures: Vec<String>,
 ) -> Result<ReportOptions, CliError> {
-    Ok(ReportOptions { noise, rate, curves: super::parse_curves(curves)?, lock_threshold, measures })
+    Ok(ReportOptions { noise, rate, curves: super::report::parse_curves(curves)?, lock_threshold, measures })
 }
 
 /// What `report` wrote into `DIR/report/`.

@@ -21,6 +21,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
+use std::sync::Arc;
 
 use super::data::{Data, cmp_keys, distinct, value_column, value_text};
 use super::error::ReportError;
@@ -28,12 +29,12 @@ use super::figures::{LearningCurves, Panel, Series};
 use super::plots::short;
 use super::stats::{mean_ci, t975};
 use super::stream::{Values, batches};
+use crate::biped::BipedModel;
 use crate::config::Config;
 use crate::export::columns::{ColumnDoc, of_table};
 use crate::export::{Column, Table};
 use crate::optimum::{OptimumError, OptimumRequest};
 use crate::protocol::PhaseSpan;
-use crate::summary::BipedModel;
 use crate::sweep::store::{Manifest, Store};
 
 /// The trailing window of a course, in strides: the summary's `_late`
@@ -154,7 +155,7 @@ pub fn optimum_target(config: &Config, speeds: [f64; 2]) -> Result<Target, Optim
 /// The optimum per distinct set of its inputs, computed by `find` once each.
 pub struct OptimumCache<F> {
     find: F,
-    found: BTreeMap<String, Result<Target, String>>,
+    found: BTreeMap<String, Result<Target, Arc<OptimumError>>>,
 }
 
 impl<F: FnMut(&Config, [f64; 2]) -> Result<Target, OptimumError>> OptimumCache<F> {
@@ -162,13 +163,14 @@ impl<F: FnMut(&Config, [f64; 2]) -> Result<Target, OptimumError>> OptimumCache<F
         OptimumCache { find, found: BTreeMap::new() }
     }
 
-    /// The target of `config` at `speeds` (why there is none, as text).
-    pub fn get(&mut self, config: &Config, speeds: [f64; 2]) -> Result<Target, String> {
+    /// The target of `config` at `speeds` (or why there is none, shared by
+    /// every cell of that configuration).
+    pub fn get(&mut self, config: &Config, speeds: [f64; 2]) -> Result<Target, Arc<OptimumError>> {
         let key = optimum_key(config, speeds);
         if let Some(t) = self.found.get(&key) {
             return t.clone();
         }
-        let t = (self.find)(config, speeds).map_err(|e| e.to_string());
+        let t = (self.find)(config, speeds).map_err(Arc::new);
         self.found.insert(key, t.clone());
         t
     }
@@ -192,7 +194,7 @@ struct Cell {
     key: Vec<f64>,
     rows: Vec<usize>,
     split: PhaseSpan,
-    target: Result<Target, String>,
+    target: Result<Target, Arc<OptimumError>>,
 }
 
 /// The convergence table of a sweep and its figure.
