@@ -3,6 +3,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use indicatif::{DecimalBytes, HumanDuration};
 
 use super::CliError;
 use super::api::{RunRequest, RunSetup, SpecSource};
@@ -135,25 +138,15 @@ pub(super) fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
     out.unwrap_or_else(|| PathBuf::from("results").join(&loaded.spec.name))
 }
 
-fn human_bytes(b: f64) -> String {
-    let units = ["B", "kB", "MB", "GB", "TB"];
-    let mut x = b;
-    let mut u = 0;
-    while x >= 1000.0 && u + 1 < units.len() {
-        x /= 1000.0;
-        u += 1;
-    }
-    format!("{x:.1} {}", units[u])
-}
-
-fn human_seconds(s: f64) -> String {
-    if s < 120.0 {
-        format!("{s:.1} s")
-    } else if s < 7200.0 {
-        format!("{:.1} min", s / 60.0)
+/// `seconds` as a duration for indicatif's `HumanDuration` ("25 seconds",
+/// "3 minutes"): an estimate too large for a `Duration` shows as the
+/// largest one, a negative or undefined one as none.
+fn duration(seconds: f64) -> Duration {
+    Duration::try_from_secs_f64(seconds.max(0.0)).unwrap_or(if seconds.is_nan() {
+        Duration::ZERO
     } else {
-        format!("{:.1} h", s / 3600.0)
-    }
+        Duration::MAX
+    })
 }
 
 /// What `plan` shows, computed once for its text and its JSON.
@@ -330,14 +323,14 @@ fn print_plan(loaded: &LoadedSpec, p: &Planned) {
     }
     say!(
         "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
-        human_seconds(p.seconds),
+        HumanDuration(duration(p.seconds)),
         p.per_job * 1e3
     );
     say!(
         "  estimated output: {} ({} summary columns; {} of it the parts, which stay beside the merged tables)",
-        human_bytes(p.bytes),
+        DecimalBytes(p.bytes as u64),
         p.columns,
-        human_bytes(p.parts_bytes)
+        DecimalBytes(p.parts_bytes as u64)
     );
     if n > MAX_JOBS_WITHOUT_YES {
         say!("  more than {MAX_JOBS_WITHOUT_YES} jobs: `run` needs --yes");
@@ -371,7 +364,7 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
         r.ok,
         r.fell,
         r.errors,
-        human_seconds(r.wall_seconds),
+        HumanDuration(duration(r.wall_seconds)),
         r.ran as f64 / r.wall_seconds.max(1e-9)
     );
     if let Some(m) = &r.merged {
@@ -465,4 +458,23 @@ pub fn skipped_warning(skipped: &[crate::sweep::store::SkippedLine]) -> Option<S
         skipped.len(),
         shown.join("; ")
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_read_as_whole_units_and_never_panic() {
+        let shown = |s: f64| HumanDuration(duration(s)).to_string();
+        assert_eq!(shown(24.6), "25 seconds");
+        assert_eq!(shown(0.2), "0 seconds");
+        assert_eq!(shown(600.0), "10 minutes");
+        assert_eq!(shown(9000.0), "3 hours");
+        assert_eq!(
+            (duration(-1.0), duration(f64::NAN), duration(1e300)),
+            (Duration::ZERO, Duration::ZERO, Duration::MAX)
+        );
+        assert_eq!(DecimalBytes(64_700_000.0 as u64).to_string(), "64.70 MB");
+    }
 }
