@@ -15,14 +15,13 @@
 
 use std::path::{Path, PathBuf};
 
-use argmin::core::CostFunction;
 use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::export::{Column, Table, write_parquet};
 use crate::model::steady::{CostComponents, Settling, SteadyGait, steady_gait};
-use crate::model::{Belt, MidstanceState, SetPoints, WalkerParams};
-use crate::optimum::{ANCHOR, Comparison, FALL_COST, Optimum, OptimumError, fast_belt, nelder_mead};
+use crate::model::{Belt, SetPoints, WalkerParams};
+use crate::optimum::{Comparison, Held, Optimum, OptimumError, SteadyCost, fast_belt, nelder_mead};
 use crate::report::figures::{Axes, FigureError, LineChart, RefLine, Series, line_chart};
 
 /// Weight of the penalty that holds the asymmetry at its target.
@@ -51,9 +50,14 @@ impl Axis {
     }
 
     fn of(self, g: &SteadyGait) -> f64 {
+        (self.measure())(g)
+    }
+
+    /// The asymmetry of a gait this axis holds.
+    fn measure(self) -> fn(&SteadyGait) -> f64 {
         match self {
-            Axis::StepLength => g.step_length_asymmetry,
-            Axis::StepTime => g.step_time_asymmetry,
+            Axis::StepLength => |g| g.step_length_asymmetry,
+            Axis::StepTime => |g| g.step_time_asymmetry,
         }
     }
 }
@@ -135,39 +139,12 @@ pub enum LandscapeError {
     Figure(#[from] FigureError),
 }
 
-/// `J_inf` with the asymmetry held near `target` (see the module doc).
-struct HeldCost<'a> {
-    params: &'a WalkerParams,
-    speeds: [f64; 2],
-    fast: Belt,
-    from: MidstanceState,
-    how: Settling,
-    prev: SetPoints,
-    axis: Axis,
-    target: f64,
-}
-
-impl CostFunction for HeldCost<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
-        let p = SetPoints::from_fn(|k| p[k]);
-        let anchor: f64 = p.iter().zip(self.prev.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
-        Ok(match steady_gait(self.params, self.speeds, self.fast, &p, &self.from, 0.0, self.how) {
-            Ok(g) if g.objective.is_finite() => {
-                let miss = self.axis.of(&g) - self.target;
-                g.objective + PENALTY * miss * miss + ANCHOR * anchor
-            }
-            _ => FALL_COST,
-        })
-    }
-}
-
 /// The best gait with `axis` held at `target`, from `prev` (settled in `from`).
-fn held_point(cost: HeldCost<'_>, max_iters: u64) -> Result<(SetPoints, SteadyGait), OptimumError> {
+/// The cost is `J_inf` with the asymmetry held near `target` by [`PENALTY`]
+/// and pulled towards `prev` (see the module doc).
+fn held_point(cost: SteadyCost<'_>, max_iters: u64) -> Result<(SetPoints, SteadyGait), OptimumError> {
     let (params, speeds, fast, from, how) = (cost.params, cost.speeds, cost.fast, cost.from, cost.how);
-    let start = cost.prev;
+    let start = cost.anchor;
     let (p, _) = nelder_mead(cost, &start, max_iters)?;
     let gait = steady_gait(params, speeds, fast, &p, &from, 0.0, how).map_err(OptimumError::OptimumFalls)?;
     Ok((p, gait))
@@ -193,7 +170,8 @@ impl Walk<'_> {
         for k in 1..=self.req.points {
             let target = centre + sign * k as f64 * self.req.step;
             let (params, speeds, fast, how) = (self.params, self.speeds, self.fast, self.how);
-            let cost = HeldCost { params, speeds, fast, from, how, prev, axis, target };
+            let held = Some(Held { measure: axis.measure(), target, penalty: PENALTY });
+            let cost = SteadyCost { params, speeds, fast, from, how, anchor: prev, held };
             let Ok((p, gait)) = held_point(cost, self.req.max_iters) else { break };
             if (axis.of(&gait) - target).abs() > 0.1 * self.req.step {
                 break; // the penalty could not hold it there: the gait cannot reach this asymmetry

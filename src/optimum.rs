@@ -80,14 +80,27 @@ pub enum OptimumError {
 }
 
 /// The problem: `J_inf` at fixed speeds, each evaluation settling from the
-/// same state so that the cost is a deterministic function of `p`.
-struct SteadyCost<'a> {
-    params: &'a WalkerParams,
-    speeds: [f64; 2],
-    fast: Belt,
-    from: MidstanceState,
-    how: Settling,
-    start: SetPoints,
+/// same state so that the cost is a deterministic function of `p`, pulled
+/// towards `anchor` ([`ANCHOR`]); the optimum's (docs/model.md §10), and
+/// with `held` the landscape's held points' (§10.1).
+pub(crate) struct SteadyCost<'a> {
+    pub params: &'a WalkerParams,
+    pub speeds: [f64; 2],
+    pub fast: Belt,
+    pub from: MidstanceState,
+    pub how: Settling,
+    /// The set-points the search starts from (the pull's centre).
+    pub anchor: SetPoints,
+    pub held: Option<Held>,
+}
+
+/// A measure of the gait held near a target by a quadratic penalty: the
+/// cost adds `penalty * (measure - target)^2`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Held {
+    pub measure: fn(&SteadyGait) -> f64,
+    pub target: f64,
+    pub penalty: f64,
 }
 
 impl CostFunction for SteadyCost<'_> {
@@ -96,9 +109,15 @@ impl CostFunction for SteadyCost<'_> {
 
     fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
         let p = SetPoints::from_fn(|k| p[k]);
-        let anchor: f64 = p.iter().zip(self.start.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
+        let anchor: f64 = p.iter().zip(self.anchor.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
         Ok(match steady_gait(self.params, self.speeds, self.fast, &p, &self.from, 0.0, self.how) {
-            Ok(g) if g.objective.is_finite() => g.objective + ANCHOR * anchor,
+            Ok(g) if g.objective.is_finite() => {
+                let held = self.held.map_or(g.objective, |h| {
+                    let miss = (h.measure)(&g) - h.target;
+                    g.objective + h.penalty * miss * miss
+                });
+                held + ANCHOR * anchor
+            }
             _ => FALL_COST,
         })
     }
@@ -127,7 +146,7 @@ pub fn optimum(
     // every evaluation starts from there.
     let approach = approach_state(params, speeds, start)?;
     let settled = steady_gait(params, speeds, fast, start, &approach, 0.0, how).map_err(OptimumError::FallsAtStart)?;
-    let problem = SteadyCost { params, speeds, fast, from: settled.state, how, start: *start };
+    let problem = SteadyCost { params, speeds, fast, from: settled.state, how, anchor: *start, held: None };
     let start_cost = settled.objective;
     let (best, iterations) = nelder_mead(problem, start, max_iters)?;
     let p = best;
