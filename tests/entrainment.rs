@@ -162,6 +162,12 @@ fn the_band_has_the_known_edges_gaps_and_absences() {
     assert_eq!(meta(&m, "gaitsweep.lock_phase"), "pulse");
     assert_eq!(meta(&m, "gaitsweep.lock_threshold_source"), "the sweep's analysis.lock_threshold");
     assert!(meta(&m, "gaitsweep.locked").contains("jobs that fell or failed count as not locked"));
+    // One definition of "locked": the metadata's with the settings' names, report.md's with their values.
+    let definition =
+        |threshold: &str, window: &str| gaitsweep::report::entrainment::locks_when("pulse", threshold, window);
+    assert!(meta(&m, "gaitsweep.locked").starts_with(&definition("lock_threshold", "lock_window")));
+    let md_text = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    assert!(md_text.contains(&format!("Locked: {}; the threshold from", definition("0.95", "50"))), "{md_text}");
     let csv = std::fs::read_to_string(d.join("report/entrainment.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");
     let (p, _) = read_parquet(&d.join("report/entrainment_periods.parquet")).unwrap();

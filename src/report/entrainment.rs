@@ -236,11 +236,9 @@ impl Entrainment {
             m(
                 "locked",
                 format!(
-                    "a job locks when {}.pulse_locking (the phase-locking value of the pulse phase over the phase's \
-                     last lock_window strides) exceeds lock_threshold; jobs that fell or failed count as not locked \
-                     and are left out of the pulse_locked_fraction means; pulse_locked_fraction (the share of the \
+                    "{} and are left out of the pulse_locked_fraction means; pulse_locked_fraction (the share of the \
                      phase's strides locked) is the summary's, at the sweep's own analysis.lock_threshold",
-                    self.phase
+                    locks_when(&self.phase, "lock_threshold", "lock_window")
                 ),
             ),
             m(
@@ -253,6 +251,16 @@ impl Entrainment {
             ),
         ]
     }
+}
+
+/// What "locked" means (docs/model.md §8.3), worded once for `report.md`
+/// and the table's metadata: `threshold` and `window` are numbers, or the
+/// names of the settings when they differ between rows.
+pub fn locks_when(phase: &str, threshold: &str, window: &str) -> String {
+    format!(
+        "a job locks when {phase}.pulse_locking (the phase-locking value of the pulse phase over the phase's last \
+         {window} strides) exceeds {threshold}; jobs that fell or failed count as not locked"
+    )
 }
 
 /// The drift a lock cannot tell from a lock, in pulse cycles per stride: a

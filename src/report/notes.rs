@@ -4,7 +4,7 @@
 use super::Report;
 use super::breakdown::Status;
 use super::data::value_text;
-use super::entrainment::{BAND_SHARE, Band, Entrainment, ThresholdSource, drift_resolution};
+use super::entrainment::{BAND_SHARE, Band, Entrainment, ThresholdSource, drift_resolution, locks_when};
 use super::format::number;
 use super::plots::short;
 
@@ -16,22 +16,16 @@ pub fn lock_definition(e: &Entrainment) -> String {
     let first = &e.bands[0];
     let one = e.bands.iter().all(|b| b.threshold == first.threshold && b.window == first.window);
     let what = if one {
-        format!(
-            "{}.pulse_locking > {} (the phase-locking value over the phase's last {} strides)",
-            e.phase,
-            number(first.threshold),
-            number(first.window)
-        )
+        locks_when(&e.phase, &number(first.threshold), &number(first.window))
     } else {
-        format!("{}.pulse_locking > lock_threshold over the last lock_window strides (per row)", e.phase)
+        locks_when(&e.phase, "each row's lock_threshold", "lock_window")
     };
     let time = match e.source {
         ThresholdSource::Option => "; time locked is the summary's pulse_locked_fraction, at the sweep's own threshold",
         _ => "",
     };
     format!(
-        "a job locks when {what}, threshold from {}; fell or failed jobs do not lock; \
-         the band holds the tested periods where at least {} % of the replicates lock{time}",
+        "{what}; the threshold from {}; the band holds the tested periods where at least {} % of the replicates lock{time}",
         e.source.describe(),
         number(100.0 * BAND_SHARE)
     )
