@@ -124,32 +124,15 @@ impl Nlms {
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::{SVector, Vector4};
-    use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
-    use rand_distr::{Distribution, StandardNormal};
-
     use super::*;
     use crate::learner::rls::Rls;
-    use crate::learner::rls::tests::{assert_recovers, drive, known};
+    use crate::learner::rls::tests::{assert_recovers, drive, drive_with, known};
 
     /// [`drive`]'s known system with nearly collinear states, as the
     /// walker's body speed and swing-foot speed are: the fourth state is
     /// the first plus 1e-5 of noise.
-    fn drive_collinear(strides: usize, mut push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64)) {
-        let m = known();
-        let mut rng = ChaCha8Rng::seed_from_u64(21);
-        let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
-        let mut s = [0.1, 0.2, -0.1, 0.1];
-        for i in 0..strides {
-            let p: [f64; 8] = std::array::from_fn(|k| 0.3 + 1e-3 * k as f64 + 1e-6 * i as f64 + 2e-4 * n());
-            let (sv, pv) = (Vector4::from_column_slice(&s), SVector::<f64, 8>::from_column_slice(&p));
-            let next = m.a * sv + m.b * pv + Vector4::repeat(0.01);
-            let j = (m.f * sv + m.h * pv)[0] + 0.05;
-            push(&s, &p, &[next[0], next[1], next[2], next[3]], j);
-            s = std::array::from_fn(|k| next[k] + 1e-3 * n());
-            s[3] = s[0] + 1e-5 * n();
-        }
+    fn drive_collinear(strides: usize, push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64)) {
+        drive_with(strides, 21, [0.1, 0.2, -0.1, 0.1], |s, n| s[3] = s[0] + 1e-5 * n(), push);
     }
 
     /// The error of the fitted state coefficients along `e1 - e4` and

@@ -299,11 +299,23 @@ pub(crate) mod tests {
     /// `strides` strides of the known system, exact outputs, with states
     /// that move on with noise and set-points explored around a drifting
     /// mean (as the learner's do), passed to `push`.
-    pub fn drive(strides: usize, seed: u64, mut push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64)) {
+    pub fn drive(strides: usize, seed: u64, push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64)) {
+        drive_with(strides, seed, [0.1, 0.2, -0.1, 0.3], |_, _| {}, push);
+    }
+
+    /// As [`drive`], from the state `start`, with `hook` given each next
+    /// state (and the draws) to change before it is used.
+    pub fn drive_with(
+        strides: usize,
+        seed: u64,
+        start: [f64; 4],
+        mut hook: impl FnMut(&mut [f64; 4], &mut dyn FnMut() -> f64),
+        mut push: impl FnMut(&[f64; 4], &[f64; 8], &[f64; 4], f64),
+    ) {
         let m = known();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
-        let mut s = [0.1, 0.2, -0.1, 0.3];
+        let mut s = start;
         for i in 0..strides {
             let p: [f64; 8] = std::array::from_fn(|k| 0.3 + 1e-3 * k as f64 + 1e-6 * i as f64 + 2e-4 * n());
             let (sv, pv) = (Vector4::from_column_slice(&s), SVector::<f64, 8>::from_column_slice(&p));
@@ -311,6 +323,7 @@ pub(crate) mod tests {
             let j = (m.f * sv + m.h * pv)[0] + 0.05;
             push(&s, &p, &[next[0], next[1], next[2], next[3]], j);
             s = std::array::from_fn(|k| next[k] + 1e-3 * n());
+            hook(&mut s, &mut n);
         }
     }
 
