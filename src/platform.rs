@@ -8,7 +8,8 @@
 //! hundred arguments each of `sin`, `cos`, `asin`, `atan`, `hypot`, `powf`,
 //! `exp`, `ln`, `ln_1p` and `log10` over the ranges the model uses,
 //! Carlson's `R_F` at the stance's arguments, the Gauss–Legendre nodes and
-//! weights, and the first draws of every noise channel (docs/model.md §6).
+//! weights, and the first standard-normal draws of every ChaCha20 stream
+//! the noise channels draw from ([`NOISE_STREAMS`], docs/model.md §6).
 //!
 //! With the default portable math every one of these is computed by code
 //! compiled into gaitsweep (IEEE arithmetic and the `libm` crate), so the
@@ -21,12 +22,13 @@
 use std::fmt;
 use std::sync::OnceLock;
 
+use rand_chacha::ChaCha20Rng;
+use rand_chacha::rand_core::SeedableRng;
 use rand_distr::Distribution;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::math;
-use crate::noise::{Channel, channel_rng};
 
 /// Key of a part's or a trace's platform (JSON) in its Parquet metadata.
 pub const METADATA_KEY: &str = "gaitsweep.platform";
@@ -121,6 +123,12 @@ const ARGUMENTS: usize = 300;
 /// Draws taken from each noise channel for the battery.
 const DRAWS: usize = 256;
 
+/// The ChaCha20 stream ids of the noise channels, in their order
+/// (docs/model.md §6): the battery draws from each. The engine knows no
+/// channel; a test of this module checks that these are the channels'
+/// (`noise::Channel`), stream for stream.
+pub const NOISE_STREAMS: [u64; 7] = [1, 2, 3, 4, 5, 6, 7];
+
 /// The battery: each call of the job path, by name, with the bits of its
 /// results at fixed arguments (see the module documentation).
 pub fn battery() -> Vec<(&'static str, Vec<u64>)> {
@@ -164,11 +172,13 @@ fn powf_arguments(n: usize) -> impl Iterator<Item = (f64, f64)> {
     step.chain(memory).chain(decades)
 }
 
-/// The first draws of every channel for two seeds.
+/// The first draws of every channel for two seeds: seeded as a job's
+/// channels are (the key from the seed, the channel's stream id).
 fn normal_draws() -> impl Iterator<Item = f64> {
     [1u64, 2024].into_iter().flat_map(|seed| {
-        Channel::ALL.into_iter().flat_map(move |c| {
-            let mut rng = channel_rng(seed, c);
+        NOISE_STREAMS.into_iter().flat_map(move |stream| {
+            let mut rng = ChaCha20Rng::seed_from_u64(seed);
+            rng.set_stream(stream);
             (0..DRAWS).map(move |_| math::normal::StandardNormal.sample(&mut rng))
         })
     })
@@ -237,6 +247,28 @@ mod tests {
     #[cfg(not(feature = "platform-math"))]
     fn the_portable_fingerprint_is_pinned() {
         assert_eq!(fingerprint(), "66dfdd2104085cc6df46b6e113923a51ca7efa355fb497bce9db4b1a6ca1cf2d");
+    }
+
+    /// The battery draws what a job's noise channels draw: their streams,
+    /// in their order, seeded as `noise::channel_rng` seeds them.
+    #[test]
+    fn the_battery_draws_from_every_noise_channel() {
+        use crate::noise::{Channel, channel_rng};
+        assert_eq!(NOISE_STREAMS, Channel::ALL.map(|c| c as u64));
+        let channels: Vec<f64> = [1u64, 2024]
+            .into_iter()
+            .flat_map(|seed| {
+                Channel::ALL.into_iter().flat_map(move |c| {
+                    let mut rng = channel_rng(seed, c);
+                    (0..DRAWS).map(move |_| math::normal::StandardNormal.sample(&mut rng))
+                })
+            })
+            .collect();
+        let battery: Vec<f64> = normal_draws().collect();
+        assert_eq!(
+            channels.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            battery.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The shape of the code, checked: the physics and the learner import
-//! nothing above them, the top-level modules import each other without
+//! nothing above them, the engine reaches the biped model only through the
+//! `Model` interface, the top-level modules import each other without
 //! cycles, no function in `src/` is over 100 lines and no file over 800
 //! lines of non-test code, and no `Result` of non-test code has a bare
 //! `String` for its error.
@@ -15,6 +16,19 @@ const MAX_FILE_LINES: usize = 800;
 /// Modules the model and the learner must not import.
 const ABOVE_MODEL_AND_LEARNER: [&str; 9] =
     ["job", "config", "sweep", "report", "export", "cli", "biped", "optimum", "landscape"];
+
+/// The biped model's modules: the engine reaches them only through the
+/// `Model` interface (`sweep::Model`) and the values a model hands it.
+const MODEL_SIDE: [&str; 7] = ["model", "learner", "job", "noise", "biped", "config", "protocol"];
+
+/// The engine: nothing it imports, directly or through other modules,
+/// is of [`MODEL_SIDE`].
+const ENGINE: [&str; 3] = ["sweep", "design", "sensitivity"];
+
+/// The search runs on the engine but reads the report's statistics,
+/// number formatting and figures, and the report is the biped's (it
+/// names its measures): so only the search's own imports are checked.
+const BESIDE_ENGINE: [&str; 1] = ["search"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -111,13 +125,59 @@ fn the_model_and_the_learner_import_nothing_above_them() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-#[test]
-fn top_level_modules_import_each_other_without_cycles() {
+/// Which top-level modules each one's non-test code imports.
+fn graph() -> BTreeMap<String, BTreeSet<String>> {
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for (top, _, lines) in files() {
         let deps = graph.entry(top.clone()).or_default();
         deps.extend(imports(&lines).into_iter().filter(|m| *m != top));
     }
+    graph
+}
+
+/// The import chains from `start` (directly or transitively) to a module
+/// of `forbidden`, breadth first: the shortest chain to each one reached.
+fn chains_to(g: &BTreeMap<String, BTreeSet<String>>, start: &str, forbidden: &[&str]) -> Vec<Vec<String>> {
+    let mut via: BTreeMap<String, Vec<String>> = BTreeMap::from([(start.to_string(), vec![start.to_string()])]);
+    let mut queue = std::collections::VecDeque::from([start.to_string()]);
+    let mut out = Vec::new();
+    while let Some(n) = queue.pop_front() {
+        for d in g.get(&n).into_iter().flatten() {
+            if via.contains_key(d) {
+                continue;
+            }
+            let mut chain = via[&n].clone();
+            chain.push(d.clone());
+            if forbidden.contains(&d.as_str()) {
+                out.push(chain.clone());
+            }
+            via.insert(d.clone(), chain);
+            queue.push_back(d.clone());
+        }
+    }
+    out
+}
+
+#[test]
+fn the_engine_reaches_the_model_only_through_its_interface() {
+    let g = graph();
+    let mut bad = Vec::new();
+    for e in ENGINE {
+        assert!(g.contains_key(e), "no module {e}");
+        bad.extend(chains_to(&g, e, &MODEL_SIDE).into_iter().map(|c| c.join(" -> ")));
+    }
+    for e in BESIDE_ENGINE {
+        bad.extend(g[e].iter().filter(|d| MODEL_SIDE.contains(&d.as_str())).map(|d| format!("{e} -> {d}")));
+    }
+    assert!(
+        bad.is_empty(),
+        "the engine imports the model's modules (pass what it needs through sweep::Model): {bad:#?}"
+    );
+}
+
+#[test]
+fn top_level_modules_import_each_other_without_cycles() {
+    let graph = graph();
     // Depth-first search for a back edge.
     fn visit(
         n: &str,
@@ -265,6 +325,16 @@ fn the_checks_themselves_see_what_they_check() {
         string_errors("x.rs", &lines),
         vec![format!("x.rs: 1: {}", results[0]), format!("x.rs: 2: {}", results[1])]
     );
+    // A forbidden module two imports away is found, with its chain.
+    let set = |m: &[&str]| m.iter().map(|s| s.to_string()).collect::<BTreeSet<String>>();
+    let g = BTreeMap::from([
+        ("sweep".to_string(), set(&["export", "math"])),
+        ("export".to_string(), set(&["job"])),
+        ("job".to_string(), set(&["model"])),
+    ]);
+    let chains: Vec<String> = chains_to(&g, "sweep", &["job", "model"]).iter().map(|c| c.join(" -> ")).collect();
+    assert_eq!(chains, ["sweep -> export -> job", "sweep -> export -> job -> model"]);
+    assert!(chains_to(&g, "sweep", &["noise"]).is_empty());
 }
 
 /// CONTRIBUTING.md's architecture map has a row (`| `NAME` | role |

@@ -210,6 +210,7 @@ fn table_rows(p: &Path) -> std::collections::BTreeSet<String> {
                         Column::Bool(v) => v[i].to_string(),
                         Column::Str(v) => v[i].clone(),
                         Column::OptI64(v) => format!("{:?}", v[i]),
+                        Column::OptU32(v) => format!("{:?}", v[i]),
                         Column::OptBool(v) => format!("{:?}", v[i]),
                     };
                     format!("{name}={v}")

@@ -157,6 +157,7 @@ fn pick(c: &Column, at: &[usize]) -> Column {
         Column::Bool(v) => Column::Bool(of(v, at)),
         Column::Str(v) => Column::Str(of(v, at)),
         Column::OptI64(v) => Column::OptI64(of(v, at)),
+        Column::OptU32(v) => Column::OptU32(of(v, at)),
         Column::OptBool(v) => Column::OptBool(of(v, at)),
     }
 }

@@ -16,7 +16,7 @@ use gaitsweep::sweep::plan::Plan;
 use gaitsweep::sweep::spec::parse;
 use gaitsweep::sweep::store::Manifest;
 use gaitsweep::sweep::{
-    Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, LoadedSpec, Model, ModelError, Status,
+    Cell, ColumnKind, ColumnSpec, Difference, Estimate, JobOutput, JobSpec, LoadedSpec, Model, ModelError, Status,
 };
 
 /// Where learning halves in the cell `g = 1`: `x = CROSSING * g`.
@@ -86,6 +86,13 @@ impl Model for Synthetic<'_> {
     }
     fn base_description(&self) -> String {
         "synthetic crossing".into()
+    }
+    /// The learning a search reads by default, as the biped's: the split's late minus early.
+    fn learning(&self, _: &[ColumnSpec]) -> Result<Difference, ModelError> {
+        Ok(Difference { minuend: "split.sla_late".into(), subtrahend: "split.sla_early".into() })
+    }
+    fn example_measure<'c>(&self, numeric: &[&'c str]) -> Option<&'c str> {
+        numeric.iter().find(|n| n.ends_with("energy_reduction")).copied()
     }
     fn estimate(&self, _: &JobSpec) -> Estimate {
         Estimate { seconds: 0.0, trace_rows: 0, trace_row_bytes: 0 }

@@ -4,14 +4,15 @@
 //! gradient checks, pulse locking and final set-points, each column listed
 //! once with how it is read.
 
+pub mod trace;
 pub mod variants;
 
 use crate::config::{Config, ConfigError, RECIPE_PARTS, VariantError, names_of};
-use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::job::{Job, JobResult, Observer, Recorder};
 use crate::metrics::{ExponentialFit, PhaseMetrics, PhaseStats, fit_exponential};
 use crate::protocol::PhaseSpan;
-use crate::sweep::{Cell, ColumnKind, ColumnSpec, Estimate, JobOutput, JobSpec, Model, ModelError, Status};
+use crate::sweep::{Cell, ColumnKind, ColumnSpec, Difference, Estimate, JobOutput, JobSpec, Model, ModelError, Status};
+use trace::{CONFIG_KEY, trace_table};
 pub use variants::Variant;
 
 /// Names of the per-phase metrics of the summary: the column of metric `m`
@@ -39,6 +40,26 @@ pub mod metric {
 /// The summary column of `metric` in the phase labelled `phase`.
 pub fn phase_column(phase: &str, metric: &str) -> String {
     format!("{phase}.{metric}")
+}
+
+/// The label of the first split phase: the first phase with an adaptation
+/// time constant in the schema (docs/model.md §8).
+pub fn split_phase(schema: &[ColumnSpec]) -> Option<String> {
+    schema.iter().find_map(|c| {
+        let (phase, m) = c.name.rsplit_once('.')?;
+        (m == metric::SLA_TAU && phase_column(phase, m) == c.name).then(|| phase.to_string())
+    })
+}
+
+/// The learning of a job whose summary has `columns`: the change of step
+/// length asymmetry over the first split phase, `sla_late - sla_early`
+/// (docs/model.md §14), the measure a search reads by default.
+pub fn learning(columns: &[ColumnSpec]) -> Result<Difference, ModelError> {
+    let none = || "the protocol has no split phase (no sla_tau column); name a summary column instead".into();
+    let split = split_phase(columns).ok_or_else(none)?;
+    let (minuend, subtrahend) = (phase_column(&split, metric::SLA_LATE), phase_column(&split, metric::SLA_EARLY));
+    let has = |n: &str| columns.iter().any(|c| c.name == n);
+    if has(&minuend) && has(&subtrahend) { Ok(Difference { minuend, subtrahend }) } else { Err(none()) }
 }
 
 /// A split phase's exponential fits: step length and step time asymmetry.
@@ -452,6 +473,16 @@ impl Model for BipedModel {
         self.schema.clone()
     }
 
+    fn learning(&self, columns: &[ColumnSpec]) -> Result<Difference, ModelError> {
+        learning(columns)
+    }
+
+    /// A phase's energy reduction (docs/model.md §8), the measure a search
+    /// of the energy savings reads.
+    fn example_measure<'c>(&self, numeric: &[&'c str]) -> Option<&'c str> {
+        numeric.iter().find(|n| n.ends_with(metric::ENERGY_REDUCTION)).copied()
+    }
+
     fn run(&self, spec: &JobSpec, trace_every: Option<usize>) -> JobOutput {
         let width = self.schema.len();
         let job = match self.config_for(spec).and_then(Job::new) {
@@ -540,6 +571,23 @@ impl Model for BipedModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_split_phase_and_its_learning_are_found_through_the_metric_names() {
+        let schema: Vec<ColumnSpec> =
+            ["fell", "tied1.sla_late", "split2.sla_late", "split2.sla_tau", "split2.sla_early", "split4.sla_tau"]
+                .iter()
+                .map(|n| ColumnSpec::new(*n, ColumnKind::F64))
+                .collect();
+        assert_eq!(split_phase(&schema).as_deref(), Some("split2"));
+        assert_eq!(split_phase(&schema[..3]), None);
+        let d = learning(&schema).unwrap();
+        assert_eq!((d.minuend.as_str(), d.subtrahend.as_str()), ("split2.sla_late", "split2.sla_early"));
+        let none = "the protocol has no split phase (no sla_tau column); name a summary column instead";
+        assert_eq!(learning(&schema[..3]).unwrap_err().to_string(), none);
+        // A split phase without its early value has no learning either.
+        assert_eq!(learning(&schema[..4]).unwrap_err().to_string(), none);
+    }
 
     #[test]
     fn trace_rows_count_every_kth_stride_and_the_last() {

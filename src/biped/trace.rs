@@ -6,8 +6,8 @@
 //! nothing of its columns.
 
 use crate::export::columns::{ColumnDoc, of_table};
-use crate::export::{Column, Table};
-use crate::job::{RecordKind, RecordValue, StrideRecord, record_columns};
+use crate::export::{Cell, Column, ColumnKind, Table};
+use crate::job::{StrideRecord, record_columns};
 
 /// Key of the configuration (TOML) in a trace's key-value metadata.
 pub const CONFIG_KEY: &str = "gaitsweep.config";
@@ -21,12 +21,15 @@ pub fn trace_columns() -> Vec<ColumnDoc> {
 pub fn trace_table(records: &[StrideRecord]) -> Table {
     let mut t = Table::default();
     for c in record_columns() {
+        let values = records.iter().map(|r| c.get(r));
         let column = match c.kind {
-            RecordKind::Index => {
-                Column::U32(records.iter().map(|r| if let RecordValue::Index(i) = c.get(r) { i } else { 0 }).collect())
+            ColumnKind::U32 => Column::U32(values.map(|v| if let Cell::U32(i) = v { i } else { 0 }).collect()),
+            ColumnKind::I64 => Column::I64(values.map(|v| if let Cell::I64(i) = v { i } else { 0 }).collect()),
+            ColumnKind::Bool => Column::Bool(values.map(|v| v.as_f64() != 0.0).collect()),
+            ColumnKind::F64 => Column::F64(values.map(|v| v.as_f64()).collect()),
+            ColumnKind::Str => {
+                Column::Str(values.map(|v| if let Cell::Str(s) = v { s } else { String::new() }).collect())
             }
-            RecordKind::Bool => Column::Bool(records.iter().map(|r| c.get(r).as_f64() != 0.0).collect()),
-            RecordKind::F64 => Column::F64(records.iter().map(|r| c.get(r).as_f64()).collect()),
         };
         t.push(c.name.clone(), column);
     }

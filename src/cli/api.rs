@@ -9,10 +9,10 @@
 use std::path::{Path, PathBuf};
 
 use super::{CliError, ConfigArgs};
+use crate::biped::trace::{CONFIG_KEY, trace_table};
 use crate::biped::{BipedModel, MAX_TRACE_ROWS};
 use crate::config::Config;
 use crate::export::Table;
-use crate::export::trace::{CONFIG_KEY, trace_table};
 use crate::job::{Job, JobResult, Observer, Recorder, StrideRecord};
 use crate::landscape::{Landscape, LandscapeError, LandscapeRequest};
 use crate::metrics::{PhaseMetrics, PhaseSummary};

@@ -2,8 +2,8 @@
 //! key-value metadata, and atomic files (written under a temporary name and
 //! renamed when complete, so no half-written file is ever left behind).
 
+pub mod cell;
 pub mod columns;
-pub mod trace;
 
 use std::fs::File;
 use std::io::Write;
@@ -17,6 +17,8 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
+pub use cell::{Cell, ColumnKind, ColumnSpec};
+
 /// One typed column. Floats that are NaN are written as null ("undefined").
 #[derive(Debug, Clone, PartialEq)]
 pub enum Column {
@@ -27,6 +29,7 @@ pub enum Column {
     Str(Vec<String>),
     /// Nullable integers and booleans.
     OptI64(Vec<Option<i64>>),
+    OptU32(Vec<Option<u32>>),
     OptBool(Vec<Option<bool>>),
 }
 
@@ -39,6 +42,7 @@ impl Column {
             Column::Bool(v) => v.len(),
             Column::Str(v) => v.len(),
             Column::OptI64(v) => v.len(),
+            Column::OptU32(v) => v.len(),
             Column::OptBool(v) => v.len(),
         }
     }
@@ -47,17 +51,20 @@ impl Column {
         self.len() == 0
     }
 
-    /// Its Arrow type, as written.
-    pub fn data_type(&self) -> DataType {
+    /// The kind of its values.
+    pub fn kind(&self) -> ColumnKind {
         match self {
-            Column::F64(_) => DataType::Float64,
-            Column::I64(_) => DataType::Int64,
-            Column::U32(_) => DataType::UInt32,
-            Column::Bool(_) => DataType::Boolean,
-            Column::Str(_) => DataType::Utf8,
-            Column::OptI64(_) => DataType::Int64,
-            Column::OptBool(_) => DataType::Boolean,
+            Column::F64(_) => ColumnKind::F64,
+            Column::I64(_) | Column::OptI64(_) => ColumnKind::I64,
+            Column::U32(_) | Column::OptU32(_) => ColumnKind::U32,
+            Column::Bool(_) | Column::OptBool(_) => ColumnKind::Bool,
+            Column::Str(_) => ColumnKind::Str,
         }
+    }
+
+    /// Its Arrow type, as written: its kind's.
+    pub fn data_type(&self) -> DataType {
+        self.kind().data_type()
     }
 
     fn to_array(&self) -> ArrayRef {
@@ -68,6 +75,7 @@ impl Column {
             Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
             Column::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
             Column::OptI64(v) => Arc::new(Int64Array::from(v.clone())),
+            Column::OptU32(v) => Arc::new(UInt32Array::from(v.clone())),
             Column::OptBool(v) => Arc::new(BooleanArray::from(v.clone())),
         }
     }
@@ -94,7 +102,8 @@ impl Table {
             .columns
             .iter()
             .map(|(n, c)| {
-                Field::new(n, c.data_type(), matches!(c, Column::F64(_) | Column::OptI64(_) | Column::OptBool(_)))
+                let nullable = matches!(c, Column::F64(_) | Column::OptI64(_) | Column::OptU32(_) | Column::OptBool(_));
+                Field::new(n, c.data_type(), nullable)
             })
             .collect();
         let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_array()).collect();
@@ -445,6 +454,7 @@ impl Table {
             Column::I64(v) => v.iter().map(|x| *x as f64).collect(),
             Column::U32(v) => v.iter().map(|x| *x as f64).collect(),
             Column::OptI64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
+            Column::OptU32(v) => v.iter().map(|x| x.map_or(f64::NAN, f64::from)).collect(),
             Column::Bool(v) => v.iter().map(|x| if *x { 1.0 } else { 0.0 }).collect(),
             Column::OptBool(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })).collect(),
             Column::Str(_) => return None,
@@ -473,6 +483,7 @@ impl Table {
                         Column::Bool(v) => v[i].to_string(),
                         Column::Str(v) => v[i].clone(),
                         Column::OptI64(v) => v[i].map_or(String::new(), |x| x.to_string()),
+                        Column::OptU32(v) => v[i].map_or(String::new(), |x| x.to_string()),
                         Column::OptBool(v) => v[i].map_or(String::new(), |x| x.to_string()),
                     })
                     .collect();

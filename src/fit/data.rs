@@ -16,7 +16,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::job::{Job, RecordKind, record_columns};
+use crate::export::ColumnKind;
+use crate::job::{Job, record_columns};
 
 /// Why a data file cannot be fitted; `Display` is what the user reads.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -158,7 +159,7 @@ fn header(file: &Path, names: &[String]) -> Result<Header, DataError> {
     let find = |n: &str| seen.get(n).copied();
     let valid: Vec<&str> = record_columns()
         .iter()
-        .filter(|c| c.kind == RecordKind::F64 && c.name != "stride")
+        .filter(|c| c.kind == ColumnKind::F64 && c.name != "stride")
         .map(|c| c.name.as_str())
         .collect();
     let mut measures = Vec::new();

@@ -223,7 +223,7 @@ pub fn write(dir: &Path, r: &FitResult) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::write(&json_path, text).map_err(io(&json_path))?;
     let parquet = dir.join("fit.parquet");
     let meta = vec![
-        (crate::export::trace::CONFIG_KEY.to_string(), r.config.to_toml()),
+        (crate::biped::trace::CONFIG_KEY.to_string(), r.config.to_toml()),
         ("gaitsweep.fit".to_string(), fit_json(r).to_string()),
         ("gaitsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
     ];

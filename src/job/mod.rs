@@ -16,7 +16,7 @@ use std::time::Instant;
 
 pub use executor::Executor;
 pub use observe::{GradientCheck, Observer, Probe, Recorder};
-pub use record::{RecordColumn, RecordKind, RecordValue, StrideRecord, record_columns};
+pub use record::{RecordColumn, StrideRecord, record_columns};
 
 use crate::config::{Config, ConfigError};
 use crate::learner::FitFailure;

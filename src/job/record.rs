@@ -1,7 +1,9 @@
 //! The record of one stride, and the one list of its columns: the names a
-//! trace writes (`export::trace`), the names of the golden data
-//! (`reference`), and how to read each from a record.
+//! trace writes (`biped::trace`), the names of the golden data
+//! (`reference`), and how to read each from a record: its kind and its
+//! values in the tables' one type system (`export::cell`).
 
+use crate::export::{Cell, ColumnKind};
 use crate::model::SetPoints;
 
 /// Everything about one stride a user may want to plot.
@@ -67,34 +69,7 @@ pub struct StrideRecord {
     pub gradient_cosine: f64,
 }
 
-/// A value read from a record by one column.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RecordValue {
-    Index(u32),
-    F64(f64),
-    Bool(bool),
-}
-
-impl RecordValue {
-    /// As a float (booleans 0/1), for comparisons.
-    pub fn as_f64(self) -> f64 {
-        match self {
-            RecordValue::Index(i) => i as f64,
-            RecordValue::F64(x) => x,
-            RecordValue::Bool(b) => f64::from(u8::from(b)),
-        }
-    }
-}
-
-type Getter = Box<dyn Fn(&StrideRecord) -> RecordValue + Send + Sync>;
-
-/// The type of a record column.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RecordKind {
-    Index,
-    F64,
-    Bool,
-}
+type Getter = Box<dyn Fn(&StrideRecord) -> Cell + Send + Sync>;
 
 /// One column of the per-stride record.
 pub struct RecordColumn {
@@ -102,13 +77,13 @@ pub struct RecordColumn {
     pub name: String,
     /// The same quantity's column in the golden data, if it has one.
     pub golden: Option<String>,
-    pub kind: RecordKind,
+    pub kind: ColumnKind,
     get: Getter,
 }
 
 impl RecordColumn {
     /// This column's value in `r`.
-    pub fn get(&self, r: &StrideRecord) -> RecordValue {
+    pub fn get(&self, r: &StrideRecord) -> Cell {
         (self.get)(r)
     }
 }
@@ -122,23 +97,23 @@ impl std::fmt::Debug for RecordColumn {
 fn col(
     name: &str,
     golden: Option<&str>,
-    kind: RecordKind,
-    get: impl Fn(&StrideRecord) -> RecordValue + Send + Sync + 'static,
+    kind: ColumnKind,
+    get: impl Fn(&StrideRecord) -> Cell + Send + Sync + 'static,
 ) -> RecordColumn {
     RecordColumn { name: name.to_string(), golden: golden.map(str::to_string), kind, get: Box::new(get) }
 }
 
 /// A float column read by `get(r)[k]` (`k` fixed).
 fn at<const N: usize>(name: &str, golden: Option<&str>, k: usize, get: fn(&StrideRecord) -> [f64; N]) -> RecordColumn {
-    col(name, golden, RecordKind::F64, move |r| RecordValue::F64(get(r)[k]))
+    col(name, golden, ColumnKind::F64, move |r| Cell::F64(get(r)[k]))
 }
 
 fn f64_col(name: &str, golden: Option<&str>, get: fn(&StrideRecord) -> f64) -> RecordColumn {
-    col(name, golden, RecordKind::F64, move |r| RecordValue::F64(get(r)))
+    col(name, golden, ColumnKind::F64, move |r| Cell::F64(get(r)))
 }
 
 fn bool_col(name: &str, get: fn(&StrideRecord) -> bool) -> RecordColumn {
-    col(name, None, RecordKind::Bool, move |r| RecordValue::Bool(get(r)))
+    col(name, None, ColumnKind::Bool, move |r| Cell::Bool(get(r)))
 }
 
 /// `prefix_1 .. prefix_8` (golden `golden1 .. golden8`) of an 8-vector.
@@ -159,7 +134,7 @@ fn state(out: &mut Vec<RecordColumn>, when: &str, golden: &str, get: fn(&StrideR
 
 fn build() -> Vec<RecordColumn> {
     let mut c = vec![
-        col("stride", Some("stride"), RecordKind::Index, |r| RecordValue::Index(r.stride)),
+        col("stride", Some("stride"), ColumnKind::U32, |r| Cell::U32(r.stride)),
         f64_col("t_start", Some("t_start"), |r| r.t_start),
         f64_col("t_end", Some("t_end"), |r| r.t_end),
         f64_col("belt1", None, |r| r.belt1),
@@ -230,12 +205,7 @@ mod tests {
         config.protocol.strides = Some(3);
         let (_, records) = crate::job::Job::new(config).unwrap().run_recorded(3);
         for c in cols {
-            let expected = match c.get(&records[0]) {
-                RecordValue::Index(_) => RecordKind::Index,
-                RecordValue::F64(_) => RecordKind::F64,
-                RecordValue::Bool(_) => RecordKind::Bool,
-            };
-            assert_eq!(c.kind, expected, "{}", c.name);
+            assert_eq!(Some(c.kind), c.get(&records[0]).kind(), "{}", c.name);
         }
         assert!(cols.iter().any(|c| c.name == "theta_dot_after" && c.golden.as_deref() == Some("state_after2")));
         assert!(cols.iter().any(|c| c.name == "step_energy_even" && c.golden.as_deref() == Some("emet2")));

@@ -7,8 +7,8 @@
 use std::collections::BTreeMap;
 
 use super::data::{Data, SweepAxes};
+pub use crate::biped::split_phase;
 use crate::biped::{metric, phase_column};
-use crate::sweep::ColumnSpec;
 
 /// The two measures of learning in a job, and what they are.
 pub const MEASURES: [(&str, &str); 2] = [
@@ -22,15 +22,6 @@ pub type Named = (String, Vec<f64>);
 /// What a measure is, for titles ("" if unknown).
 pub fn description(measure: &str) -> &'static str {
     MEASURES.iter().find(|(m, _)| *m == measure).map_or("", |(_, d)| d)
-}
-
-/// The label of the first split phase: the first phase with an adaptation
-/// time constant in the schema.
-pub fn split_phase(schema: &[ColumnSpec]) -> Option<String> {
-    schema.iter().find_map(|c| {
-        let (phase, m) = c.name.rsplit_once('.')?;
-        (m == metric::SLA_TAU && phase_column(phase, m) == c.name).then(|| phase.to_string())
-    })
 }
 
 /// The measures per job in the phase `split` (NaN unless the job ended ok):
@@ -76,16 +67,9 @@ pub fn relative(data: &Data, axes: &SweepAxes, absolute: &[Named]) -> (Vec<Named
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::ColumnKind;
 
     #[test]
-    fn the_split_phase_is_found_through_the_metric_names() {
-        let schema: Vec<ColumnSpec> = ["fell", "tied1.sla_late", "split2.sla_late", "split2.sla_tau", "split4.sla_tau"]
-            .iter()
-            .map(|n| ColumnSpec::new(*n, ColumnKind::F64))
-            .collect();
-        assert_eq!(split_phase(&schema).as_deref(), Some("split2"));
-        assert_eq!(split_phase(&schema[..3]), None);
+    fn a_measure_is_described_if_known() {
         assert_eq!(description("energy"), "energy-rate reduction over the adaptation phase");
         assert_eq!(description("other"), "");
     }

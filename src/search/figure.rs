@@ -115,6 +115,7 @@ fn value_text(c: &Column, i: usize) -> String {
         Column::Bool(v) => v[i].to_string(),
         Column::Str(v) => v[i].clone(),
         Column::OptI64(v) => v[i].map_or("-".into(), |x| x.to_string()),
+        Column::OptU32(v) => v[i].map_or("-".into(), |x| x.to_string()),
         Column::OptBool(v) => v[i].map_or("-".into(), |x| x.to_string()),
     }
 }

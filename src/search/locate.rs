@@ -20,11 +20,9 @@ use std::time::Instant;
 
 use super::probe::{Batch, Estimate, Next, Outcome, Probe, assess, first_round};
 use super::spec::{LEARNING, LocateSpec, LocateSpecError};
-use crate::biped::{metric, phase_column};
 use crate::diagnostics::{did_you_mean, nearest};
 use crate::export::columns::ColumnDoc;
 use crate::export::write_parquet;
-use crate::report::measures::split_phase;
 use crate::sweep::merge::{MergeReport, Wanted, merge};
 use crate::sweep::plan::{job_id, replicate_seed};
 use crate::sweep::platforms::{check_parts, merged_metadata};
@@ -57,11 +55,9 @@ pub enum LocateError {
          {example}", did_you_mean(.nearest.as_deref())
     )]
     UnknownMeasure { origin: String, measure: String, nearest: Option<String>, example: String },
-    #[error(
-        "{origin}: locate.measure = \"learning\": the protocol has no split phase (no sla_tau column); name a summary \
-         column instead"
-    )]
-    NoSplitPhase { origin: String },
+    /// The model has no learning measure for these columns (its message says why).
+    #[error("{origin}: locate.measure = \"learning\": {source}")]
+    NoLearning { origin: String, source: ModelError },
     #[error("cannot write {path}: {source}")]
     Io { path: String, source: std::io::Error },
     /// `merge` of a search's folder whose search has not finished: which
@@ -85,7 +81,7 @@ impl Blame for LocateError {
             | LocateError::Refused { .. }
             | LocateError::MultiplesOf { .. }
             | LocateError::UnknownMeasure { .. }
-            | LocateError::NoSplitPhase { .. } => true,
+            | LocateError::NoLearning { .. } => true,
         }
     }
 }
@@ -127,7 +123,8 @@ pub struct LocateReport {
 
 /// What is read of each job's row: where its status and measure are.
 enum Reading {
-    /// The change of step length asymmetry: (late, early) columns.
+    /// The model's learning measure ([`Model::learning`]): the difference
+    /// of two columns (minuend, subtrahend).
     Learning(usize, usize),
     Column(usize),
 }
@@ -298,7 +295,7 @@ impl<'a> Search<'a> {
         plan.trace_every = 1;
         let columns = model.columns();
         let offset = summary_schema(&plan, model).len() - columns.len();
-        let reading = reading(&origin, &locate.measure, &columns, offset)?;
+        let reading = reading(&origin, &locate.measure, model, &columns, offset)?;
         let mut search = Search { origin, locate, model, plan, reading, status_at: offset - 3, axis_kind: None };
         // Every cell's values at level 0 and both bounds are checked before anything is written.
         for c in &cells {
@@ -430,17 +427,27 @@ impl CellSearch {
     }
 }
 
-/// Where the measure is in a summary row (`offset`: the model's first column).
-fn reading(origin: &str, measure: &str, columns: &[ColumnSpec], offset: usize) -> Result<Reading, LocateError> {
+/// Where the measure is in a summary row (`offset`: the model's first
+/// column, `columns` the model's).
+fn reading(
+    origin: &str,
+    measure: &str,
+    model: &dyn Model,
+    columns: &[ColumnSpec],
+    offset: usize,
+) -> Result<Reading, LocateError> {
     let at = |name: &str| columns.iter().position(|c| c.name == name).map(|i| i + offset);
     if measure == LEARNING {
-        let split = split_phase(columns).ok_or_else(|| LocateError::NoSplitPhase { origin: origin.to_string() })?;
-        let late = at(&phase_column(&split, metric::SLA_LATE));
-        let early = at(&phase_column(&split, metric::SLA_EARLY));
-        if let (Some(late), Some(early)) = (late, early) {
-            return Ok(Reading::Learning(late, early));
-        }
-        return Err(LocateError::NoSplitPhase { origin: origin.to_string() });
+        let no = |source| LocateError::NoLearning { origin: origin.to_string(), source };
+        let d = model.learning(columns).map_err(no)?;
+        return match (at(&d.minuend), at(&d.subtrahend)) {
+            (Some(minuend), Some(subtrahend)) => Ok(Reading::Learning(minuend, subtrahend)),
+            _ => Err(no(format!(
+                "the model's learning measure reads {} and {}, not among its columns",
+                d.minuend, d.subtrahend
+            )
+            .into())),
+        };
     }
     let numeric: Vec<&str> = columns
         .iter()
@@ -453,7 +460,7 @@ fn reading(origin: &str, measure: &str, columns: &[ColumnSpec], offset: usize) -
             origin: origin.to_string(),
             measure: measure.to_string(),
             nearest: nearest(measure, numeric.iter().copied()).map(str::to_string),
-            example: numeric.iter().find(|n| n.ends_with(metric::ENERGY_REDUCTION)).unwrap_or(&"y").to_string(),
+            example: model.example_measure(&numeric).unwrap_or("y").to_string(),
         }),
     }
 }
@@ -473,7 +480,7 @@ const ANSWER_COLUMNS: [(&str, ColumnKind); 6] = [
 /// swept paths (of any setting's type) and multipliers, then the answer.
 pub fn threshold_columns() -> Vec<ColumnDoc> {
     let mut out = vec![
-        ColumnDoc::family("<swept path>", &ColumnKind::ALL.map(ColumnKind::data_type)),
+        ColumnDoc::family("<swept path>", &ColumnKind::SETTINGS.map(ColumnKind::data_type)),
         ColumnDoc::new("<path>/<of>", ColumnKind::F64.data_type()),
     ];
     out.extend(ANSWER_COLUMNS.map(|(n, k)| ColumnDoc::new(n, k.data_type())));
@@ -521,4 +528,24 @@ fn write_thresholds(store: &Store, m: &Manifest, search: &Search, rows: &[Thresh
 /// `DIR/thresholds.parquet`.
 pub fn thresholds_path(store: &Store) -> PathBuf {
     store.dir.join("thresholds.parquet")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::Toy;
+
+    #[test]
+    fn the_learning_measure_is_the_models_and_a_model_without_one_says_so() {
+        let columns = Toy.columns();
+        let e = reading("t.toml", LEARNING, &Toy, &columns, 5).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "t.toml: locate.measure = \"learning\": the model has no learning measure; name a summary column instead"
+        );
+        assert!(e.is_input());
+        assert!(matches!(reading("t.toml", "x", &Toy, &columns, 5), Ok(Reading::Column(5))));
+        let e = reading("t.toml", "energy", &Toy, &columns, 5).err().unwrap();
+        assert!(e.to_string().ends_with("; use \"learning\" or a column such as y"), "{e}");
+    }
 }

@@ -22,6 +22,7 @@ pub mod writers;
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::export::{Cell, ColumnKind, ColumnSpec};
 use crate::export::{Column, Table};
 pub use plan::{JobSpec, Plan, PlanError, Shard};
 pub use spec::{LoadedSpec, SpecError, SweepSpec};
@@ -59,81 +60,6 @@ impl<E: Blame> Blame for Located<E> {
 /// type, boxed, so that the engine needs to know nothing about it and the
 /// message stays the model's (it names the setting and what is valid).
 pub type ModelError = Box<dyn std::error::Error + Send + Sync>;
-
-/// Type of a result column.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ColumnKind {
-    F64,
-    I64,
-    Bool,
-    Str,
-}
-
-impl ColumnKind {
-    /// Every kind, as a swept setting's column may have any.
-    pub const ALL: [ColumnKind; 4] = [ColumnKind::F64, ColumnKind::I64, ColumnKind::Bool, ColumnKind::Str];
-
-    /// The Arrow type a column of this kind is written with ([`rows_to_table`]).
-    pub fn data_type(self) -> arrow_schema::DataType {
-        use arrow_schema::DataType;
-        match self {
-            ColumnKind::F64 => DataType::Float64,
-            ColumnKind::I64 => DataType::Int64,
-            ColumnKind::Bool => DataType::Boolean,
-            ColumnKind::Str => DataType::Utf8,
-        }
-    }
-}
-
-/// A named, typed column of the summary table.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ColumnSpec {
-    pub name: String,
-    pub kind: ColumnKind,
-}
-
-impl ColumnSpec {
-    pub fn new(name: impl Into<String>, kind: ColumnKind) -> Self {
-        ColumnSpec { name: name.into(), kind }
-    }
-}
-
-/// One value of a row; `Null` where undefined.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Cell {
-    F64(f64),
-    I64(i64),
-    Bool(bool),
-    Str(String),
-    Null,
-}
-
-impl Cell {
-    /// As JSON (NaN and null as null) for the journal.
-    pub fn to_json(&self) -> serde_json::Value {
-        match self {
-            Cell::F64(x) if x.is_finite() => serde_json::json!(x),
-            Cell::F64(_) | Cell::Null => serde_json::Value::Null,
-            Cell::I64(i) => serde_json::json!(i),
-            Cell::Bool(b) => serde_json::json!(b),
-            Cell::Str(s) => serde_json::json!(s),
-        }
-    }
-
-    /// From JSON, typed by the column.
-    pub fn from_json(v: &serde_json::Value, kind: ColumnKind) -> Option<Cell> {
-        if v.is_null() {
-            return Some(Cell::Null);
-        }
-        Some(match kind {
-            ColumnKind::F64 => Cell::F64(v.as_f64()?),
-            ColumnKind::I64 => Cell::I64(v.as_i64()?),
-            ColumnKind::Bool => Cell::Bool(v.as_bool()?),
-            ColumnKind::Str => Cell::Str(v.as_str()?.to_string()),
-        })
-    }
-}
 
 /// How a job ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -208,6 +134,26 @@ pub trait Model: Sync {
     fn check(&self, _job: &JobSpec, _trace_every: Option<usize>) -> Result<(), ModelError> {
         Ok(())
     }
+    /// The learning measure of rows of `columns` (the model's), which a
+    /// search reads by default (`locate.measure = "learning"`,
+    /// docs/guide/src/searching.md): the difference of two of its result
+    /// columns, or why these columns have none. A model without one says so.
+    fn learning(&self, _columns: &[ColumnSpec]) -> Result<Difference, ModelError> {
+        Err("the model has no learning measure; name a summary column instead".into())
+    }
+    /// The result column a message names as an example of a measure, among
+    /// the `numeric` ones; none by default.
+    fn example_measure<'c>(&self, _numeric: &[&'c str]) -> Option<&'c str> {
+        None
+    }
+}
+
+/// A measure read from a row as `minuend - subtrahend`, two result columns
+/// named by the model ([`Model::learning`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Difference {
+    pub minuend: String,
+    pub subtrahend: String,
 }
 
 /// What one job is expected to cost.
@@ -252,6 +198,9 @@ pub fn rows_to_table(schema: &[ColumnSpec], rows: &[Vec<Cell>]) -> Table {
             }
             ColumnKind::I64 => {
                 Column::OptI64(rows.iter().map(|r| if let Cell::I64(x) = r[j] { Some(x) } else { None }).collect())
+            }
+            ColumnKind::U32 => {
+                Column::OptU32(rows.iter().map(|r| if let Cell::U32(x) = r[j] { Some(x) } else { None }).collect())
             }
             ColumnKind::Bool => {
                 Column::OptBool(rows.iter().map(|r| if let Cell::Bool(x) = r[j] { Some(x) } else { None }).collect())

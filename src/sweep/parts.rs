@@ -115,6 +115,7 @@ fn stored(c: &Cell, kind: ColumnKind) -> Stored<'_> {
     match (kind, c) {
         (ColumnKind::F64, Cell::F64(x)) if !x.is_nan() => Stored::Bits(x.to_bits()),
         (ColumnKind::I64, Cell::I64(i)) => Stored::Int(*i),
+        (ColumnKind::U32, Cell::U32(i)) => Stored::Int(i64::from(*i)),
         (ColumnKind::Bool, Cell::Bool(b)) => Stored::Bool(*b),
         (ColumnKind::Str, Cell::Str(s)) => Stored::Str(s),
         (ColumnKind::Str, _) => Stored::Str(""),
@@ -562,6 +563,7 @@ fn cell_at(a: &dyn Array, i: usize, kind: ColumnKind) -> Option<Cell> {
     Some(match kind {
         ColumnKind::F64 => Cell::F64(a.as_any().downcast_ref::<Float64Array>()?.value(i)),
         ColumnKind::I64 => Cell::I64(a.as_any().downcast_ref::<Int64Array>()?.value(i)),
+        ColumnKind::U32 => Cell::U32(a.as_any().downcast_ref::<UInt32Array>()?.value(i)),
         ColumnKind::Bool => Cell::Bool(a.as_any().downcast_ref::<BooleanArray>()?.value(i)),
         ColumnKind::Str => Cell::Str(a.as_any().downcast_ref::<StringArray>()?.value(i).to_string()),
     })

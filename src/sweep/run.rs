@@ -389,7 +389,7 @@ pub fn summary_columns(model: Vec<ColumnDoc>) -> Vec<ColumnDoc> {
         list.iter().map(|(n, k)| ColumnDoc::new(*n, k.data_type())).collect()
     };
     let mut out = fixed(&KEYS);
-    out.push(ColumnDoc::family("<swept path>", &ColumnKind::ALL.map(ColumnKind::data_type)));
+    out.push(ColumnDoc::family("<swept path>", &ColumnKind::SETTINGS.map(ColumnKind::data_type)));
     out.push(ColumnDoc::new("<path>/<of>", ColumnKind::F64.data_type()));
     // With a `[design]`: its row; its parameters are swept paths too.
     out.push(ColumnDoc::new(super::design::DESIGN_ROW, ColumnKind::I64.data_type()));

@@ -19,7 +19,7 @@ pub fn code_lists() -> Vec<(&'static str, Vec<ColumnDoc>)> {
     use gaitsweep::{biped, fit, landscape, report, search, sweep};
     let [entrainment, periods] = report::entrainment::columns();
     let mut traces = vec![ColumnDoc::new(sweep::merge::TRACE_JOB_COLUMN, DataType::Utf8)];
-    traces.extend(gaitsweep::export::trace::trace_columns());
+    traces.extend(gaitsweep::biped::trace::trace_columns());
     vec![
         ("summary", sweep::run::summary_columns(biped::result_columns())),
         ("timings", sweep::merge::timings_columns()),
