@@ -16,6 +16,8 @@ fn kind_name(k: gaitsweep::sweep::ColumnKind) -> &'static str {
         I64 => "int",
         Str => "str",
         Bool => "bool",
+        // The stride index of traces: no summary column has it.
+        U32 => panic!("a summary column of kind {k:?}"),
     }
 }
 

@@ -513,6 +513,25 @@ mod tests {
     }
 
     #[test]
+    fn every_column_is_written_with_its_kinds_arrow_type_nulls_where_it_may_hold_them() {
+        let mut t = Table::default();
+        t.push("a", Column::OptU32(vec![Some(3), None]));
+        t.push("b", Column::U32(vec![1, 2]));
+        t.push("c", Column::OptI64(vec![None, Some(-1)]));
+        t.push("d", Column::Bool(vec![true, false]));
+        let batch = t.to_batch().unwrap();
+        let schema = batch.schema();
+        for (f, (_, c)) in schema.fields().iter().zip(&t.columns) {
+            assert_eq!(f.data_type(), &c.kind().data_type(), "{}", f.name());
+        }
+        let nullable: Vec<bool> = schema.fields().iter().map(|f| f.is_nullable()).collect();
+        assert_eq!(nullable, [true, false, true, false]);
+        assert_eq!(arrow_array::Array::null_count(batch.column(0).as_ref()), 1);
+        assert_eq!(t.numbers("a").unwrap()[0], 3.0);
+        assert!(t.numbers("a").unwrap()[1].is_nan());
+    }
+
+    #[test]
     fn parquet_bytes_are_the_bytes_of_the_file() {
         let dir = tempfile::Builder::new().prefix("gaitsweep-export-").tempdir().unwrap();
         let path = dir.path().join("t.parquet");
