@@ -214,19 +214,6 @@ pub fn rows_to_table(schema: &[ColumnSpec], rows: &[Vec<Cell>]) -> Table {
     t
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rows_become_columns_of_their_kinds_with_their_nulls() {
-        let schema = [ColumnSpec::new("i", ColumnKind::U32), ColumnSpec::new("x", ColumnKind::F64)];
-        let t = rows_to_table(&schema, &[vec![Cell::U32(4), Cell::F64(0.5)], vec![Cell::Null, Cell::Null]]);
-        assert_eq!(t.columns[0].1, Column::OptU32(vec![Some(4), None]));
-        assert!(matches!(&t.columns[1].1, Column::F64(v) if v[0] == 0.5 && v[1].is_nan()));
-    }
-}
-
 /// A model of three settings for the engine's unit tests: `a` (a number,
 /// at least 0), `n` (an integer) and `flag` (a boolean); a job's one
 /// result `x` is its index in the plan.
@@ -272,5 +259,18 @@ impl Model for Toy {
     }
     fn estimate(&self, _: &JobSpec) -> Estimate {
         Estimate { seconds: 0.0, trace_rows: 0, trace_row_bytes: 0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_become_columns_of_their_kinds_with_their_nulls() {
+        let schema = [ColumnSpec::new("i", ColumnKind::U32), ColumnSpec::new("x", ColumnKind::F64)];
+        let t = rows_to_table(&schema, &[vec![Cell::U32(4), Cell::F64(0.5)], vec![Cell::Null, Cell::Null]]);
+        assert_eq!(t.columns[0].1, Column::OptU32(vec![Some(4), None]));
+        assert!(matches!(&t.columns[1].1, Column::F64(v) if v[0] == 0.5 && v[1].is_nan()));
     }
 }
