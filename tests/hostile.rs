@@ -1309,7 +1309,19 @@ fn every_hostile_input_is_refused_clearly_and_writes_nothing() {
     .collect();
     assert!(cases.len() >= 80, "{} cases", cases.len());
     let commands: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.args[0]).collect();
-    let all = ["fit", "locate", "merge", "optimum", "plan", "report", "run", "simulate", "slurm", "verify-reference"];
+    let all = [
+        "fit",
+        "locate",
+        "merge",
+        "optimum",
+        "plan",
+        "report",
+        "run",
+        "simulate",
+        "slurm",
+        "status",
+        "verify-reference",
+    ];
     assert_eq!(commands.into_iter().collect::<Vec<_>>(), all);
     let template = TempDir::new().unwrap();
     make_finished(template.path());

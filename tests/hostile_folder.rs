@@ -1,7 +1,7 @@
 //! Hostile sweep folders, by class: every file a sweep folder can hold,
 //! each replaced in turn by a FIFO, a folder, an empty file, the same file
 //! of another sweep, and a file whose check is valid but whose body is not,
-//! and run, merged and reported on. Each case must end as its class says
+//! and run, merged, reported on and read by `status`. Each case must end as its class says
 //! (refused by name with the folder left byte for byte as it was, or the
 //! results rebuilt to the same bytes, or a torn part set aside and its jobs
 //! run again), and none may hang (each process is killed after a minute).
@@ -254,7 +254,7 @@ fn cases(f: &Path) -> Vec<Case> {
         "report/aggregate.csv".into(),
     ];
     for rel in &every {
-        for command in ["run", "merge", "report"] {
+        for command in ["run", "merge", "report", "status"] {
             add(rel, Fifo, command, Refused(2, FIFO));
             add(rel, Folder, command, Refused(2, FOLDER));
         }
@@ -286,6 +286,9 @@ fn cases(f: &Path) -> Vec<Case> {
         add(rel, OtherSweep, "merge", Refused(2, "results of another sweep"));
     }
     add("summary.parquet", OtherSweep, "report", Refused(2, "summary.parquet: results of another sweep"));
+    for rel in ["summary.parquet", rows.as_str(), journal.as_str()] {
+        add(rel, OtherSweep, "status", Refused(2, "results of another sweep"));
+    }
     // A valid check (or syntax), a broken body.
     add(
         "manifest.json",

@@ -18,6 +18,7 @@ mod progress;
 mod report;
 mod simulate;
 mod slurm;
+mod status;
 mod sweeps;
 mod threads;
 mod values;
@@ -57,6 +58,14 @@ enum Command {
     Merge {
         /// The sweep's output folder.
         dir: PathBuf,
+    },
+    /// A sweep folder's progress: jobs done of the total, per shard, falls and errors, rate and time left (reads without a lock, writes nothing).
+    Status {
+        /// The sweep's output folder (one being written, by a Slurm array's tasks too).
+        dir: PathBuf,
+        /// Print it as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Per cell of a sweep, the level of its [locate] axis where a measure crosses a target (a search in rounds of jobs).
     Locate(LocateArgs),
@@ -232,6 +241,7 @@ fn run_command(command: Command) -> u8 {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
+        Command::Status { dir, json } => status::status(&dir, json),
         Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves, lock_threshold, measures } => {

@@ -17,6 +17,7 @@ pub mod plan;
 pub mod platforms;
 pub mod run;
 pub mod spec;
+pub mod state;
 pub mod store;
 pub mod writers;
 

@@ -96,15 +96,16 @@ impl Drop for Marker {
 
 /// What a marker says: its text (compared between reads) and who wrote it.
 #[derive(Debug, Clone, PartialEq)]
-struct Seen {
-    text: String,
-    host: String,
-    pid: u32,
-    process: String,
-    writer: String,
+pub(super) struct Seen {
+    pub text: String,
+    pub host: String,
+    pub pid: u32,
+    pub process: String,
+    pub writer: String,
 }
 
-fn read_marker(p: &Path) -> Option<Seen> {
+/// What the marker at `p` says; `None` if it cannot be read (removed since it was listed).
+pub(super) fn read_marker(p: &Path) -> Option<Seen> {
     let mut text = String::new();
     super::layout::open_regular(p).ok()?.read_to_string(&mut text).ok()?;
     let who: serde_json::Value = text.lines().next().and_then(|l| serde_json::from_str(l).ok()).unwrap_or_default();
@@ -115,7 +116,7 @@ fn read_marker(p: &Path) -> Option<Seen> {
 
 /// Whether the writer of `seen` is a process of this host that is gone
 /// (told from `/proc`, where there is one).
-fn gone_here(seen: &Seen) -> bool {
+pub(super) fn gone_here(seen: &Seen) -> bool {
     seen.host == host()
         && seen.pid != 0
         && Path::new("/proc/self").exists()

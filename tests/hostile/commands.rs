@@ -223,6 +223,41 @@ pub fn other_cases() -> Vec<Case> {
             2,
             &["must be at most 9223372036854775807 (2^63 - 1)"],
         ),
+        case(
+            "status of no folder",
+            none,
+            &["status", "{d}/nowhere"],
+            2,
+            &["/nowhere: no such folder; give the output folder"],
+        ),
+        case(
+            "status of a spec",
+            none,
+            &["status", "{d}/s.toml"],
+            2,
+            &["/s.toml: is a file, not a sweep folder; status reads"],
+        ),
+        case(
+            "status of a folder without a manifest",
+            |d| std::fs::create_dir_all(d.join("o/parts")).unwrap(),
+            &["status", "{d}/o"],
+            2,
+            &["/o: no manifest.json: not a sweep folder"],
+        ),
+        case(
+            "status of a folder with another sweep's journal",
+            |d| {
+                done(d);
+                let m = d.join("done/manifest.json");
+                let text = std::fs::read_to_string(&m).unwrap();
+                let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                let identity = v["identity"].as_str().unwrap().to_string();
+                std::fs::write(&m, text.replace(&identity, "00000000000000aa")).unwrap();
+            },
+            &["status", "{d}/done"],
+            2,
+            &["results of another sweep (identity ", "this folder's sweep is 00000000000000aa)"],
+        ),
         case("report of no folder", none, &["report", "{d}/nowhere"], 2, &["/nowhere: no such folder"]),
         case("report of a spec", none, &["report", "{d}/s.toml"], 2, &["/s.toml: is a file, not a sweep folder"]),
         case(
