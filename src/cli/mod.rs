@@ -18,6 +18,7 @@ mod progress;
 mod report;
 mod simulate;
 mod slurm;
+mod slurm_paths;
 mod status;
 mod sweeps;
 mod threads;
@@ -179,6 +180,18 @@ struct SlurmArgs {
     /// CPUs per task (threads of each shard).
     #[arg(long, default_value_t = 1)]
     cpus: usize,
+    /// Slurm account to charge (both scripts).
+    #[arg(long)]
+    account: Option<String>,
+    /// Memory per task in sbatch's format: 500M, 4G; 0 asks for all of a node's.
+    #[arg(long, value_name = "SIZE")]
+    mem: Option<String>,
+    /// Another sbatch option for both scripts, a long one: --sbatch --qos=long, --sbatch=--constraint=a|b (repeatable; after gaitsweep's own).
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+    sbatch: Vec<String>,
+    /// The array's first task submits the merge job itself (afterok on the array; cancelled if a task fails): submit the array alone.
+    #[arg(long)]
+    merge_job: bool,
 }
 
 /// The command line's clap definition: what `--help` prints, for the
