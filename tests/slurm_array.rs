@@ -3,12 +3,16 @@
 //! as a job array with its dependent merge job equals a single-process run;
 //! and so does one whose array is submitted twice at once (every shard run
 //! twice, as a requeued or duplicated task runs) with lock calls that fail
-//! (`GAITSWEEP_TEST_HOOK_LOCKS=fail`, as on a file system without flock).
+//! (`GAITSWEEP_TEST_HOOK_LOCKS=fail`, as on a file system without flock),
+//! which `gaitsweep status` watches while it runs; and a script written
+//! with `--merge-job` and sbatch options, submitted as it is, whose first
+//! task submits the merge.
 
 mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 use common::*;
 
@@ -116,6 +120,69 @@ fn sbatch(cluster: &Cluster, args: &[&str], env: &[(&str, &str)], logs: &dyn Fn(
     stdout(&o).trim().split(';').next().unwrap().to_string()
 }
 
+/// `gaitsweep status DIR --json`.
+fn status(dir: &Path) -> serde_json::Value {
+    let o = gaitsweep(&["status", s(dir), "--json"]);
+    ok(&o);
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
+/// Polls `status` of the array writing into `out` until a writer is seen at work: every shard listed,
+/// a marker beating, jobs left. The status seen.
+fn status_while_running(out: &Path, logs: &dyn Fn() -> String) -> serde_json::Value {
+    let started = Instant::now();
+    loop {
+        let j = status(out);
+        let beating = j["writers"].as_array().unwrap().iter().any(|w| w["state"] == "beating");
+        if j["shards"].as_array().unwrap().len() == 3 && beating && j["done"].as_u64() < j["total"].as_u64() {
+            return j;
+        }
+        assert!(started.elapsed() < Duration::from_secs(120), "no writer seen at work: {j}\n{}", logs());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Whether the cluster has no job left (`squeue` lists none).
+fn queue_empty(cluster: &Cluster) -> bool {
+    let o = Command::new("squeue").arg("-h").env("SLURM_CONF", cluster.conf()).output().unwrap();
+    o.status.success() && stdout(&o).trim().is_empty()
+}
+
+/// A script written with `--merge-job`, memory, an account and an sbatch option, submitted as it is
+/// (`sbatch DIR/small.sbatch`, nothing else): its first task submits the merge, which leaves the bytes
+/// of a single run. Returns the folder.
+fn submitted_as_is(cluster: &Cluster, d: &Path, spec: &Path, sets: &[&str]) -> PathBuf {
+    let out = d.join("as-is");
+    let extra = ["--merge-job", "--mem", "64M", "--account", "lab", "--sbatch", "--comment=gaitsweep-test"];
+    let mut args = vec!["slurm", s(spec), "--shards", "3", "--out", s(&out), "--time", "00:10:00"];
+    args.extend(extra);
+    args.extend(sets.iter().flat_map(|v| ["--set", v]));
+    let o = Command::new(bin()).args(&args).current_dir(d).output().unwrap();
+    ok(&o);
+    let array = out.join("small.sbatch");
+    assert!(stdout(&o).contains(&format!("submit:   sbatch {} (its first task", array.display())), "{}", stdout(&o));
+    let text = std::fs::read_to_string(&array).unwrap();
+    for line in ["#SBATCH --mem=64M\n", "#SBATCH --account=lab\n", "#SBATCH --comment=gaitsweep-test\n"] {
+        assert!(text.contains(line), "{line}: {text}");
+    }
+    let logs = || tails(&[&cluster.dir.join("log"), &out.join("slurm")]);
+    sbatch(cluster, &[s(&array)], &[], &logs);
+    let started = Instant::now();
+    let merged_log = || {
+        std::fs::read_dir(out.join("slurm"))
+            .map(|rd| rd.filter_map(Result::ok).any(|e| e.file_name().to_string_lossy().starts_with("merge-")))
+            .unwrap_or(false)
+    };
+    while !(merged_log() && queue_empty(cluster)) {
+        assert!(started.elapsed() < Duration::from_secs(120), "the array and its merge did not end:\n{}", logs());
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert!(out.join("summary.parquet").exists(), "the merge job wrote no summary:\n{}", logs());
+    let j = status(&out);
+    assert_eq!((j["done"].as_u64(), j["merged_rows"].as_u64()), (j["total"].as_u64(), j["total"].as_u64()), "{j}");
+    out
+}
+
 #[test]
 fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
     let d = scratch("slurm");
@@ -161,7 +228,12 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
         .output()
         .unwrap();
     assert!(released.status.success(), "scontrol release: {}", stderr(&released));
+    // Watched while it runs, without its locks: the three shards, a writer at work, jobs left.
+    let seen = status_while_running(&out, &logs);
+    assert_eq!(seen["total"], 16, "{seen}");
     sbatch(&cluster, &["--wait", &format!("--dependency=afterany:{first}:{second}"), s(&merge)], &hook, &logs);
+    let j = status(&out);
+    assert_eq!((j["done"].as_u64(), j["merged_rows"].as_u64()), (Some(16), Some(16)), "{j}");
     let merged = std::fs::read_dir(out.join("slurm")).unwrap().filter_map(Result::ok).count();
     assert_eq!(merged, 7, "six task logs and the merge's:\n{}", logs());
     // Each shard's jobs are in the parts of both of its runs, and merged once.
@@ -174,4 +246,9 @@ fn a_sweep_as_a_slurm_job_array_equals_a_single_process_run() {
         assert_eq!(runs, 2, "shard {i} ran twice:\n{}", listing(&out.join("parts")));
     }
     same(&out, &single(&sets), "the array run twice");
+
+    // Submitted as it is: the array's first task submits the merge job.
+    let sets = ["replicates=2"];
+    let out = submitted_as_is(&cluster, &d, &spec, &sets);
+    same(&out, &single(&sets), "the script submitted as it is");
 }

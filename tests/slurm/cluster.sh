@@ -16,6 +16,7 @@
 #   SLURM_TEST_SLURMD_PORT   slurmd port               (default 16818)
 #   SLURM_TEST_NODE          node name                 (default: short uname -n)
 #   SLURM_TEST_CPUS          CPUs of the node          (default: nproc)
+#   SLURM_TEST_MEMORY_MB     the node's RealMemory, MB (default 2048: jobs may ask --mem)
 #   SLURM_TEST_TIMEOUT       seconds to wait for idle  (default 60)
 #   SLURM_TEST_MIN_JOB_AGE   slurm.conf MinJobAge      (default 300, see below)
 #
@@ -187,7 +188,10 @@ dump_logs() {
 # start
 # ---------------------------------------------------------------------------
 write_conf() {
-    local dir="$1" node="$2" cpus="$3" host="$4" plugindir
+    local dir="$1" node="$2" cpus="$3" host="$4" plugindir memory="${SLURM_TEST_MEMORY_MB:-2048}"
+    case "$memory" in
+        '' | *[!0-9]*) die "SLURM_TEST_MEMORY_MB must be a number of megabytes" ;;
+    esac
     # Debian's multiarch plugin dir (auth_none.so, select_cons_tres.so, ...).
     plugindir="$(dirname "$(dpkg -L slurm-wlm-basic-plugins 2>/dev/null |
         grep -m1 '/auth_none\.so$')" 2>/dev/null || true)"
@@ -255,7 +259,7 @@ KillWait=5
 MinJobAge=$MIN_JOB_AGE
 MessageTimeout=10
 
-NodeName=$node NodeAddr=127.0.0.1 NodeHostname=$node CPUs=$cpus State=UNKNOWN
+NodeName=$node NodeAddr=127.0.0.1 NodeHostname=$node CPUs=$cpus RealMemory=$memory State=UNKNOWN
 PartitionName=debug Nodes=$node Default=YES MaxTime=INFINITE State=UP
 EOF
     : >"$dir/plugstack.conf"
