@@ -96,7 +96,9 @@ fn status_of_a_running_sweep_counts_without_its_lock() {
     let text = stdout(&o);
     assert!(text.contains(" of 96 jobs done ("), "{text}");
     assert!(text.contains("time left: about "), "{text}");
-    assert!(text.contains("writer s1of1-") || text.contains("not merged yet"), "{text}");
+    // An unsharded run's writer has a line of its own.
+    assert!(text.contains("\n  writer s1of1-") && text.contains(": beating on "), "{text}");
+    assert!(text.contains("\nnot merged yet; when every shard has finished: gaitsweep merge "), "{text}");
 }
 
 #[test]
