@@ -1234,6 +1234,55 @@ fn slurm_cases() -> Vec<Case> {
             &["/mine: the folder is not empty and holds no gaitsweep manifest"],
         ),
         case(
+            "an account with a command",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--account", "a;b"],
+            2,
+            &["--account \"a;b\": an account name is letters, digits, `_`, `-` and `.`"],
+        ),
+        case(
+            "memory in no unit of sbatch's",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--mem", "10Q"],
+            2,
+            &["--mem \"10Q\": sbatch reads a whole number of megabytes, or one with a unit K, M, G or T"],
+        ),
+        case(
+            "a short sbatch option",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--sbatch", "-p x"],
+            2,
+            &["--sbatch \"-p x\": an sbatch option here is a long option (--name or --name=value)"],
+        ),
+        case(
+            "an sbatch option with a command on a new line",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--sbatch", "--qos=x\ntouch pwned"],
+            2,
+            &["--sbatch \"--qos=x\\ntouch pwned\": a value is letters, digits and"],
+        ),
+        case(
+            "an sbatch option with a space",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--sbatch", "--comment=a b"],
+            2,
+            &["--sbatch \"--comment=a b\": a value is letters, digits and", "no space, quote"],
+        ),
+        case(
+            "an sbatch option gaitsweep writes",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--sbatch", "--array=1-9"],
+            2,
+            &["--sbatch \"--array=1-9\": gaitsweep writes --array itself; use --shards"],
+        ),
+        case(
+            "an sbatch dependency",
+            none,
+            &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/o", "--sbatch=--dependency=afterok:1"],
+            2,
+            &["--sbatch \"--dependency=afterok:1\": gaitsweep writes --dependency itself; the merge job's dependency"],
+        ),
+        case(
             "another sweep's folder",
             done,
             &["slurm", "{d}/s.toml", "--shards", "2", "--out", "{d}/done", "--set", "seed=9"],
@@ -1309,7 +1358,19 @@ fn every_hostile_input_is_refused_clearly_and_writes_nothing() {
     .collect();
     assert!(cases.len() >= 80, "{} cases", cases.len());
     let commands: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.args[0]).collect();
-    let all = ["fit", "locate", "merge", "optimum", "plan", "report", "run", "simulate", "slurm", "verify-reference"];
+    let all = [
+        "fit",
+        "locate",
+        "merge",
+        "optimum",
+        "plan",
+        "report",
+        "run",
+        "simulate",
+        "slurm",
+        "status",
+        "verify-reference",
+    ];
     assert_eq!(commands.into_iter().collect::<Vec<_>>(), all);
     let template = TempDir::new().unwrap();
     make_finished(template.path());

@@ -18,6 +18,8 @@ mod progress;
 mod report;
 mod simulate;
 mod slurm;
+mod slurm_paths;
+mod status;
 mod sweeps;
 mod threads;
 mod values;
@@ -57,6 +59,14 @@ enum Command {
     Merge {
         /// The sweep's output folder.
         dir: PathBuf,
+    },
+    /// A sweep folder's progress: jobs done of the total, per shard, falls and errors, rate and time left (reads without a lock, writes nothing).
+    Status {
+        /// The sweep's output folder (one being written, by a Slurm array's tasks too).
+        dir: PathBuf,
+        /// Print it as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Per cell of a sweep, the level of its [locate] axis where a measure crosses a target (a search in rounds of jobs).
     Locate(LocateArgs),
@@ -170,6 +180,18 @@ struct SlurmArgs {
     /// CPUs per task (threads of each shard).
     #[arg(long, default_value_t = 1)]
     cpus: usize,
+    /// Slurm account to charge (both scripts).
+    #[arg(long)]
+    account: Option<String>,
+    /// Memory per task in sbatch's format: 500M, 4G; 0 asks for all of a node's.
+    #[arg(long, value_name = "SIZE")]
+    mem: Option<String>,
+    /// Another sbatch option for both scripts, a long one: --sbatch --qos=long, --sbatch=--constraint=a|b (repeatable; after gaitsweep's own).
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+    sbatch: Vec<String>,
+    /// The array's first task submits the merge job itself (afterok on the array; cancelled if a task fails): submit the array alone.
+    #[arg(long)]
+    merge_job: bool,
 }
 
 /// The command line's clap definition: what `--help` prints, for the
@@ -232,6 +254,7 @@ fn run_command(command: Command) -> u8 {
         Command::Plan(a) => sweeps::plan(&a.spec.spec, &a.spec.set, a.spec.yes, a.threads, a.json),
         Command::Run(a) => sweeps::run(a),
         Command::Merge { dir } => sweeps::merge(&dir),
+        Command::Status { dir, json } => status::status(&dir, json),
         Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
         Command::Report { dir, noise, rate, curves, lock_threshold, measures } => {
