@@ -138,9 +138,20 @@ pub(super) fn out_dir(loaded: &LoadedSpec, out: Option<PathBuf>) -> PathBuf {
     out.unwrap_or_else(|| PathBuf::from("results").join(&loaded.spec.name))
 }
 
-/// `seconds` as a duration for indicatif's `HumanDuration` ("25 seconds",
-/// "3 minutes"): an estimate too large for a `Duration` shows as the
-/// largest one, a negative or undefined one as none.
+/// `seconds` in words: indicatif's `HumanDuration` ("25 seconds", "3
+/// minutes"), which rounds to whole units, so below one second (the
+/// quick sweep's whole run) a tenth is shown ("0.4 seconds") rather than
+/// "0 seconds".
+fn human_duration(seconds: f64) -> String {
+    if (0.0..0.95).contains(&seconds) {
+        format!("{seconds:.1} seconds")
+    } else {
+        HumanDuration(duration(seconds)).to_string()
+    }
+}
+
+/// `seconds` as a `Duration`: an estimate too large for one shows as the
+/// largest, a negative or undefined one as none.
 fn duration(seconds: f64) -> Duration {
     Duration::try_from_secs_f64(seconds.max(0.0)).unwrap_or(if seconds.is_nan() {
         Duration::ZERO
@@ -323,7 +334,7 @@ fn print_plan(loaded: &LoadedSpec, p: &Planned) {
     }
     say!(
         "  estimated run time: {} on {threads} thread(s) ({:.1} ms per job, from a calibration run)",
-        HumanDuration(duration(p.seconds)),
+        human_duration(p.seconds),
         p.per_job * 1e3
     );
     say!(
@@ -364,7 +375,7 @@ pub(super) fn run(c: super::RunArgs) -> Result<(), CliError> {
         r.ok,
         r.fell,
         r.errors,
-        HumanDuration(duration(r.wall_seconds)),
+        human_duration(r.wall_seconds),
         r.ran as f64 / r.wall_seconds.max(1e-9)
     );
     if let Some(m) = &r.merged {
@@ -466,9 +477,11 @@ mod tests {
 
     #[test]
     fn estimates_read_as_whole_units_and_never_panic() {
-        let shown = |s: f64| HumanDuration(duration(s)).to_string();
+        let shown = human_duration;
         assert_eq!(shown(24.6), "25 seconds");
-        assert_eq!(shown(0.2), "0 seconds");
+        assert_eq!(shown(0.2), "0.2 seconds");
+        assert_eq!(shown(0.94), "0.9 seconds");
+        assert_eq!(shown(0.96), "1 second");
         assert_eq!(shown(600.0), "10 minutes");
         assert_eq!(shown(9000.0), "3 hours");
         assert_eq!(
