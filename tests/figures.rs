@@ -45,6 +45,7 @@ fn breakdown_series() -> Vec<Series> {
                 y_low: Some(y.iter().map(|v| v - 0.05).collect()),
                 y_high: Some(y.iter().map(|v| v + 0.08).collect()),
                 y,
+                ..Default::default()
             }
         })
         .collect()
@@ -52,7 +53,7 @@ fn breakdown_series() -> Vec<Series> {
 
 fn chart(axes: Axes, series: Vec<Series>, h: &[(f64, &str)], v: &[(f64, &str)]) -> LineChart {
     let lines = |l: &[(f64, &str)]| l.iter().map(|(at, label)| RefLine { at: *at, label: label.to_string() }).collect();
-    LineChart { axes, series, h_lines: lines(h), v_lines: lines(v) }
+    LineChart { axes, series, h_lines: lines(h), v_lines: lines(v), ..Default::default() }
 }
 
 fn map(x: &[f64], y: &[f64], z: Vec<Vec<f64>>) -> HeatMap {
@@ -64,6 +65,7 @@ fn map(x: &[f64], y: &[f64], z: Vec<Vec<f64>>) -> HeatMap {
         x_values: x.to_vec(),
         y_values: y.to_vec(),
         z,
+        ..Default::default()
     }
 }
 
@@ -74,6 +76,7 @@ fn curves(top: Vec<Series>, bottom: Vec<Series>, phases: Vec<Phase>) -> Learning
         top: Panel { y_label: "step length asymmetry".into(), series: top },
         bottom: Panel { y_label: "step time asymmetry".into(), series: bottom },
         phases,
+        ..Default::default()
     }
 }
 
@@ -137,6 +140,7 @@ fn nan_empty_and_equal_data_do_not_fail() {
                 y: vec![1.0, nan, 2.0, f64::INFINITY, 3.0],
                 y_low: Some(vec![nan; 5]),
                 y_high: Some(vec![0.5, 1.0, nan, 2.0, 4.0]),
+                ..Default::default()
             }],
             true,
         ),
@@ -183,7 +187,14 @@ fn mismatched_lengths_are_errors_not_panics() {
     let bad = Series { label: "bad".into(), x: vec![1.0, 2.0], y: vec![1.0], ..Default::default() };
     let e = line_chart(&dir.join("bad"), &chart(axes(false), vec![bad], &[], &[])).unwrap_err();
     assert!(matches!(e, FigureError::InvalidInput(_)), "{e}");
-    let bad_ci = Series { label: "ci".into(), x: vec![1.0], y: vec![1.0], y_low: Some(vec![]), y_high: None };
+    let bad_ci = Series {
+        label: "ci".into(),
+        x: vec![1.0],
+        y: vec![1.0],
+        y_low: Some(vec![]),
+        y_high: None,
+        ..Default::default()
+    };
     assert!(matches!(
         learning_curves(&dir.join("bad2"), &curves(vec![bad_ci], vec![], vec![])),
         Err(FigureError::InvalidInput(_))
@@ -219,6 +230,7 @@ fn learning_curves_large_series_deterministic() {
         y: x.iter().map(|&t| f(t) + 0.01 * ((t * (k + 1) as f64).sin())).collect(),
         y_low: None,
         y_high: None,
+        ..Default::default()
     };
     let top: Vec<Series> = (0..3)
         .map(|k| {

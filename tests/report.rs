@@ -18,6 +18,11 @@ const LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
 /// `L0(alpha) / (1 + (k / c(alpha))^2)` with replicate offsets that cancel:
 /// relative learning is exactly 1/2 at k = c(alpha). Every job has `status`.
 fn synthetic(dir: &Path, levels: &[f64], status: &str) {
+    synthetic_with(dir, levels, &|_, _, _| status);
+}
+
+/// [`synthetic`] with each job's status by (rate index, noise level, replicate).
+fn synthetic_with<'a>(dir: &Path, levels: &[f64], status_of: &dyn Fn(usize, f64, i64) -> &'a str) {
     let schema = vec![
         ColumnSpec::new("job_id", ColumnKind::Str),
         ColumnSpec::new("replicate", ColumnKind::I64),
@@ -45,6 +50,7 @@ fn synthetic(dir: &Path, levels: &[f64], status: &str) {
                 // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
                 let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
                 let id = format!("{ri}{k}{rep}");
+                let status = status_of(ri, k, rep);
                 rows.push(vec![
                     Cell::Str(id),
                     Cell::I64(rep),
@@ -118,6 +124,12 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
         Some(Column::Str(v)) => assert_eq!(v.iter().filter(|m| *m == "sla").count(), 2),
         _ => panic!("no measure column"),
     }
+    let svg = |f: &str| std::fs::read_to_string(d.join(format!("report/figures/{f}.svg"))).unwrap();
+    // Every point has its 3 replicates, and the colour scale of relative learning is 0..1.
+    assert!(
+        svg("breakdown_sla_0").contains("mean ± 95 % CI of 3 replicates per point; 0 of 36 jobs in this figure fell")
+    );
+    assert!(!svg("breakdown_sla_0").contains("every replicate fell"));
     for f in ["breakdown_sla_0", "heatmap_sla_0", "breakdown_energy_0", "heatmap_energy_0"] {
         for ext in ["svg", "png"] {
             let p = d.join(format!("report/figures/{f}.{ext}"));
@@ -276,4 +288,33 @@ fn curve_labels(out: &Path) -> Vec<String> {
     labels.sort();
     labels.dedup();
     labels
+}
+
+#[test]
+fn falls_are_drawn_and_counted() {
+    let d = scratch("report-falls");
+    // Every replicate of the higher rate falls at the highest noise level.
+    synthetic_with(&d, &LEVELS, &|ri, k, _| if ri == 1 && k == 4.0 { "fell" } else { "ok" });
+    ok(&gaitsweep(&["report", s(&d)]));
+    let svg = |f: &str| std::fs::read_to_string(d.join(format!("report/figures/{f}.svg"))).unwrap();
+    let text = |t: &str| format!(">\n{t}\n</text>");
+    // The heat map's cell says why it has no value, and the scale is 0..1.
+    let heat = svg("heatmap_sla_0");
+    assert!(heat.contains(&text("fell 3/3")), "the fell cell is named");
+    assert!(!heat.contains(&text("n/a")), "no cell is left unexplained");
+    assert!(heat.contains(&text("0")) && heat.contains(&text("1")), "the colour bar runs from 0 to 1");
+    // The line chart marks the point with an × and says so in its legend.
+    let line = svg("breakdown_sla_0");
+    assert!(line.contains(&text("× every replicate fell")));
+    // Both footnotes count the jobs behind each point and the falls.
+    let counts =
+        "of 3 replicates per point (0–3 with a value where jobs fell or failed); 3 of 36 jobs in this figure fell";
+    assert!(line.contains(&text(&format!("mean ± 95 % CI {counts}"))), "{}", &line[line.len() - 400..]);
+    assert!(heat.contains(&text(&format!("mean {counts}"))));
+    // A report without falls has neither.
+    let clean = scratch("report-no-falls");
+    synthetic(&clean, &LEVELS, "ok");
+    ok(&gaitsweep(&["report", s(&clean)]));
+    let line = std::fs::read_to_string(clean.join("report/figures/breakdown_sla_0.svg")).unwrap();
+    assert!(!line.contains("every replicate fell") && line.contains("0 of 36 jobs in this figure fell"));
 }

@@ -175,7 +175,7 @@ fn panel(m: &Measure, mean: &[f64], residual: bool) -> Panel {
         (pts.iter().map(|&i| data[i] - z * sd[i]).collect(), pts.iter().map(|&i| data[i] + z * sd[i]).collect())
     });
     let (y_low, y_high) = band.map_or((None, None), |(l, h)| (Some(l), Some(h)));
-    let d = Series { label: "data".into(), x, y, y_low, y_high };
+    let d = Series { label: "data".into(), x, y, y_low, y_high, ..Default::default() };
     let f = Series { label: "fit (mean of replicates)".into(), x: xs(mean), y: mean.to_vec(), ..Default::default() };
     Panel { y_label: m.column.clone(), series: vec![d, f] }
 }
@@ -241,6 +241,7 @@ pub fn write(dir: &Path, r: &FitResult) -> Result<Vec<PathBuf>, OutputError> {
         top: panel(&ms[0], &means[0], false),
         bottom,
         phases: runs.first().map_or(Vec::new(), |run| phases(&job, run)),
+        ..Default::default()
     };
     let stem = dir.join("fit");
     learning_curves(&stem, &curves)?;

@@ -2,7 +2,9 @@
 //! its ok jobs, and the mean and 95 % confidence half-width over replicates
 //! of each learning measure, relative measure and model metric.
 
-use super::data::{Data, FELL, cmp_keys, distinct, value_column};
+use std::collections::BTreeMap;
+
+use super::data::{Data, FELL, distinct, value_column};
 use super::measures::{MEASURES, Named, relative_name};
 use super::stats::{MeanCi, mean_ci};
 use crate::export::columns::ColumnDoc;
@@ -39,12 +41,24 @@ pub fn columns() -> Vec<ColumnDoc> {
     out
 }
 
+/// The cells of `data` (every swept value; sorted) and the rows of each, in
+/// row order: one pass over the rows, each key looked up by its bits.
+fn group_rows(data: &Data) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+    let all = |_: &str| false;
+    let bits = |k: &[f64]| -> Vec<u64> { k.iter().map(|x| x.to_bits()).collect() };
+    let keys: Vec<Vec<f64>> = (0..data.rows).map(|i| data.key(i, &all)).collect();
+    let cells = distinct(keys.clone());
+    let index: BTreeMap<Vec<u64>, usize> = cells.iter().enumerate().map(|(c, k)| (bits(k), c)).collect();
+    let mut rows = vec![Vec::new(); cells.len()];
+    for (i, k) in keys.iter().enumerate() {
+        rows[index[&bits(k)]].push(i);
+    }
+    (cells, rows)
+}
+
 /// The aggregate table of `data`.
 pub fn table(data: &Data, manifest: &Manifest, measures: &[Named], relative: &[Named]) -> Table {
-    let all = |_: &str| false;
-    let cells = distinct((0..data.rows).map(|i| data.key(i, &all)).collect());
-    let cell_rows: Vec<Vec<usize>> =
-        (cells.iter()).map(|k| (0..data.rows).filter(|&i| cmp_keys(&data.key(i, &all), k).is_eq()).collect()).collect();
+    let (cells, cell_rows) = group_rows(data);
     let mut agg = Table::default();
     for (j, c) in data.swept.iter().enumerate() {
         agg.push(c.clone(), value_column(&data.labels, c, cells.iter().map(|k| k[j])));
@@ -65,4 +79,52 @@ pub fn table(data: &Data, manifest: &Manifest, measures: &[Named], relative: &[N
         add_stat(&m, &vals);
     }
     agg
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::Column;
+
+    /// A summary of 2 swept values (a name axis among them) in a scrambled row order, with -0.0 and 0.0 keys.
+    fn scrambled(dir: &std::path::Path) -> Data {
+        let n = 60;
+        let a: Vec<f64> = (0..n).map(|i| [0.5, -0.0, 0.0, -2.0][(i * 7) % 4]).collect();
+        let b: Vec<String> = (0..n).map(|i| ["p", "q", "r"][(i * 5) % 3].to_string()).collect();
+        let x: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 * 0.1 + 1.0 / (i as f64 + 3.0)).collect();
+        let cols = vec![
+            ("job_id", Column::Str((0..n).map(|i| format!("j{i}")).collect())),
+            ("replicate", Column::I64((0..n).map(|i| (i % 3) as i64).collect())),
+            ("seed", Column::I64(vec![1; n])),
+            ("a", Column::F64(a)),
+            ("b", Column::Str(b)),
+            ("status", Column::Str(vec!["ok".into(); n])),
+            ("status_reason", Column::Str(vec![String::new(); n])),
+            ("x", Column::F64(x)),
+        ];
+        super::super::data::testing::data(dir, cols)
+    }
+
+    #[test]
+    fn grouping_by_key_gives_the_same_bits() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = scrambled(dir.path());
+        let (cells, rows) = group_rows(&data);
+        // The nested scan this replaces: every cell, every row.
+        let all = |_: &str| false;
+        let old_cells = distinct((0..data.rows).map(|i| data.key(i, &all)).collect());
+        let old_rows: Vec<Vec<usize>> = (old_cells.iter())
+            .map(|k| (0..data.rows).filter(|&i| super::super::data::cmp_keys(&data.key(i, &all), k).is_eq()).collect())
+            .collect();
+        assert_eq!(cells.len(), 12, "-0.0 and 0.0 are distinct cells, as before");
+        let bits =
+            |c: &[Vec<f64>]| -> Vec<Vec<u64>> { c.iter().map(|k| k.iter().map(|x| x.to_bits()).collect()).collect() };
+        assert_eq!(bits(&cells), bits(&old_cells));
+        assert_eq!(rows, old_rows);
+        let x = data.col("x");
+        let mean = |r: &[Vec<usize>]| -> Vec<u64> {
+            r.iter().map(|r| mean_ci(r.iter().map(|&i| x[i])).mean.to_bits()).collect()
+        };
+        assert_eq!(mean(&rows), mean(&old_rows));
+    }
 }

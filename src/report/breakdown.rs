@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use super::data::{Data, Labels, SweepAxes, cmp_keys, distinct, value_column};
+use super::data::{Data, FELL, Labels, SweepAxes, distinct, value_column};
 use super::measures::Named;
 use super::stats::{MeanCi, crossing, mean_ci};
 use crate::export::columns::ColumnDoc;
@@ -70,8 +70,27 @@ impl Status {
     }
 }
 
-/// A group's key and its relative learning at each noise level.
-pub type GroupCurve = (Vec<f64>, Vec<MeanCi>);
+/// How many jobs stand behind one point of a curve (a group at a noise
+/// level), and what became of them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Jobs in the cell.
+    pub jobs: usize,
+    /// Jobs with a value (the mean is over these).
+    pub values: usize,
+    /// Jobs that fell.
+    pub fell: usize,
+    /// Jobs that ended in an error.
+    pub failed: usize,
+}
+
+/// A group's key, its relative learning at each noise level, and the jobs behind each point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupCurve {
+    pub key: Vec<f64>,
+    pub points: Vec<MeanCi>,
+    pub counts: Vec<Counts>,
+}
 
 /// The curves behind the breakdown: per measure (sorted), each group's curve.
 pub struct Curves {
@@ -81,29 +100,63 @@ pub struct Curves {
     pub by_measure: BTreeMap<String, Vec<GroupCurve>>,
 }
 
+/// Each row's group and noise level, found once: the rows of each (group,
+/// level) cell in row order (so every mean sums as a scan of the rows would).
+struct Cells {
+    groups: Vec<Vec<f64>>,
+    /// `rows[g][l]`: the rows of group `g` at level `l`.
+    rows: Vec<Vec<Vec<usize>>>,
+    /// The jobs of each cell.
+    counts: Vec<Vec<Counts>>,
+}
+
+impl Cells {
+    fn new(data: &Data, axes: &SweepAxes, levels: &[f64]) -> Cells {
+        let is_noise = |c: &str| axes.is_noise(c);
+        let keys: Vec<Vec<f64>> = (0..data.rows).map(|i| data.key(i, &is_noise)).collect();
+        let groups = distinct(keys.clone());
+        let index: BTreeMap<Vec<u64>, usize> =
+            groups.iter().enumerate().map(|(g, k)| (k.iter().map(|x| x.to_bits()).collect(), g)).collect();
+        let nv = data.col(axes.noise.as_deref().unwrap_or_default());
+        let (fell, failed) = (data.col(FELL), data.failed());
+        let mut rows = vec![vec![Vec::new(); levels.len()]; groups.len()];
+        let mut counts = vec![vec![Counts::default(); levels.len()]; groups.len()];
+        for (i, key) in keys.iter().enumerate() {
+            let g = index[&key.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()];
+            let Some(l) = levels.iter().position(|&l| l == nv[i]) else { continue };
+            rows[g][l].push(i);
+            let c = &mut counts[g][l];
+            c.jobs += 1;
+            c.fell += usize::from(fell[i] == 1.0);
+            c.failed += usize::from(failed[i]);
+        }
+        Cells { groups, rows, counts }
+    }
+}
+
 /// The breakdown of every measure with a relative form, group by group.
 pub fn compute(data: &Data, axes: &SweepAxes, measures: &[Named], relative: &[Named]) -> (Vec<Breakdown>, Curves) {
     let nv = data.col(axes.noise.as_deref().unwrap_or_default());
-    let is_noise = |c: &str| axes.is_noise(c);
     let group_names: Vec<String> = data.swept.iter().filter(|c| !axes.is_noise(c)).cloned().collect();
-    let groups = distinct((0..data.rows).map(|i| data.key(i, &is_noise)).collect());
     let mut levels: Vec<f64> = nv.clone();
     levels.sort_by(f64::total_cmp);
     levels.dedup();
+    let cells = Cells::new(data, axes, &levels);
+    let zero = levels.iter().position(|&l| l == 0.0);
     let mut rows = Vec::new();
     let mut by_measure: BTreeMap<String, Vec<GroupCurve>> = BTreeMap::new();
     for (name, rel) in relative {
         let measure = name.trim_end_matches("_rel").to_string();
         let abs = &measures.iter().find(|(n, _)| *n == measure).expect("a relative measure has its absolute").1;
-        for g in &groups {
-            let in_group = |i: usize| cmp_keys(&data.key(i, &is_noise), g).is_eq();
-            let at = |level: f64, vals: &[f64]| {
-                mean_ci((0..data.rows).filter(|&i| in_group(i) && nv[i] == level).map(|i| vals[i]))
+        for (g, key) in cells.groups.iter().enumerate() {
+            let at = |l: Option<usize>, vals: &[f64]| {
+                mean_ci(l.map_or(&[][..], |l| &cells.rows[g][l][..]).iter().map(|&i| vals[i]))
             };
-            let points: Vec<MeanCi> = levels.iter().map(|&l| at(l, rel)).collect();
-            let group = group_names.iter().cloned().zip(g.iter().copied()).collect();
-            rows.push(breakdown_of(measure.clone(), group, at(0.0, abs), &levels, &points));
-            by_measure.entry(measure.clone()).or_default().push((g.clone(), points));
+            let points: Vec<MeanCi> = (0..levels.len()).map(|l| at(Some(l), rel)).collect();
+            let group = group_names.iter().cloned().zip(key.iter().copied()).collect();
+            rows.push(breakdown_of(measure.clone(), group, at(zero, abs), &levels, &points));
+            let counts = (cells.counts[g].iter().zip(&points)).map(|(c, p)| Counts { values: p.n, ..*c }).collect();
+            by_measure.entry(measure.clone()).or_default().push(GroupCurve { key: key.clone(), points, counts });
         }
     }
     (rows, Curves { levels, group_names, by_measure })
@@ -186,6 +239,52 @@ mod tests {
 
     fn ci(n: usize, mean: f64) -> MeanCi {
         MeanCi { n, mean, half_width: 0.0 }
+    }
+
+    #[test]
+    fn counts_follow_falls_and_failures() {
+        use crate::export::Column;
+        let dir = tempfile::tempdir().unwrap();
+        // 2 rates × 2 noise levels × 3 replicates; at noise 1 every job of
+        // rate 1e-3 falls and replicate 2 of rate 1e-4 ends in an error.
+        let mut rows = Vec::new();
+        for rate in [1e-4, 1e-3] {
+            for noise in [0.0, 1.0] {
+                for rep in 0..3 {
+                    let status = match (rate, noise, rep) {
+                        (1e-3, 1.0, _) => "fell",
+                        (1e-4, 1.0, 2) => "error",
+                        _ => "ok",
+                    };
+                    rows.push((rate, noise, rep, status));
+                }
+            }
+        }
+        type Job<'a> = (f64, f64, i64, &'a str);
+        let col = |f: &dyn Fn(&Job) -> f64| Column::F64(rows.iter().map(f).collect());
+        let cols = vec![
+            ("job_id", Column::Str((0..rows.len()).map(|i| format!("j{i}")).collect())),
+            ("replicate", Column::I64(rows.iter().map(|r| r.2).collect())),
+            ("seed", Column::I64(vec![1; rows.len()])),
+            ("learner.learning_rate", col(&|r| r.0)),
+            ("noise.x", col(&|r| r.1)),
+            ("status", Column::Str(rows.iter().map(|r| r.3.to_string()).collect())),
+            ("status_reason", Column::Str(vec![String::new(); rows.len()])),
+            ("fell", Column::Bool(rows.iter().map(|r| r.3 == "fell").collect())),
+        ];
+        let data = super::super::data::testing::data(dir.path(), cols);
+        let axes = SweepAxes { noise: Some("noise.x".into()), tied: Vec::new(), rate: "learner.learning_rate".into() };
+        let learning: Vec<f64> = rows.iter().map(|r| if r.3 == "ok" { 0.1 + r.2 as f64 } else { f64::NAN }).collect();
+        let rel: Vec<f64> = rows.iter().map(|r| if r.3 == "ok" { 1.0 - 0.1 * r.1 } else { f64::NAN }).collect();
+        let (_, curves) = compute(&data, &axes, &[("sla".into(), learning)], &[("sla_rel".into(), rel)]);
+        assert_eq!(curves.levels, [0.0, 1.0]);
+        let c = &curves.by_measure["sla"];
+        assert_eq!(c.iter().map(|g| g.key.clone()).collect::<Vec<_>>(), [vec![1e-4], vec![1e-3]]);
+        let n = |jobs, values, fell, failed| Counts { jobs, values, fell, failed };
+        assert_eq!(c[0].counts, [n(3, 3, 0, 0), n(3, 2, 0, 1)]);
+        assert_eq!(c[1].counts, [n(3, 3, 0, 0), n(3, 0, 3, 0)]);
+        assert_eq!((c[0].points[1].n, c[1].points[1].n), (2, 0));
+        assert!(c[1].points[1].mean.is_nan());
     }
 
     #[test]

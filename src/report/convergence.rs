@@ -321,6 +321,7 @@ fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Meas
                         y: points.iter().map(|&k| (m.course.mean[k] - m.optimum).abs()).collect(),
                         y_low: None,
                         y_high: None,
+                        ..Default::default()
                     }
                 })
                 .collect(),
@@ -338,6 +339,7 @@ fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Meas
             top: panel(0, "|step length asymmetry - optimum|"),
             bottom: panel(1, "|step time asymmetry - optimum|"),
             phases: Vec::new(),
+            ..Default::default()
         });
     }
     out

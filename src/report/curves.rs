@@ -82,6 +82,7 @@ pub fn learning_curves(
                     y: rows.iter().map(|&k| vals[k]).collect(),
                     y_low: None,
                     y_high: None,
+                    ..Default::default()
                 }
             })
             .collect()
@@ -92,6 +93,7 @@ pub fn learning_curves(
         top: Panel { y_label: "step length asymmetry".into(), series: series_of(&traces.sla) },
         bottom: Panel { y_label: "step time asymmetry".into(), series: series_of(&traces.sta) },
         phases: phases(manifest, &traces, &chosen[0].0)?,
+        ..Default::default()
     }))
 }
 

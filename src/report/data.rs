@@ -20,6 +20,8 @@ const STATUS: &str = "status";
 const STATUS_REASON: &str = "status_reason";
 /// The `status` of a job that walked to the end.
 const STATUS_OK: &str = "ok";
+/// The `status` of a job that ended in an error.
+const STATUS_ERROR: &str = "error";
 /// The model's column of whether a job fell: counted over every job, not only the ok ones.
 pub const FELL: &str = "fell";
 
@@ -104,6 +106,14 @@ impl Data {
             return self.swept_values[j].clone();
         }
         self.table.numbers(name).unwrap_or_else(|| vec![f64::NAN; self.rows])
+    }
+
+    /// Whether each job ended in an error (status `error`).
+    pub fn failed(&self) -> Vec<bool> {
+        match self.table.get(STATUS) {
+            Some(Column::Str(v)) => v.iter().map(|s| s == STATUS_ERROR).collect(),
+            _ => vec![false; self.rows],
+        }
     }
 
     /// A column's values in ok jobs, NaN elsewhere.
@@ -239,4 +249,48 @@ fn tied_to(data: &Data, n: &str) -> Vec<String> {
         varies && c.starts_with(NOISE_PREFIX)
     };
     data.swept.iter().filter(|c| *c != n).filter(|c| behind == Some(c.as_str()) || follows(c)).cloned().collect()
+}
+
+/// Summaries written for unit tests.
+#[cfg(test)]
+pub mod testing {
+    use super::*;
+    use crate::export::write_parquet;
+    use crate::sweep::{ColumnKind, ColumnSpec};
+
+    /// The [`Data`] of a summary in `dir` with the columns `cols` in order:
+    /// `job_id`, `replicate`, `seed`, the swept ones, `status`,
+    /// `status_reason`, then results. Its manifest lists them as its schema.
+    pub fn data(dir: &Path, cols: Vec<(&str, Column)>) -> Data {
+        let kind = |c: &Column| match c {
+            Column::Str(_) => ColumnKind::Str,
+            Column::I64(_) => ColumnKind::I64,
+            Column::Bool(_) => ColumnKind::Bool,
+            _ => ColumnKind::F64,
+        };
+        let schema: Vec<ColumnSpec> = cols.iter().map(|(n, c)| ColumnSpec::new(*n, kind(c))).collect();
+        let mut t = Table::default();
+        let jobs = cols.first().map_or(0, |(_, c)| c.len());
+        for (n, c) in cols {
+            t.push(n, c);
+        }
+        let store = Store::new(dir);
+        store.create().unwrap();
+        let m = Manifest {
+            format: crate::sweep::store::FORMAT,
+            name: "s".into(),
+            identity: "x".into(),
+            spec: String::new(),
+            spec_path: "s.toml".into(),
+            overrides: vec![],
+            base_config: String::new(),
+            jobs,
+            schema,
+            version: "0".into(),
+            git_revision: "x".into(),
+        };
+        store.write_manifest(&m).unwrap();
+        write_parquet(&store.summary_path(), &t, &[]).unwrap();
+        Data::load(dir).unwrap().0
+    }
 }

@@ -372,6 +372,7 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
             z: rows.iter().map(|b| periods.iter().map(|&p| share(b, p)).collect()).collect(),
             x_values: periods,
             y_values: rows.iter().map(|b| b.magnitude).collect(),
+            ..Default::default()
         });
     }
     let b0 = &e.bands[0];
@@ -385,7 +386,13 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
     } else {
         format!("Entrainment: share of replicates locked ({}.pulse_locking > each panel's lock_threshold)", e.phase)
     };
-    let tongue = Tongue { title, z_label: "share of replicates locked".into(), z_range: (0.0, 1.0), panels };
+    let tongue = Tongue {
+        title,
+        z_label: "share of replicates locked".into(),
+        z_range: (0.0, 1.0),
+        panels,
+        ..Default::default()
+    };
     Named { name: "entrainment_tongue".into(), plot: Plot::Tongue(tongue) }
 }
 

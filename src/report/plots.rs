@@ -3,7 +3,7 @@
 //! [`MAX_FIGURE_GROUPS`]), the breakdown curves (one series per learning
 //! rate) and, with a learning-rate axis, the heat map of relative learning.
 
-use super::breakdown::{Breakdown, Curves, GroupCurve, Status};
+use super::breakdown::{Breakdown, Counts, Curves, GroupCurve, Status};
 use super::data::{Labels, SweepAxes, cmp_keys, distinct, value_text};
 use super::figures::{Axes, HeatMap, LearningCurves, LineChart, RefLine, Series, Tongue};
 use super::format::number;
@@ -69,7 +69,7 @@ pub fn breakdown_figures(
             notes.push(format!("{measure}: nothing to measure in any group ({why}): no breakdown figures"));
             continue;
         }
-        let others = distinct(list.iter().map(|(g, _)| drop_at(g, rate_pos)).collect());
+        let others = distinct(list.iter().map(|c| drop_at(&c.key, rate_pos)).collect());
         if others.len() > MAX_FIGURE_GROUPS {
             notes.push(format!(
                 "{measure}: {} combinations of the other axes; figures for the first {MAX_FIGURE_GROUPS}",
@@ -83,7 +83,7 @@ pub fn breakdown_figures(
                 .map(|(n, v)| format!("{} = {}", short(n), value_text(labels, n, *v)))
                 .collect();
             let cells: Vec<&GroupCurve> =
-                list.iter().filter(|(g, _)| cmp_keys(&drop_at(g, rate_pos), other).is_eq()).collect();
+                list.iter().filter(|c| cmp_keys(&drop_at(&c.key, rate_pos), other).is_eq()).collect();
             let set = FigureSet {
                 measure,
                 noise,
@@ -119,18 +119,23 @@ impl FigureSet<'_> {
         self.rate_pos.map_or(f64::NAN, |p| g[p])
     }
 
+    fn counts(&self) -> impl Iterator<Item = &Counts> {
+        self.cells.iter().flat_map(|c| &c.counts)
+    }
+
     fn line_chart(&self) -> LineChart {
         let series = (self.cells.iter())
-            .map(|(g, points)| Series {
+            .map(|c| Series {
                 label: if self.rate_pos.is_some() {
-                    format!("α = {}", number(self.rate(g)))
+                    format!("α = {}", number(self.rate(&c.key)))
                 } else {
                     "learning".into()
                 },
                 x: self.levels.to_vec(),
-                y: points.iter().map(|p| p.mean).collect(),
-                y_low: Some(points.iter().map(|p| p.low()).collect()),
-                y_high: Some(points.iter().map(|p| p.high()).collect()),
+                y: c.points.iter().map(|p| p.mean).collect(),
+                y_low: Some(c.points.iter().map(|p| p.low()).collect()),
+                y_high: Some(c.points.iter().map(|p| p.high()).collect()),
+                all_fell: Some(c.counts.iter().map(|n| n.jobs > 0 && n.fell == n.jobs).collect()),
             })
             .collect();
         let suffix = if self.suffix.is_empty() { String::new() } else { format!("\n{}", self.suffix) };
@@ -147,19 +152,120 @@ impl FigureSet<'_> {
         } else {
             Vec::new()
         };
-        LineChart { axes, series, h_lines, v_lines }
+        LineChart { axes, series, h_lines, v_lines, footnote: counts_note(self.counts(), "mean ± 95 % CI") }
     }
 
     fn heat_map(&self) -> HeatMap {
         let suffix = if self.suffix.is_empty() { String::new() } else { format!(", {}", self.suffix) };
+        let z: Vec<Vec<f64>> = self.cells.iter().map(|c| c.points.iter().map(|p| p.mean).collect()).collect();
+        let cell_notes = self.cells.iter().map(|c| c.counts.iter().map(cell_note).collect()).collect();
         HeatMap {
             title: format!("Relative learning ({}){suffix}", self.measure),
             x_label: noise_label(self.noise),
             y_label: "learning rate α".into(),
             z_label: "learning / noise-free learning".into(),
             x_values: self.levels.to_vec(),
-            y_values: self.cells.iter().map(|(g, _)| self.rate(g)).collect(),
-            z: self.cells.iter().map(|(_, points)| points.iter().map(|p| p.mean).collect()).collect(),
+            y_values: self.cells.iter().map(|c| self.rate(&c.key)).collect(),
+            z_range: Some(fraction_range(z.iter().flatten().copied())),
+            z,
+            cell_notes: Some(cell_notes),
+            footnote: counts_note(self.counts(), "mean"),
         }
+    }
+}
+
+/// The colour range of a fraction: 0 to 1, widened to any value outside.
+pub fn fraction_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.filter(|v| v.is_finite()).fold((0.0, 1.0), |(lo, hi), v| (v.min(lo), v.max(hi)))
+}
+
+/// What a cell without a value shows: how many of its jobs fell or failed ("" if none did).
+pub fn cell_note(c: &Counts) -> String {
+    match (c.values, c.fell, c.failed) {
+        (0, f, _) if f > 0 => format!("fell {f}/{}", c.jobs),
+        (0, _, e) if e > 0 => format!("failed {e}/{}", c.jobs),
+        _ => String::new(),
+    }
+}
+
+/// The footnote of a figure whose points are each a `what` ("mean ± 95 %
+/// CI") over the replicates of one cell: how many replicates stand behind a
+/// point, and how many of the figure's jobs fell or failed.
+pub fn counts_note<'a>(counts: impl Iterator<Item = &'a Counts>, what: &str) -> String {
+    let counts: Vec<&Counts> = counts.filter(|c| c.jobs > 0).collect();
+    let (jobs, fell, failed) = counts.iter().fold((0, 0, 0), |(j, f, e), c| (j + c.jobs, f + c.fell, e + c.failed));
+    let span = |f: fn(&Counts) -> usize| {
+        let (lo, hi) = (counts.iter().map(|c| f(c)).min().unwrap_or(0), counts.iter().map(|c| f(c)).max().unwrap_or(0));
+        if lo == hi { lo.to_string() } else { format!("{lo}–{hi}") }
+    };
+    let per = span(|c| c.jobs);
+    let mut out = format!("{what} of {per} replicates per point");
+    if counts.iter().any(|c| c.values < c.jobs) {
+        out += &format!(" ({} with a value where jobs fell or failed)", span(|c| c.values));
+    }
+    out += &format!("; {fell} of {jobs} jobs in this figure fell");
+    if failed > 0 {
+        out += &format!(", {failed} failed");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::stats::MeanCi;
+
+    fn curve(rate: f64, means: &[f64], counts: &[Counts]) -> GroupCurve {
+        let points = means.iter().map(|&mean| MeanCi { n: 3, mean, half_width: 0.05 }).collect();
+        GroupCurve { key: vec![rate], points, counts: counts.to_vec() }
+    }
+
+    const ALL: Counts = Counts { jobs: 3, values: 3, fell: 0, failed: 0 };
+    const FELL: Counts = Counts { jobs: 3, values: 0, fell: 3, failed: 0 };
+
+    fn set<'a>(cells: &'a [&'a GroupCurve]) -> FigureSet<'a> {
+        FigureSet { measure: "sla", noise: "noise.x", levels: &[0.0, 1.0], rate_pos: Some(0), suffix: "", cells }
+    }
+
+    #[test]
+    fn fractions_are_coloured_from_0_to_1() {
+        let (a, b) = (curve(1e-4, &[1.0, 0.33], &[ALL, ALL]), curve(1e-3, &[1.0, 0.5], &[ALL, ALL]));
+        let map = set(&[&a, &b]).heat_map();
+        assert_eq!(map.z_range, Some((0.0, 1.0)), "not the data's 0.33..1");
+        let c = curve(1e-3, &[1.3, -0.2], &[ALL, ALL]);
+        assert_eq!(set(&[&a, &c]).heat_map().z_range, Some((-0.2, 1.3)), "widened to what lies outside");
+        assert_eq!(fraction_range([f64::NAN].into_iter()), (0.0, 1.0));
+    }
+
+    #[test]
+    fn points_where_every_replicate_fell_are_marked_and_counted() {
+        let partly = Counts { jobs: 3, values: 1, fell: 1, failed: 1 };
+        let (a, b) = (curve(1e-4, &[1.0, 0.6], &[ALL, partly]), curve(1e-3, &[1.0, f64::NAN], &[ALL, FELL]));
+        let cells = [&a, &b];
+        let s = set(&cells);
+        let chart = s.line_chart();
+        assert_eq!(chart.series[0].all_fell, Some(vec![false, false]));
+        assert_eq!(chart.series[1].all_fell, Some(vec![false, true]));
+        assert_eq!(
+            chart.footnote,
+            "mean ± 95 % CI of 3 replicates per point (0–3 with a value where jobs fell or failed); \
+             4 of 12 jobs in this figure fell, 1 failed"
+        );
+        let map = s.heat_map();
+        assert_eq!(
+            map.cell_notes,
+            Some(vec![vec![String::new(), String::new()], vec![String::new(), "fell 3/3".into()]])
+        );
+        assert_eq!(map.footnote, chart.footnote.replacen("mean ± 95 % CI", "mean", 1));
+        let clean = curve(1e-4, &[1.0, 0.6], &[ALL, ALL]);
+        assert_eq!(
+            set(&[&clean]).line_chart().footnote,
+            "mean ± 95 % CI of 3 replicates per point; 0 of 6 jobs in this figure fell"
+        );
+        let failed = Counts { jobs: 2, values: 0, fell: 0, failed: 2 };
+        assert_eq!(
+            (cell_note(&failed), cell_note(&partly), cell_note(&ALL)),
+            ("failed 2/2".into(), String::new(), String::new())
+        );
     }
 }

@@ -686,6 +686,7 @@ fn figure(
                 parameters: names.to_vec(),
                 series: vec![("S1 (first order)".into(), s1), ("ST (total)".into(), st)],
                 zero_line: true,
+                ..Default::default()
             };
             (chart, "sobol")
         }
@@ -703,6 +704,7 @@ fn figure(
                 parameters: names.to_vec(),
                 series: vec![("mu* (mean |effect|)".into(), ms), ("sigma (spread of effects)".into(), sigma)],
                 zero_line: true,
+                ..Default::default()
             };
             (chart, "morris")
         }

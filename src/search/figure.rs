@@ -65,6 +65,7 @@ pub fn boundary(dir: &Path) -> Result<PathBuf, BoundaryError> {
                 y: pick(&cols[0]),
                 y_low: Some(pick(&cols[1])),
                 y_high: Some(pick(&cols[2])),
+                ..Default::default()
             }
         })
         .collect();
@@ -79,6 +80,7 @@ pub fn boundary(dir: &Path) -> Result<PathBuf, BoundaryError> {
         series,
         h_lines: Vec::new(),
         v_lines: Vec::new(),
+        ..Default::default()
     };
     let stem = dir.join("report").join("boundary");
     line_chart(&stem, &chart)?;

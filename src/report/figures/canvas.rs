@@ -12,9 +12,11 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontDesc, FontFamily, FontStyle};
 
 use super::FigureError;
+use super::style::{LEGEND_SIZE, MARGIN, MIN_TEXT_SIZE, NOTE_TEXT};
 
 /// Canvas width in pixels (SVG user units and PNG pixels).
 pub const WIDTH: u32 = 1200;
@@ -114,6 +116,32 @@ impl<T, E: std::error::Error + Send + Sync> OrDraw<T> for Result<T, DrawingAreaE
 pub trait Figure {
     fn validate(&self) -> Result<(), FigureError>;
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<DB>) -> Drawn;
+    /// A line below the plot that says what stands behind it (how many
+    /// replicates per point, how many jobs fell); "" for none.
+    fn footnote(&self) -> &str {
+        ""
+    }
+}
+
+/// Height of the footnote strip at the bottom of a figure that has one, px.
+pub const FOOTNOTE_H: f64 = 30.0;
+
+/// Draws `fig` on `root`: into the whole area, or, with a footnote, into the
+/// area above a [`FOOTNOTE_H`] px strip that holds the footnote (one line,
+/// shrunk then shortened to fit, left-aligned at the margin).
+fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, kind: Kind, fig: &impl Figure) -> Drawn {
+    let note = fig.footnote().split_whitespace().collect::<Vec<_>>().join(" ");
+    if note.is_empty() {
+        return fig.draw(&Canvas { root, kind });
+    }
+    let (w, h) = root.dim_in_pixel();
+    let (body, strip) = root.split_vertically((f64::from(h) - FOOTNOTE_H).round() as i32);
+    let c = Canvas { root: body, kind };
+    fig.draw(&c)?;
+    let fitted = super::text::Fitted::new(&note, LEGEND_SIZE - 2.0, MIN_TEXT_SIZE, f64::from(w) - 2.0 * MARGIN);
+    let style = c.text(fitted.size, NOTE_TEXT).pos(Pos::new(HPos::Left, VPos::Center));
+    let y = (FOOTNOTE_H / 2.0 - 2.0).round() as i32;
+    strip.draw(&Text::new(fitted.text, (MARGIN as i32, y), style)).or_draw()
 }
 
 /// The files of a figure: `<stem>.svg` and `<stem>.png`. The extension is
@@ -146,9 +174,8 @@ pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).or_draw().map_err(FigureError::Draw)?;
-        let c = Canvas { root, kind: Kind::Svg };
-        fig.draw(&c).map_err(FigureError::Draw)?;
-        c.root.present().or_draw().map_err(FigureError::Draw)?;
+        draw_on(root.clone(), Kind::Svg, fig).map_err(FigureError::Draw)?;
+        root.present().or_draw().map_err(FigureError::Draw)?;
     }
     std::fs::write(&svg_path, svg.as_bytes()).map_err(|source| FigureError::Io { path: svg_path.clone(), source })?;
 
@@ -157,9 +184,8 @@ pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).or_draw().map_err(FigureError::Draw)?;
-        let c = Canvas { root, kind: Kind::Png };
-        fig.draw(&c).map_err(FigureError::Draw)?;
-        c.root.present().or_draw().map_err(FigureError::Draw)?;
+        draw_on(root.clone(), Kind::Png, fig).map_err(FigureError::Draw)?;
+        root.present().or_draw().map_err(FigureError::Draw)?;
     }
     write_png(&png_path, &buf)
 }
@@ -174,4 +200,43 @@ fn write_png(path: &Path, rgb: &[u8]) -> Result<(), FigureError> {
     let mut writer = enc.write_header().map_err(png_err)?;
     writer.write_image_data(rgb).map_err(png_err)?;
     writer.finish().map_err(png_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Axes, LineChart, Series};
+    use super::*;
+
+    /// The y of the `<text>` element holding `needle`, if any.
+    fn text_y(svg: &str, needle: &str) -> Option<f64> {
+        let end = svg.find(&format!(">\n{needle}\n</text>"))?;
+        let start = svg[..end].rfind("<text")?;
+        let y = svg[start..end].split(" y=\"").nth(1)?.split('"').next()?;
+        y.parse().ok()
+    }
+
+    #[test]
+    fn a_footnote_is_drawn_below_the_plot() {
+        let dir = tempfile::tempdir().unwrap();
+        let series = vec![Series { label: "a".into(), x: vec![1.0, 2.0], y: vec![0.5, 0.7], ..Default::default() }];
+        let axes = Axes { title: "t".into(), x_label: "the x axis".into(), y_label: "y".into(), ..Default::default() };
+        let note = "mean ± 95 % CI of 3 replicates per point; 2 of 12 jobs fell";
+        let plain = LineChart { axes, series, ..Default::default() };
+        let noted = LineChart { footnote: note.into(), ..plain.clone() };
+        render(&dir.path().join("plain"), &plain).unwrap();
+        render(&dir.path().join("noted"), &noted).unwrap();
+        let read = |n: &str| std::fs::read_to_string(dir.path().join(format!("{n}.svg"))).unwrap();
+        let (plain_svg, noted_svg) = (read("plain"), read("noted"));
+        assert_eq!(text_y(&plain_svg, note), None);
+        let y = text_y(&noted_svg, note).expect("the footnote is drawn");
+        assert!(y > f64::from(HEIGHT) - FOOTNOTE_H && y < f64::from(HEIGHT), "{y}");
+        // The plot makes room for it: its x-axis label sits higher.
+        let (x_plain, x_noted) = (text_y(&plain_svg, "the x axis").unwrap(), text_y(&noted_svg, "the x axis").unwrap());
+        assert!(x_noted < y - 10.0 && (x_plain - x_noted - FOOTNOTE_H).abs() < 2.0, "{x_plain} {x_noted} {y}");
+        // The PNG differs too, and the same input gives the same bytes.
+        let png = |n: &str| std::fs::read(dir.path().join(format!("{n}.png"))).unwrap();
+        assert_ne!(png("plain"), png("noted"));
+        render(&dir.path().join("again"), &noted).unwrap();
+        assert_eq!(read("again"), noted_svg);
+    }
 }

@@ -33,6 +33,13 @@ pub struct HeatMap {
     pub x_values: Vec<f64>,
     pub y_values: Vec<f64>,
     pub z: Vec<Vec<f64>>,
+    /// A fixed colour range (e.g. 0..1 for a fraction); None: the range of the finite values.
+    pub z_range: Option<(f64, f64)>,
+    /// Per cell (`[row][col]`, like `z`): what a cell without a value shows
+    /// instead of "n/a" (e.g. "fell 3/3"); "" keeps "n/a".
+    pub cell_notes: Option<Vec<Vec<String>>>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `map` as `<stem>.svg` and `<stem>.png` (parent folders created).
@@ -62,7 +69,8 @@ pub const TOP: f64 = 14.0;
 const BAR_W: f64 = 28.0;
 /// Between the map and its colour bar, px.
 const BAR_GAP: f64 = 36.0;
-const MISSING_NOTE: &str = "hatched grey cells (n/a): no data (missing or non-finite value)";
+const MISSING_NOTE: &str =
+    "hatched grey cells: no data (n/a: missing or non-finite value; fell k/n: k of its n jobs fell)";
 
 /// Where things go.
 struct Layout {
@@ -87,6 +95,12 @@ struct Layout {
 impl HeatMap {
     fn has_missing(&self) -> bool {
         self.z.iter().flatten().any(|v| !v.is_finite())
+    }
+
+    /// What the cell `[row][col]` without a value shows: its note, or "n/a".
+    fn missing_text(&self, row: usize, col: usize) -> String {
+        let note = self.cell_notes.as_ref().and_then(|n| n.get(row)).and_then(|r| r.get(col));
+        note.filter(|n| !n.is_empty()).cloned().unwrap_or_else(|| "n/a".into())
     }
 
     fn finite(&self) -> Vec<f64> {
@@ -137,9 +151,11 @@ impl HeatMap {
         let (nx, ny) = (self.x_values.len(), self.y_values.len());
         let (cw, ch) = (l.plot_w / nx as f64, l.plot_h / ny as f64);
         let finite = self.finite();
-        let labels: Vec<Vec<String>> = (self.z.iter())
-            .map(|row| {
-                row.iter().map(|&v| if v.is_finite() { format::cell_label(v, &finite) } else { "n/a".into() }).collect()
+        let labels: Vec<Vec<String>> = (self.z.iter().enumerate())
+            .map(|(r, row)| {
+                (row.iter().enumerate())
+                    .map(|(k, &v)| if v.is_finite() { format::cell_label(v, &finite) } else { self.missing_text(r, k) })
+                    .collect()
             })
             .collect();
         // Annotations: the largest size that fits every cell, none below 12 px.
@@ -279,6 +295,10 @@ fn thin(labels: &[String], spacing: f64, extent: &dyn Fn(&str) -> f64, gap: f64)
 }
 
 impl Figure for HeatMap {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         if self.z.len() != self.y_values.len() {
             return Err(FigureError::InvalidInput(format!(
@@ -287,18 +307,62 @@ impl Figure for HeatMap {
                 self.y_values.len()
             )));
         }
-        match self.z.iter().enumerate().find(|(_, row)| row.len() != self.x_values.len()) {
-            Some((i, row)) => Err(FigureError::InvalidInput(format!(
+        if let Some((i, row)) = self.z.iter().enumerate().find(|(_, row)| row.len() != self.x_values.len()) {
+            return Err(FigureError::InvalidInput(format!(
                 "heat map row {i} has {} values but there are {} x values",
                 row.len(),
                 self.x_values.len()
-            ))),
-            None => Ok(()),
+            )));
+        }
+        let notes_fit =
+            |n: &Vec<Vec<String>>| n.len() == self.z.len() && n.iter().all(|r| r.len() == self.x_values.len());
+        match &self.cell_notes {
+            Some(n) if !notes_fit(n) => {
+                Err(FigureError::InvalidInput("heat map cell notes do not have the shape of z".into()))
+            }
+            _ => Ok(()),
         }
     }
 
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<DB>) -> Drawn {
         let body = text::title(c, &self.title)?;
-        self.draw_in(c, &body, PanelStyle::ALONE)
+        self.draw_in(c, &body, PanelStyle { z_range: self.z_range, ..PanelStyle::ALONE })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn svg(map: &HeatMap) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        canvas::render(&dir.path().join("m"), map).unwrap();
+        std::fs::read_to_string(dir.path().join("m.svg")).unwrap()
+    }
+
+    fn hex(c: RGBColor) -> String {
+        format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+    }
+
+    #[test]
+    fn a_cell_without_a_value_says_why_and_a_fixed_range_colours_fractions() {
+        let map = HeatMap {
+            x_values: vec![0.0, 1.0, 2.0],
+            y_values: vec![1e-4],
+            z: vec![vec![0.5, 0.75, f64::NAN]],
+            ..Default::default()
+        };
+        let plain = svg(&map);
+        assert!(plain.contains(">\nn/a\n</text>") && !plain.contains("fell 3/3"));
+        // The data's range: 0.5 is the low end, 0.75 the high end.
+        assert!(plain.contains(&hex(viridis(0.0))) && plain.contains(&hex(viridis(1.0))));
+        let notes = Some(vec![vec![String::new(), String::new(), "fell 3/3".into()]]);
+        let noted = svg(&HeatMap { z_range: Some((0.0, 1.0)), cell_notes: notes, ..map.clone() });
+        assert!(noted.contains(">\nfell 3/3\n</text>") && !noted.contains(">\nn/a\n</text>"));
+        assert!(noted.contains(MISSING_NOTE));
+        assert!(noted.contains(&hex(viridis(0.5))) && noted.contains(&hex(viridis(0.75))));
+        assert!(!noted.contains(&hex(viridis(1.0))), "nothing reaches the top of 0..1");
+        let bad = HeatMap { cell_notes: Some(vec![vec![]]), ..map };
+        assert!(matches!(bad.validate(), Err(FigureError::InvalidInput(_))));
     }
 }

@@ -27,6 +27,8 @@ pub struct Indices {
     pub series: Vec<(String, Vec<(f64, f64)>)>,
     /// A dashed line at 0.
     pub zero_line: bool,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `chart` as `<stem>.svg` and `<stem>.png` (parent folders created).
@@ -59,6 +61,10 @@ impl Indices {
 }
 
 impl Figure for Indices {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         match self.series.iter().find(|(_, v)| v.len() != self.parameters.len()) {
             Some((label, v)) => Err(FigureError::InvalidInput(format!(
@@ -140,6 +146,7 @@ mod tests {
                 ("ST".into(), vec![(0.8, 0.06), (-0.01, f64::NAN)]),
             ],
             zero_line: true,
+            ..Default::default()
         }
     }
 

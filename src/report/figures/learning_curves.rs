@@ -45,6 +45,8 @@ pub struct LearningCurves {
     pub top: Panel,
     pub bottom: Panel,
     pub phases: Vec<Phase>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `curves` as `<stem>.svg` and `<stem>.png` (parent folders created).
@@ -235,6 +237,10 @@ fn ci_runs(s: &Series) -> Vec<Band> {
 }
 
 impl Figure for LearningCurves {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         self.top.series.iter().chain(&self.bottom.series).try_for_each(Series::validate)
     }

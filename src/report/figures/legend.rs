@@ -43,6 +43,8 @@ pub enum Swatch {
     Band,
     /// A hatched grey cell: no data.
     Missing,
+    /// A grey ×: a point where every replicate fell.
+    Fell,
 }
 
 /// One legend entry.
@@ -205,6 +207,11 @@ fn draw_marker<DB: DrawingBackend>(
 ) -> Put<DB> {
     let p = |dx: f64, dy: f64| (x + (dx * r).round() as i32, y + (dy * r).round() as i32);
     let pts = match m {
+        Marker::Cross => {
+            let style = color.stroke_width(3);
+            put(b, ps, &PathElement::new(vec![p(-1.0, -1.0), p(1.0, 1.0)], style))?;
+            return put(b, ps, &PathElement::new(vec![p(-1.0, 1.0), p(1.0, -1.0)], style));
+        }
         Marker::Circle => {
             let r = r.round() as i32;
             put(b, ps, &Circle::new((x, y), r, color.filled()))?;
@@ -251,6 +258,7 @@ fn draw_swatch<DB: DrawingBackend>(b: &mut DB, ps: (u32, u32), (x, y): BackendCo
         }
         Swatch::Band => put(b, ps, &Rectangle::new([(x, y - 8), (x1, y + 8)], CI_SWATCH.mix(0.25).filled())),
         Swatch::Missing => draw_hatch(b, (x, y - 9), (x1 - x, 18), 8),
+        Swatch::Fell => draw_marker(b, ps, (xm, y), Marker::Cross, 6.0, CI_SWATCH),
     }
 }
 

@@ -35,12 +35,17 @@ pub struct LineChart {
     pub series: Vec<Series>,
     pub h_lines: Vec<RefLine>,
     pub v_lines: Vec<RefLine>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `chart` as `<stem>.svg` and `<stem>.png` (parent folders created).
 pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<(), FigureError> {
     canvas::render(stem, chart)
 }
+
+/// The legend entry of the × drawn where every replicate of a point fell.
+pub const FELL_LABEL: &str = "× every replicate fell";
 
 /// Gap between the plot and the legend, px.
 const LEGEND_GAP: f64 = 20.0;
@@ -55,6 +60,7 @@ struct Layout {
     bottom: f64,
     right: f64,
     plot_w: f64,
+    plot_h: f64,
 }
 
 impl Layout {
@@ -82,7 +88,7 @@ impl Layout {
             let over = x.ticks.iter().map(|(u, l)| px(*u) + ticks(l) / 2.0 - plot_w).fold(0.0, f64::max);
             if over + 4.0 <= right_pad || right_pad > 200.0 {
                 let right = MARGIN + legend_room + right_pad;
-                return Layout { x, y, x_desc, y_desc, left, bottom, right, plot_w };
+                return Layout { x, y, x_desc, y_desc, left, bottom, right, plot_w, plot_h };
             }
             right_pad = over + 4.0;
         }
@@ -113,6 +119,9 @@ impl LineChart {
         }
         if self.series.iter().any(Series::has_ci) {
             out.push(Entry { label: "95% confidence interval".into(), swatch: Swatch::ErrorBar });
+        }
+        if self.series.iter().any(|s| s.fell_points().next().is_some()) {
+            out.push(Entry { label: FELL_LABEL.into(), swatch: Swatch::Fell });
         }
         out
     }
@@ -182,7 +191,16 @@ impl LineChart {
             let shape = Shape::Marker { marker: m, r: 7.0, color };
             chart.draw_series(pts.iter().map(|p| Mark { at: (p.x, p.y), shape })).or_draw()?;
         }
-        Ok(points.iter().any(|p| !p.is_empty()))
+        // Points where every replicate fell: an × at the bottom of the plot.
+        let bottom = l.y.u0 + 12.0 * l.y.per_px(l.plot_h);
+        let mut fell = false;
+        for (i, s) in self.series.iter().enumerate() {
+            let shape = Shape::Marker { marker: Marker::Cross, r: 6.0, color: series_color(i) };
+            let at: Vec<f64> = s.fell_points().filter_map(|x| l.x.u(x)).map(|u| u + du(i)).collect();
+            fell |= !at.is_empty();
+            chart.draw_series(at.into_iter().map(|u| Mark { at: (u, bottom), shape })).or_draw()?;
+        }
+        Ok(fell || points.iter().any(|p| !p.is_empty()))
     }
 
     /// "//" marks where a log axis breaks, on the axis lines.
@@ -233,6 +251,10 @@ fn points(s: &Series, l: &Layout, du: f64) -> Vec<Point> {
 }
 
 impl Figure for LineChart {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         self.series.iter().try_for_each(Series::validate)
     }
@@ -269,5 +291,31 @@ impl Figure for LineChart {
         Self::draw_breaks(&mut chart, &l)?;
         let beside = body.margin(0, 0, (f64::from(w) - MARGIN - legend_w - LEGEND_GAP).round() as i32, 0);
         legend::draw(c, &beside, &entries, (LEGEND_GAP as i32, TOP as i32))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_where_every_replicate_fell_get_an_x_and_a_legend_entry() {
+        let dir = tempfile::tempdir().unwrap();
+        let nan = f64::NAN;
+        let s =
+            Series { label: "α = 1e-4".into(), x: vec![0.0, 1.0, 2.0], y: vec![1.0, 0.7, nan], ..Default::default() };
+        let draw = |s: Series, name: &str| {
+            let chart = LineChart { series: vec![s], ..Default::default() };
+            canvas::render(&dir.path().join(name), &chart).unwrap();
+            std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap()
+        };
+        let cross = "stroke=\"#0072B2\" stroke-width=\"3\"";
+        let plain = draw(s.clone(), "plain");
+        assert!(!plain.contains(FELL_LABEL) && !plain.contains(cross));
+        let fell = draw(Series { all_fell: Some(vec![false, false, true]), ..s.clone() }, "fell");
+        assert!(fell.contains(FELL_LABEL));
+        assert_eq!(fell.matches(cross).count(), 2, "one × of two strokes in the series' colour");
+        let bad = Series { all_fell: Some(vec![true]), ..s };
+        assert!(LineChart { series: vec![bad], ..Default::default() }.validate().is_err());
     }
 }

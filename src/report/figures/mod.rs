@@ -82,9 +82,19 @@ pub struct Series {
     pub y_low: Option<Vec<f64>>,
     /// Upper 95 % CI bound per point (same length as `y`), if known.
     pub y_high: Option<Vec<f64>>,
+    /// Per point (same length as `y`): whether every replicate behind it
+    /// fell, so that it has no value; a line chart marks such points with an
+    /// × at the bottom of the plot instead of leaving them out unsaid.
+    pub all_fell: Option<Vec<bool>>,
 }
 
 impl Series {
+    /// The x of each point where every replicate fell (finite x only).
+    fn fell_points(&self) -> impl Iterator<Item = f64> + '_ {
+        let fell = self.all_fell.iter().flatten();
+        self.x.iter().zip(fell).filter(|(x, f)| **f && x.is_finite()).map(|(x, _)| *x)
+    }
+
     fn has_ci(&self) -> bool {
         self.y_low.is_some() || self.y_high.is_some()
     }
@@ -107,7 +117,10 @@ impl Series {
                 return Err(invalid(name, b.len()));
             }
         }
-        Ok(())
+        match &self.all_fell {
+            Some(f) if f.len() != self.y.len() => Err(invalid("all_fell", f.len())),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -186,7 +199,14 @@ mod tests {
             s.validate().unwrap_err().to_string(),
             "invalid figure input: series \"a\": 2 x values but 1 y values"
         );
-        let s = Series { label: "b".into(), x: vec![1.0], y: vec![1.0], y_low: Some(vec![]), y_high: None };
+        let s = Series {
+            label: "b".into(),
+            x: vec![1.0],
+            y: vec![1.0],
+            y_low: Some(vec![]),
+            y_high: None,
+            ..Default::default()
+        };
         assert_eq!(
             s.validate().unwrap_err().to_string(),
             "invalid figure input: series \"b\": 0 y_low values but 1 y values"

@@ -66,6 +66,8 @@ pub enum Marker {
     TriangleUp,
     Diamond,
     TriangleDown,
+    /// An ×: where every replicate of a point fell (not a series marker).
+    Cross,
 }
 const MARKERS: [Marker; 5] =
     [Marker::Circle, Marker::Square, Marker::TriangleUp, Marker::Diamond, Marker::TriangleDown];

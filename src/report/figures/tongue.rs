@@ -31,6 +31,8 @@ pub struct Tongue {
     /// The shared colour range, e.g. (0, 1) for a share.
     pub z_range: (f64, f64),
     pub panels: Vec<HeatMap>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `tongue` as `<stem>.svg` and `<stem>.png` (parent folders created).
@@ -56,6 +58,10 @@ impl Tongue {
 }
 
 impl Figure for Tongue {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         if self.panels.is_empty() {
             return Err(FigureError::InvalidInput("the tongue figure has no panels".into()));
@@ -110,6 +116,7 @@ mod tests {
             x_values: vec![3.70, 3.71, 3.72],
             y_values: vec![0.05, 0.1],
             z,
+            ..Default::default()
         }
     }
 
@@ -119,6 +126,7 @@ mod tests {
             z_label: "share locked".into(),
             z_range: (0.0, 1.0),
             panels: (0..n).map(|i| panel(&format!("mode {i}"), vec![vec![0.0, 0.5, 1.0]; 2])).collect(),
+            ..Default::default()
         }
     }
 
