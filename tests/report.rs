@@ -261,13 +261,26 @@ trace_every = 2
         let p = out.join(format!("report/figures/learning_curves.{ext}"));
         assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
     }
-    // By default replicate 0 of every rate, without and with the most noise.
-    let all = ["α = 1e-4, noise = 0", "α = 1e-4, noise = 0.001", "α = 3e-4, noise = 0", "α = 3e-4, noise = 0.001"];
+    // By default replicate 0 of every rate, without and with the most noise,
+    // in the order of their values, the noise with its unit.
+    let all = [
+        "α = 1e-4, energy_additive = 0 (cost units)",
+        "α = 1e-4, energy_additive = 0.001 (cost units)",
+        "α = 3e-4, energy_additive = 0 (cost units)",
+        "α = 3e-4, energy_additive = 0.001 (cost units)",
+    ];
     assert_eq!(curve_labels(&out), all);
+    let svg = std::fs::read_to_string(out.join("report/figures/learning_curves.svg")).unwrap();
+    assert!(svg.contains(">\nStep length and step time asymmetry, replicate 0\n</text>"));
     // Chosen cells: the higher learning rate only, both noise levels (a
     // curve per cell: the replicates of a cell share its label).
     ok(&gaitsweep(&["report", s(&out), "--curve", "learner.learning_rate=3e-4"]));
     assert_eq!(curve_labels(&out), all[2..], "the chosen cells, and no other");
+    let svg = std::fs::read_to_string(out.join("report/figures/learning_curves.svg")).unwrap();
+    assert!(
+        svg.contains(">\nStep length and step time asymmetry, replicate 0, α = 3e-4\n</text>"),
+        "the shared values"
+    );
     let o = gaitsweep(&["report", s(&out), "--curve", "learner.learnin_rate=3e-4"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a swept column"));
@@ -280,13 +293,16 @@ trace_every = 2
     assert!(stderr(&o).contains("not a swept column"), "{}", stderr(&o));
 }
 
-/// The legend labels of the learning-curve figure, sorted.
+/// The legend labels of the learning-curve figure, in legend order.
 fn curve_labels(out: &Path) -> Vec<String> {
     let svg = std::fs::read_to_string(out.join("report/figures/learning_curves.svg")).unwrap();
-    let mut labels: Vec<String> =
-        svg.match_indices("α = ").map(|(at, _)| svg[at..].split('<').next().unwrap().trim().to_string()).collect();
-    labels.sort();
-    labels.dedup();
+    let mut labels: Vec<String> = Vec::new();
+    for (at, _) in svg.match_indices(">\nα = ") {
+        let label = svg[at + 2..].split('<').next().unwrap().trim().to_string();
+        if !labels.contains(&label) {
+            labels.push(label);
+        }
+    }
     labels
 }
 

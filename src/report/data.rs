@@ -262,6 +262,11 @@ pub mod testing {
     /// `job_id`, `replicate`, `seed`, the swept ones, `status`,
     /// `status_reason`, then results. Its manifest lists them as its schema.
     pub fn data(dir: &Path, cols: Vec<(&str, Column)>) -> Data {
+        load(dir, cols, String::new()).0
+    }
+
+    /// [`data`] with the manifest, whose base configuration is `base_config`.
+    pub fn load(dir: &Path, cols: Vec<(&str, Column)>, base_config: String) -> (Data, Manifest) {
         let kind = |c: &Column| match c {
             Column::Str(_) => ColumnKind::Str,
             Column::I64(_) => ColumnKind::I64,
@@ -283,7 +288,7 @@ pub mod testing {
             spec: String::new(),
             spec_path: "s.toml".into(),
             overrides: vec![],
-            base_config: String::new(),
+            base_config,
             jobs,
             schema,
             version: "0".into(),
@@ -291,6 +296,6 @@ pub mod testing {
         };
         store.write_manifest(&m).unwrap();
         write_parquet(&store.summary_path(), &t, &[]).unwrap();
-        Data::load(dir).unwrap().0
+        Data::load(dir).unwrap()
     }
 }

@@ -32,14 +32,36 @@ pub fn short(path: &str) -> &str {
     path.rsplit('.').next().unwrap_or(path)
 }
 
+/// The unit of a `noise.*` path (None for any other column).
+fn noise_unit(path: &str) -> Option<&'static str> {
+    match path {
+        "noise.energy_multiplicative" => Some("fraction of the cost"),
+        "noise.energy_additive" => Some("cost units"),
+        _ if path.starts_with("noise.") => Some("model units"),
+        _ => None,
+    }
+}
+
 /// The label of the noise axis, with its unit.
 fn noise_label(noise: &str) -> String {
     match noise.split_once('/') {
         Some((path, of)) => format!("{path} / {of} (ratio)"),
-        None => match noise {
-            "noise.energy_multiplicative" => format!("{noise} (fraction of the cost)"),
-            "noise.energy_additive" => format!("{noise} (cost units)"),
-            _ => format!("{noise} (model units)"),
+        None => format!("{noise} ({})", noise_unit(noise).unwrap_or("model units")),
+    }
+}
+
+/// A swept value in a legend, with its unit: `α = 1e-4`, `noise = 8 ×
+/// exploration_std` (a multiplier column), `energy_additive = 1e-3 (cost
+/// units)`, `protocol = classic` (`value` is already written as text).
+pub fn value_label(column: &str, value: &str) -> String {
+    if column == "learner.learning_rate" {
+        return format!("α = {value}");
+    }
+    match column.split_once('/') {
+        Some((_, of)) => format!("noise = {value} × {}", short(of)),
+        None => match noise_unit(column) {
+            Some(unit) => format!("{} = {value} ({unit})", short(column)),
+            None => format!("{} = {value}", short(column)),
         },
     }
 }
@@ -225,6 +247,20 @@ mod tests {
 
     fn set<'a>(cells: &'a [&'a GroupCurve]) -> FigureSet<'a> {
         FigureSet { measure: "sla", noise: "noise.x", levels: &[0.0, 1.0], rate_pos: Some(0), suffix: "", cells }
+    }
+
+    #[test]
+    fn legend_values_carry_their_units() {
+        assert_eq!(value_label("learner.learning_rate", "1e-4"), "α = 1e-4");
+        assert_eq!(value_label("noise.motor_unresolved/learner.exploration_std", "8"), "noise = 8 × exploration_std");
+        assert_eq!(value_label("noise.energy_additive", "1e-3"), "energy_additive = 1e-3 (cost units)");
+        assert_eq!(
+            value_label("noise.energy_multiplicative", "0.1"),
+            "energy_multiplicative = 0.1 (fraction of the cost)"
+        );
+        assert_eq!(value_label("noise.motor", "0.5"), "motor = 0.5 (model units)");
+        assert_eq!(value_label("protocol.name", "classic"), "name = classic");
+        assert_eq!(noise_label("noise.energy_additive"), "noise.energy_additive (cost units)");
     }
 
     #[test]

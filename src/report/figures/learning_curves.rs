@@ -45,8 +45,29 @@ pub struct LearningCurves {
     pub top: Panel,
     pub bottom: Panel,
     pub phases: Vec<Phase>,
+    /// How the curves are coloured, in legend order.
+    pub palette: Palette,
+    /// Spans `(first, last)` where a phase edge lies at different strides
+    /// for different curves: drawn as a narrow darker band over the edge.
+    pub boundary_spread: Vec<(f64, f64)>,
     /// One line below the plot: what stands behind it ("" for none).
     pub footnote: String,
+}
+
+/// How the curves of a figure are coloured, in legend order.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Palette {
+    /// Okabe–Ito's colours (at most [`Palette::CATEGORICAL_MAX`] tell apart).
+    #[default]
+    Categorical,
+    /// Viridis from 0 to 0.85 in legend order: for more curves than that,
+    /// ordered by their values.
+    Ordered,
+}
+
+impl Palette {
+    /// Curves that the categorical palette tells apart.
+    pub const CATEGORICAL_MAX: usize = 7;
 }
 
 /// Writes `curves` as `<stem>.svg` and `<stem>.png` (parent folders created).
@@ -90,17 +111,27 @@ impl LearningCurves {
         out
     }
 
+    /// The colour of the `i`-th of `n` labels.
+    fn color(&self, i: usize, n: usize) -> RGBColor {
+        match self.palette {
+            Palette::Categorical => series_color(i),
+            Palette::Ordered => ViridisRGB::get_color(0.85 * i as f64 / (n.max(2) - 1) as f64),
+        }
+    }
+
     fn color_of(&self, s: &Series) -> RGBColor {
-        series_color(self.labels().iter().position(|l| *l == s.label).unwrap_or(0))
+        let labels = self.labels();
+        self.color(labels.iter().position(|l| *l == s.label).unwrap_or(0), labels.len())
     }
 
     fn legend_entries(&self) -> Vec<Entry> {
         let all = || self.top.series.iter().chain(&self.bottom.series);
+        let n = self.labels().len();
         let mut out: Vec<Entry> = (self.labels().into_iter().enumerate())
             .filter(|(_, l)| !l.is_empty())
             .map(|(i, l)| {
                 let band = all().any(|s| s.label == l && s.has_ci());
-                Entry { label: l.to_string(), swatch: Swatch::Series { color: series_color(i), marker: None, band } }
+                Entry { label: l.to_string(), swatch: Swatch::Series { color: self.color(i, n), marker: None, band } }
             })
             .collect();
         if all().any(Series::has_ci) {
@@ -153,7 +184,12 @@ impl LearningCurves {
             let (a, b) = (p.start.max(x.u0), p.end.min(x.u1));
             Rectangle::new([(a, y.u0), (b, y.u1)], PHASE_FILLS[k % 2].filled())
         });
-        chart.draw_series(bands).or_draw().map(|_| ())
+        chart.draw_series(bands).or_draw()?;
+        let spread =
+            self.boundary_spread.iter().filter(|(a, b)| b > a).map(|&(a, b)| {
+                Rectangle::new([(a.max(x.u0), y.u0), (b.min(x.u1), y.u1)], PHASE_EDGE.mix(0.45).filled())
+            });
+        chart.draw_series(spread).or_draw().map(|_| ())
     }
 
     /// Phase boundaries, the zero line, CI bands and the curves of one panel.
@@ -281,5 +317,57 @@ impl Figure for LearningCurves {
         }
         legend::draw_rows(c, &upper, &entries)?;
         phases::draw_names(c, &upper, &l.names, (MARGIN + l.left, head))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn svg(curves: &LearningCurves) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        canvas::render(&dir.path().join("c"), curves).unwrap();
+        std::fs::read_to_string(dir.path().join("c.svg")).unwrap()
+    }
+
+    fn stroke(c: RGBColor) -> String {
+        format!("stroke=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+    }
+
+    #[test]
+    fn many_curves_are_coloured_in_order_and_edge_spreads_are_drawn() {
+        let series = |n: usize| -> Vec<Series> {
+            (0..n)
+                .map(|k| Series {
+                    label: format!("α = {k}"),
+                    x: (0..50).map(f64::from).collect(),
+                    y: (0..50).map(|s| f64::from(s) * k as f64).collect(),
+                    ..Default::default()
+                })
+                .collect()
+        };
+        let phases = vec![
+            Phase { start: 0.0, end: 20.0, label: "a".into() },
+            Phase { start: 20.0, end: 49.0, label: "b".into() },
+        ];
+        let few = LearningCurves {
+            top: Panel { series: series(3), ..Default::default() },
+            phases: phases.clone(),
+            ..Default::default()
+        };
+        let s = svg(&few);
+        assert!((0..3).all(|i| s.contains(&stroke(series_color(i)))));
+        let many = LearningCurves {
+            top: Panel { series: series(9), ..Default::default() },
+            palette: Palette::Ordered,
+            ..few.clone()
+        };
+        let s = svg(&many);
+        assert!(s.contains(&stroke(ViridisRGB::get_color(0.0))) && s.contains(&stroke(ViridisRGB::get_color(0.85))));
+        assert!(!s.contains(&stroke(series_color(1))), "no categorical colour among ordered curves");
+        let edge = format!("opacity=\"0.45\" fill=\"#{:02X}{:02X}{:02X}\"", PHASE_EDGE.0, PHASE_EDGE.1, PHASE_EDGE.2);
+        assert!(!svg(&few).contains(&edge));
+        let spread = svg(&LearningCurves { boundary_spread: vec![(17.0, 21.0)], ..few });
+        assert_eq!(spread.matches(&edge).count(), 2, "one band in each panel");
     }
 }

@@ -65,7 +65,7 @@ use std::path::PathBuf;
 pub use canvas::{DrawError, files};
 pub use heat_map::{HeatMap, heat_map};
 pub use indices::{Indices, indices};
-pub use learning_curves::{LearningCurves, Panel, Phase, learning_curves};
+pub use learning_curves::{LearningCurves, Palette, Panel, Phase, learning_curves};
 pub use line_chart::{LineChart, RefLine, line_chart};
 pub use tongue::{Tongue, tongue};
 
