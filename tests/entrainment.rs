@@ -211,6 +211,13 @@ fn the_tongue_figure_is_the_same_bytes_twice() {
     let figure = |ext: &str| std::fs::read(d.join(format!("report/figures/entrainment_tongue.{ext}"))).unwrap();
     ok(&gaitsweep(&["report", s(&d)]));
     let first = (figure("svg"), figure("png"));
+    // Every cell of every panel has a hover target naming its counts, and the footnote the replicates.
+    let svg = String::from_utf8(first.0.clone()).unwrap();
+    let targets =
+        svg.matches("<rect ").count() - svg[..svg.find("<g class=\"gs-hover\"").unwrap()].matches("<rect ").count();
+    assert_eq!(targets, 2 * 2 * PERIODS.len(), "{svg}");
+    assert!(svg.contains("<title>period = 3.7, magnitude = 0.05: "), "a cell names where it is");
+    assert!(svg.contains(" replicates locked</title>") && svg.contains("share of the "));
     ok(&gaitsweep(&["report", s(&d)]));
     assert!(first == (figure("svg"), figure("png")), "the tongue figure differs between two reports");
 }

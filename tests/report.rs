@@ -322,6 +322,10 @@ fn falls_are_drawn_and_counted() {
     // The line chart marks the point with an × and says so in its legend.
     let line = svg("breakdown_sla_0");
     assert!(line.contains(&text("× every replicate fell")));
+    // A pointer over the × or the cell says so.
+    let fell = "α = 1e-4, noise = 4 × exploration_std: no value (n = 0 of 3 jobs, 3 fell)</title>";
+    assert!(line.contains(fell) && heat.contains(fell), "{fell}");
+    assert!(line.contains("α = 1e-5, noise = 2 × exploration_std: 0.5 ± "), "the other points say their value");
     // Both footnotes count the jobs behind each point and the falls.
     let counts =
         "of 3 replicates per point (0–3 with a value where jobs fell or failed); 3 of 36 jobs in this figure fell";

@@ -363,8 +363,16 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
         let share = |b: &Band, p: f64| {
             b.periods.iter().find(|a| a.period.total_cmp(&p).is_eq()).map_or(f64::NAN, |a| a.share(b.threshold))
         };
+        let hover = |b: &Band, p: f64| {
+            let at = format!("period = {}, magnitude = {}", number(p), number(b.magnitude));
+            match b.periods.iter().find(|a| a.period.total_cmp(&p).is_eq()) {
+                Some(a) => format!("{at}: {} of {} replicates locked", a.locked(b.threshold), a.jobs()),
+                None => format!("{at}: not tested"),
+            }
+        };
         let label = e.mode_label(rows[0], true);
         panels.push(HeatMap {
+            hover: Some(rows.iter().map(|b| periods.iter().map(|&p| hover(b, p)).collect()).collect()),
             title: if label.is_empty() { "learner as configured".into() } else { label },
             x_label: "pulse period (model time)".into(),
             y_label: "pulse magnitude".into(),
@@ -386,13 +394,12 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
     } else {
         format!("Entrainment: share of replicates locked ({}.pulse_locking > each panel's lock_threshold)", e.phase)
     };
-    let tongue = Tongue {
-        title,
-        z_label: "share of replicates locked".into(),
-        z_range: (0.0, 1.0),
-        panels,
-        ..Default::default()
-    };
+    let jobs: Vec<usize> = e.bands.iter().flat_map(|b| b.periods.iter().map(|p| p.jobs())).collect();
+    let (lo, hi) = (jobs.iter().min().copied().unwrap_or(0), jobs.iter().max().copied().unwrap_or(0));
+    let per = if lo == hi { lo.to_string() } else { format!("{lo}–{hi}") };
+    let footnote =
+        format!("share of the {per} replicates of each cell locked; {} jobs in all", jobs.iter().sum::<usize>());
+    let tongue = Tongue { title, z_label: "share of replicates locked".into(), z_range: (0.0, 1.0), panels, footnote };
     Named { name: "entrainment_tongue".into(), plot: Plot::Tongue(tongue) }
 }
 

@@ -14,6 +14,24 @@ use super::plots::{Named, Plot};
 use crate::export::{Table, write_atomic, write_parquet};
 use crate::sweep::store::Manifest;
 
+/// A figure as written: its two files, the text of its SVG file, and how
+/// many hover targets that holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drawn {
+    pub files: [PathBuf; 2],
+    pub svg: String,
+    pub hovers: usize,
+}
+
+/// A drawn figure's files, in the order of [`figures::files`].
+impl IntoIterator for Drawn {
+    type Item = PathBuf;
+    type IntoIter = std::array::IntoIter<PathBuf, 2>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.files.into_iter()
+    }
+}
+
 /// The report folder of a sweep, being written.
 pub struct Output {
     /// Where the files are written until [`Output::publish`].
@@ -96,8 +114,9 @@ impl Output {
         Ok([p, c])
     }
 
-    /// Draws `fig` into `figures/<name>.svg` and `.png`; their paths.
-    pub fn figure(&self, fig: &Named) -> Result<[PathBuf; 2], ReportError> {
+    /// Draws `fig` into `figures/<name>.svg` and `.png`: their paths, the
+    /// SVG's text and its hover targets.
+    pub fn figure(&self, fig: &Named) -> Result<Drawn, ReportError> {
         let stem = self.dir.join("figures").join(&fig.name);
         let drawn = match &fig.plot {
             Plot::Line(chart) => figures::line_chart(&stem, chart),
@@ -106,8 +125,8 @@ impl Output {
             Plot::Tongue(t) => figures::tongue(&stem, t),
             Plot::Indices(i) => figures::indices(&stem, i),
         };
-        drawn.map_err(|source| ReportError::Figure { stem: self.published(&stem), source })?;
-        Ok(figures::files(&stem))
+        let r = drawn.map_err(|source| ReportError::Figure { stem: self.published(&stem), source })?;
+        Ok(Drawn { files: figures::files(&stem), svg: r.svg, hovers: r.hovers })
     }
 
     /// Writes `report.md` (the last file of a report).

@@ -141,6 +141,27 @@ impl FigureSet<'_> {
         self.rate_pos.map_or(f64::NAN, |p| g[p])
     }
 
+    /// What a pointer over the point of `c` at level `l` shows: where it
+    /// is, its value (± its 95 % half-width, with `ci`), and its jobs.
+    fn hover(&self, c: &GroupCurve, l: usize, ci: bool) -> String {
+        let mut at: Vec<String> = Vec::new();
+        if self.rate_pos.is_some() {
+            at.push(value_label("learner.learning_rate", &number(self.rate(&c.key))));
+        }
+        if !self.suffix.is_empty() {
+            at.push(self.suffix.to_string());
+        }
+        at.push(value_label(self.noise, &number(self.levels[l])));
+        let (p, n) = (&c.points[l], &c.counts[l]);
+        let value = match (p.mean.is_finite(), ci && p.half_width.is_finite()) {
+            (false, _) => "no value".to_string(),
+            (true, true) => format!("{} ± {}", number(p.mean), number(p.half_width)),
+            (true, false) => number(p.mean),
+        };
+        let failed = if n.failed > 0 { format!(", {} failed", n.failed) } else { String::new() };
+        format!("{}: {value} (n = {} of {} jobs, {} fell{failed})", at.join(", "), n.values, n.jobs, n.fell)
+    }
+
     fn counts(&self) -> impl Iterator<Item = &Counts> {
         self.cells.iter().flat_map(|c| &c.counts)
     }
@@ -158,6 +179,7 @@ impl FigureSet<'_> {
                 y_low: Some(c.points.iter().map(|p| p.low()).collect()),
                 y_high: Some(c.points.iter().map(|p| p.high()).collect()),
                 all_fell: Some(c.counts.iter().map(|n| n.jobs > 0 && n.fell == n.jobs).collect()),
+                hover: Some((0..self.levels.len()).map(|l| self.hover(c, l, true)).collect()),
             })
             .collect();
         let suffix = if self.suffix.is_empty() { String::new() } else { format!("\n{}", self.suffix) };
@@ -191,6 +213,9 @@ impl FigureSet<'_> {
             z_range: Some(fraction_range(z.iter().flatten().copied())),
             z,
             cell_notes: Some(cell_notes),
+            hover: Some(
+                self.cells.iter().map(|c| (0..self.levels.len()).map(|l| self.hover(c, l, false)).collect()).collect(),
+            ),
             footnote: counts_note(self.counts(), "mean"),
         }
     }
@@ -287,7 +312,18 @@ mod tests {
             "mean ± 95 % CI of 3 replicates per point (0–3 with a value where jobs fell or failed); \
              4 of 12 jobs in this figure fell, 1 failed"
         );
+        let hover = |s: &Series, i: usize| s.hover.as_ref().unwrap()[i].clone();
+        assert_eq!(hover(&chart.series[0], 0), "α = 1e-4, x = 0 (model units): 1 ± 0.05 (n = 3 of 3 jobs, 0 fell)");
+        assert_eq!(
+            hover(&chart.series[0], 1),
+            "α = 1e-4, x = 1 (model units): 0.6 ± 0.05 (n = 1 of 3 jobs, 1 fell, 1 failed)"
+        );
+        assert_eq!(hover(&chart.series[1], 1), "α = 0.001, x = 1 (model units): no value (n = 0 of 3 jobs, 3 fell)");
         let map = s.heat_map();
+        assert_eq!(
+            map.hover.as_ref().unwrap()[0][1],
+            "α = 1e-4, x = 1 (model units): 0.6 (n = 1 of 3 jobs, 1 fell, 1 failed)"
+        );
         assert_eq!(
             map.cell_notes,
             Some(vec![vec![String::new(), String::new()], vec![String::new(), "fell 3/3".into()]])

@@ -6,6 +6,7 @@
 //! plotters' `ab_glyph` backend, so no system font or fontconfig is needed at
 //! run time. The SVG names it `DejaVu Sans, sans-serif`.
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -17,6 +18,7 @@ use plotters::style::{FontDesc, FontFamily, FontStyle};
 
 use super::FigureError;
 use super::style::{LEGEND_SIZE, MARGIN, MIN_TEXT_SIZE, NOTE_TEXT};
+use super::text::esc;
 
 /// Canvas width in pixels (SVG user units and PNG pixels).
 pub const WIDTH: u32 = 1200;
@@ -44,9 +46,45 @@ pub enum Kind {
 pub struct Canvas<DB: DrawingBackend> {
     pub root: DrawingArea<DB, Shift>,
     pub kind: Kind,
+    /// The hover targets placed so far (SVG only).
+    hovers: RefCell<Vec<Hover>>,
+}
+
+/// An invisible target over a drawn value, in root pixels, and the text a
+/// pointer over it shows (an SVG `<title>`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Hover {
+    Circle { cx: i32, cy: i32, r: i32, text: String },
+    Rect { x: i32, y: i32, w: i32, h: i32, text: String },
+}
+
+impl Hover {
+    fn svg(&self) -> String {
+        match self {
+            Hover::Circle { cx, cy, r, text } => {
+                format!("<circle cx=\"{cx}\" cy=\"{cy}\" r=\"{r}\"><title>{}</title></circle>\n", esc(text))
+            }
+            Hover::Rect { x, y, w, h, text } => {
+                format!("<rect x=\"{x}\" y=\"{y}\" width=\"{w}\" height=\"{h}\"><title>{}</title></rect>\n", esc(text))
+            }
+        }
+    }
 }
 
 impl<DB: DrawingBackend> Canvas<DB> {
+    fn new(root: DrawingArea<DB, Shift>, kind: Kind) -> Canvas<DB> {
+        Canvas { root, kind, hovers: RefCell::new(Vec::new()) }
+    }
+
+    /// Places a hover target (kept on the SVG only; a PNG has no pointer).
+    /// An empty text places none.
+    pub fn hover(&self, h: Hover) {
+        let (Hover::Circle { text, .. } | Hover::Rect { text, .. }) = &h;
+        if self.kind == Kind::Svg && !text.is_empty() {
+            self.hovers.borrow_mut().push(h);
+        }
+    }
+
     /// The embedded font at `size` px (the PNG's em box), as this backend must be told.
     pub fn font(&self, size: f64) -> FontDesc<'static> {
         let size = match self.kind {
@@ -129,19 +167,72 @@ pub const FOOTNOTE_H: f64 = 30.0;
 /// Draws `fig` on `root`: into the whole area, or, with a footnote, into the
 /// area above a [`FOOTNOTE_H`] px strip that holds the footnote (one line,
 /// shrunk then shortened to fit, left-aligned at the margin).
-fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, kind: Kind, fig: &impl Figure) -> Drawn {
+/// Returns the hover targets placed.
+fn draw_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    kind: Kind,
+    fig: &impl Figure,
+) -> Result<Vec<Hover>, DrawError> {
     let note = fig.footnote().split_whitespace().collect::<Vec<_>>().join(" ");
     if note.is_empty() {
-        return fig.draw(&Canvas { root, kind });
+        let c = Canvas::new(root, kind);
+        fig.draw(&c)?;
+        return Ok(c.hovers.into_inner());
     }
     let (w, h) = root.dim_in_pixel();
     let (body, strip) = root.split_vertically((f64::from(h) - FOOTNOTE_H).round() as i32);
-    let c = Canvas { root: body, kind };
+    let c = Canvas::new(body, kind);
     fig.draw(&c)?;
     let fitted = super::text::Fitted::new(&note, LEGEND_SIZE - 2.0, MIN_TEXT_SIZE, f64::from(w) - 2.0 * MARGIN);
     let style = c.text(fitted.size, NOTE_TEXT).pos(Pos::new(HPos::Left, VPos::Center));
     let y = (FOOTNOTE_H / 2.0 - 2.0).round() as i32;
-    strip.draw(&Text::new(fitted.text, (MARGIN as i32, y), style)).or_draw()
+    strip.draw(&Text::new(fitted.text, (MARGIN as i32, y), style)).or_draw()?;
+    Ok(c.hovers.into_inner())
+}
+
+/// A figure as drawn: its SVG text (the bytes of its `.svg` file) and how
+/// many hover targets it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    pub svg: String,
+    pub hovers: usize,
+}
+
+/// `svg` with every `font-size` rounded to 2 decimals (plotters writes all
+/// 17 digits of `size / 1.24`): the same text to the eye, in fewer bytes.
+fn round_font_sizes(svg: &str) -> String {
+    const ATTR: &str = "font-size=\"";
+    let mut out = String::with_capacity(svg.len());
+    let mut rest = svg;
+    while let Some(at) = rest.find(ATTR) {
+        let (head, tail) = rest.split_at(at + ATTR.len());
+        out.push_str(head);
+        let end = tail.find('"').unwrap_or(tail.len());
+        match tail[..end].parse::<f64>() {
+            Ok(v) => out.push_str(&format!("{}", (v * 100.0).round() / 100.0)),
+            Err(_) => out.push_str(&tail[..end]),
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// `svg` with the hover targets as one invisible group before its closing
+/// tag: drawn last, so that they are on top, and caught by the pointer
+/// though transparent.
+fn with_hovers(mut svg: String, hovers: &[Hover]) -> String {
+    if hovers.is_empty() {
+        return svg;
+    }
+    let at = svg.rfind("</svg>").unwrap_or(svg.len());
+    let mut g = String::from(
+        "<g class=\"gs-hover\" fill=\"#000\" fill-opacity=\"0\" stroke=\"none\" pointer-events=\"all\">\n",
+    );
+    hovers.iter().for_each(|h| g.push_str(&h.svg()));
+    g.push_str("</g>\n");
+    svg.insert_str(at, &g);
+    svg
 }
 
 /// The files of a figure: `<stem>.svg` and `<stem>.png`. The extension is
@@ -156,7 +247,7 @@ pub fn files(stem: &Path) -> [PathBuf; 2] {
 }
 
 /// Validates `fig`, then writes it as SVG and PNG (parent folders created).
-pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
+pub fn render(stem: &Path, fig: &impl Figure) -> Result<Rendered, FigureError> {
     if stem.file_name().is_none() {
         return Err(FigureError::InvalidInput(format!("path stem {} has no file name", stem.display())));
     }
@@ -171,12 +262,14 @@ pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
 
     // SVG, rendered into memory and written in one go.
     let mut svg = String::new();
-    {
+    let hovers = {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).or_draw().map_err(FigureError::Draw)?;
-        draw_on(root.clone(), Kind::Svg, fig).map_err(FigureError::Draw)?;
+        let hovers = draw_on(root.clone(), Kind::Svg, fig).map_err(FigureError::Draw)?;
         root.present().or_draw().map_err(FigureError::Draw)?;
-    }
+        hovers
+    };
+    let svg = with_hovers(round_font_sizes(&svg), &hovers);
     std::fs::write(&svg_path, svg.as_bytes()).map_err(|source| FigureError::Io { path: svg_path.clone(), source })?;
 
     // PNG, rendered into an RGB buffer and encoded with the `png` crate.
@@ -187,7 +280,8 @@ pub fn render(stem: &Path, fig: &impl Figure) -> Result<(), FigureError> {
         draw_on(root.clone(), Kind::Png, fig).map_err(FigureError::Draw)?;
         root.present().or_draw().map_err(FigureError::Draw)?;
     }
-    write_png(&png_path, &buf)
+    write_png(&png_path, &buf)?;
+    Ok(Rendered { hovers: hovers.len(), svg })
 }
 
 fn write_png(path: &Path, rgb: &[u8]) -> Result<(), FigureError> {
@@ -236,7 +330,21 @@ mod tests {
         // The PNG differs too, and the same input gives the same bytes.
         let png = |n: &str| std::fs::read(dir.path().join(format!("{n}.png"))).unwrap();
         assert_ne!(png("plain"), png("noted"));
-        render(&dir.path().join("again"), &noted).unwrap();
-        assert_eq!(read("again"), noted_svg);
+        let again = render(&dir.path().join("again"), &noted).unwrap();
+        assert_eq!((read("again"), again.hovers), (noted_svg.clone(), 0));
+        assert_eq!(again.svg, noted_svg, "what render returns is the file's text");
+    }
+
+    #[test]
+    fn svg_font_sizes_are_rounded_to_two_decimals() {
+        let dir = tempfile::tempdir().unwrap();
+        let axes = Axes { title: "a title".into(), x_label: "x".into(), y_label: "y".into(), ..Default::default() };
+        let r = render(&dir.path().join("f"), &LineChart { axes, footnote: "n".into(), ..Default::default() }).unwrap();
+        let sizes: Vec<&str> = r.svg.split("font-size=\"").skip(1).map(|t| t.split('"').next().unwrap()).collect();
+        assert!(sizes.len() > 3);
+        for s in sizes {
+            let decimals = s.split('.').nth(1).map_or(0, str::len);
+            assert!(decimals <= 2 && s.parse::<f64>().is_ok(), "font-size {s}");
+        }
     }
 }

@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::FigureError;
-use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, Drawn, Figure, Hover, OrDraw, Rendered, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
@@ -38,12 +38,14 @@ pub struct HeatMap {
     /// Per cell (`[row][col]`, like `z`): what a cell without a value shows
     /// instead of "n/a" (e.g. "fell 3/3"); "" keeps "n/a".
     pub cell_notes: Option<Vec<Vec<String>>>,
+    /// Per cell (`[row][col]`, like `z`): the text a pointer over it shows in the SVG.
+    pub hover: Option<Vec<Vec<String>>>,
     /// One line below the plot: what stands behind it ("" for none).
     pub footnote: String,
 }
 
 /// Writes `map` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn heat_map(stem: &Path, map: &HeatMap) -> Result<(), FigureError> {
+pub fn heat_map(stem: &Path, map: &HeatMap) -> Result<Rendered, FigureError> {
     canvas::render(stem, map)
 }
 
@@ -165,6 +167,10 @@ impl HeatMap {
         for (row, zrow) in self.z.iter().enumerate() {
             for (col, &v) in zrow.iter().enumerate() {
                 let (x0, y0) = (col as f64, row as f64);
+                if let Some(text) = self.hover.as_ref().and_then(|h| h.get(row)).and_then(|r| r.get(col)) {
+                    let (a, b) = (chart.backend_coord(&(x0, y0 + 1.0)), chart.backend_coord(&(x0 + 1.0, y0)));
+                    c.hover(Hover::Rect { x: a.0, y: a.1, w: b.0 - a.0, h: b.1 - a.1, text: text.clone() });
+                }
                 let text = if v.is_finite() {
                     let fill = viridis((v - l.z_lo) / (l.z_hi - l.z_lo));
                     chart
@@ -314,11 +320,13 @@ impl Figure for HeatMap {
                 self.x_values.len()
             )));
         }
-        let notes_fit =
-            |n: &Vec<Vec<String>>| n.len() == self.z.len() && n.iter().all(|r| r.len() == self.x_values.len());
-        match &self.cell_notes {
-            Some(n) if !notes_fit(n) => {
+        let fits = |n: &Vec<Vec<String>>| n.len() == self.z.len() && n.iter().all(|r| r.len() == self.x_values.len());
+        match (&self.cell_notes, &self.hover) {
+            (Some(n), _) if !fits(n) => {
                 Err(FigureError::InvalidInput("heat map cell notes do not have the shape of z".into()))
+            }
+            (_, Some(h)) if !fits(h) => {
+                Err(FigureError::InvalidInput("heat map hover texts do not have the shape of z".into()))
             }
             _ => Ok(()),
         }
@@ -342,6 +350,39 @@ mod tests {
 
     fn hex(c: RGBColor) -> String {
         format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+    }
+
+    #[test]
+    fn hover_targets_name_each_cell_and_fell_cells_say_so() {
+        let dir = tempfile::tempdir().unwrap();
+        let texts =
+            vec![vec!["a: 0.5".to_string(), "b: 0.75".into()], vec!["c <1>".into(), "d: no value, 3 fell".into()]];
+        let map = HeatMap {
+            x_values: vec![0.0, 1.0],
+            y_values: vec![1e-4, 1e-3],
+            z: vec![vec![0.5, 0.75], vec![0.2, f64::NAN]],
+            hover: Some(texts),
+            ..Default::default()
+        };
+        let r = canvas::render(&dir.path().join("m"), &map).unwrap();
+        assert_eq!(r.hovers, 4);
+        assert_eq!(r.svg, std::fs::read_to_string(dir.path().join("m.svg")).unwrap(), "the file holds the same bytes");
+        let g = &r.svg[r.svg.find("<g class=\"gs-hover\"").expect("one hover group")..];
+        assert!(g.ends_with("</g>\n</svg>\n") || g.ends_with("</g>\n</svg>"), "the group is drawn last");
+        let rects: Vec<&str> = g.lines().filter(|l| l.starts_with("<rect")).collect();
+        assert_eq!(rects.len(), 4);
+        assert!(rects[2].contains("<title>c &lt;1&gt;</title>"), "{}", rects[2]);
+        assert!(rects[3].contains("<title>d: no value, 3 fell</title>"));
+        // Cells tile the map: the two of a row share their edge.
+        let num = |l: &str, a: &str| -> i32 {
+            l.split(&format!(" {a}=\"")).nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        };
+        assert_eq!(num(rects[0], "x") + num(rects[0], "width"), num(rects[1], "x"));
+        assert!(num(rects[0], "width") > 100 && num(rects[0], "height") > 100);
+        let plain = canvas::render(&dir.path().join("p"), &HeatMap { hover: None, ..map.clone() }).unwrap();
+        assert_eq!((plain.hovers, plain.svg.contains("gs-hover")), (0, false));
+        let bad = HeatMap { hover: Some(vec![vec![]]), ..map };
+        assert!(bad.validate().is_err());
     }
 
     #[test]

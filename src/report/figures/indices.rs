@@ -9,12 +9,13 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::FigureError;
-use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, Drawn, Figure, Hover, OrDraw, Rendered, text_width};
 use super::legend::{self, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
 use super::style::*;
 use super::text::{self, Fitted};
+use crate::report::format;
 
 /// Indices of some parameters: per series (`S1`, `ST`, ...), one
 /// `(value, half-width)` per parameter (a half-width that is not finite
@@ -32,7 +33,7 @@ pub struct Indices {
 }
 
 /// Writes `chart` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn indices(stem: &Path, chart: &Indices) -> Result<(), FigureError> {
+pub fn indices(stem: &Path, chart: &Indices) -> Result<Rendered, FigureError> {
     canvas::render(stem, chart)
 }
 
@@ -123,6 +124,12 @@ impl Figure for Indices {
                 .filter(|(_, (x, _))| x.is_finite())
                 .map(|(j, (x, _))| Mark { at: (*x, self.y(j, s)), shape });
             chart.draw_series(marks).or_draw()?;
+            for (j, (x, h)) in v.iter().enumerate().filter(|(_, (x, _))| x.is_finite()) {
+                let (cx, cy) = chart.backend_coord(&(*x, self.y(j, s)));
+                let range = if h.is_finite() { format!(" ± {}", format::number(*h)) } else { String::new() };
+                let text = format!("{}: {} = {}{range}", self.parameters[j], self.series[s].0, format::number(*x));
+                c.hover(Hover::Circle { cx, cy, r: 9, text });
+            }
         }
         if values.iter().all(|v| !v.is_finite()) {
             mesh::no_data(c, &mut chart, &x, &y)?;
@@ -154,8 +161,12 @@ mod tests {
     fn draws_the_same_bytes_twice_and_refuses_mismatched_series() {
         let dir = tempfile::tempdir().unwrap();
         let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-        indices(&a, &chart()).unwrap();
+        let r = indices(&a, &chart()).unwrap();
         indices(&b, &chart()).unwrap();
+        // A hover target on every marker, naming parameter, series, value and range (if it has one).
+        assert_eq!((r.hovers, r.svg.matches("<title>").count()), (4, 4));
+        assert!(r.svg.contains("<title>learner.learning_rate: S1 = 0.6 ± 0.05</title>"));
+        assert!(r.svg.contains("<title>noise.motor_unresolved: ST = -0.01</title>"), "no range where it is not finite");
         for (x, y) in canvas::files(&a).iter().zip(canvas::files(&b).iter()) {
             assert_eq!(std::fs::read(x).unwrap(), std::fs::read(y).unwrap());
         }

@@ -13,7 +13,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, Rendered, text_width};
 use super::legend::{self, Chart, Entry, Swatch};
 use super::mesh::{self, Mesh};
 use super::phases::{self, PhaseLabel};
@@ -71,7 +71,7 @@ impl Palette {
 }
 
 /// Writes `curves` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn learning_curves(stem: &Path, curves: &LearningCurves) -> Result<(), FigureError> {
+pub fn learning_curves(stem: &Path, curves: &LearningCurves) -> Result<Rendered, FigureError> {
     canvas::render(stem, curves)
 }
 

@@ -13,7 +13,7 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use super::canvas::{self, Canvas, DrawError, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, DrawError, Drawn, Figure, Hover, OrDraw, Rendered, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
@@ -40,7 +40,7 @@ pub struct LineChart {
 }
 
 /// Writes `chart` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<(), FigureError> {
+pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<Rendered, FigureError> {
     canvas::render(stem, chart)
 }
 
@@ -190,15 +190,22 @@ impl LineChart {
             let (m, color) = (series_marker(i), series_color(i));
             let shape = Shape::Marker { marker: m, r: 7.0, color };
             chart.draw_series(pts.iter().map(|p| Mark { at: (p.x, p.y), shape })).or_draw()?;
+            for p in pts {
+                hover_at(c, chart, (p.x, p.y), self.series[i].hover_text(p.i));
+            }
         }
         // Points where every replicate fell: an × at the bottom of the plot.
         let bottom = l.y.u0 + 12.0 * l.y.per_px(l.plot_h);
         let mut fell = false;
         for (i, s) in self.series.iter().enumerate() {
             let shape = Shape::Marker { marker: Marker::Cross, r: 6.0, color: series_color(i) };
-            let at: Vec<f64> = s.fell_points().filter_map(|x| l.x.u(x)).map(|u| u + du(i)).collect();
+            let at: Vec<(f64, usize)> =
+                s.fell_indices().filter_map(|k| l.x.u(s.x[k]).map(|u| (u + du(i), k))).collect();
             fell |= !at.is_empty();
-            chart.draw_series(at.into_iter().map(|u| Mark { at: (u, bottom), shape })).or_draw()?;
+            chart.draw_series(at.iter().map(|&(u, _)| Mark { at: (u, bottom), shape })).or_draw()?;
+            for (u, k) in at {
+                hover_at(c, chart, (u, bottom), s.hover_text(k));
+            }
         }
         Ok(fell || points.iter().any(|p| !p.is_empty()))
     }
@@ -218,6 +225,12 @@ impl LineChart {
     }
 }
 
+/// A hover target over the marker at `at` (scale units), in root pixels.
+fn hover_at<DB: DrawingBackend>(c: &Canvas<DB>, chart: &Chart<'_, DB>, at: (f64, f64), text: String) {
+    let (cx, cy) = chart.backend_coord(&at);
+    c.hover(Hover::Circle { cx, cy, r: 9, text });
+}
+
 /// A drawable point in scale units, its CI, and its run: consecutive points of
 /// one run are joined by a line.
 struct Point {
@@ -225,6 +238,8 @@ struct Point {
     y: f64,
     ci: Option<(f64, f64)>,
     run: usize,
+    /// Its index in the series.
+    i: usize,
 }
 
 /// The drawable points of `s`, shifted by `du` scale units. A gap (a point
@@ -244,7 +259,7 @@ fn points(s: &Series, l: &Layout, du: f64) -> Vec<Point> {
         };
         let slot = l.x.in_slot(s.x[i]) || l.y.in_slot(s.y[i]);
         run += usize::from(slot);
-        out.push(Point { x: x + du, y, ci, run });
+        out.push(Point { x: x + du, y, ci, run, i });
         run += usize::from(slot);
     }
     out
@@ -297,6 +312,40 @@ impl Figure for LineChart {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hover_targets_sit_on_the_markers() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = |label: &str, y: Vec<f64>| Series {
+            label: label.into(),
+            x: vec![0.0, 1.0, 2.0],
+            hover: Some(y.iter().map(|v| format!("{label} & \"{v}\"")).collect()),
+            y,
+            all_fell: Some(vec![false, false, true]),
+            ..Default::default()
+        };
+        let chart = LineChart {
+            series: vec![s("a", vec![1.0, 0.5, f64::NAN]), Series { all_fell: None, ..s("b", vec![0.9, 0.4, 0.1]) }],
+            ..Default::default()
+        };
+        let r = canvas::render(&dir.path().join("h"), &chart).unwrap();
+        // a: two markers and one x; b: three markers (its last point has a value).
+        assert_eq!(r.hovers, 6);
+        let g = &r.svg[r.svg.find("<g class=\"gs-hover\"").unwrap()..];
+        let circles: Vec<&str> = g.lines().filter(|l| l.starts_with("<circle")).collect();
+        assert_eq!(circles.len(), 6);
+        assert!(circles[0].contains("<title>a &amp; &quot;1&quot;</title>"), "{}", circles[0]);
+        // Each target is centred on a marker the chart drew (its circle or polygon's centre).
+        let num = |l: &str, a: &str| -> i32 {
+            l.split(&format!(" {a}=\"")).nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        };
+        let body = &r.svg[..r.svg.find("<g class=\"gs-hover\"").unwrap()];
+        let (cx, cy) = (num(circles[0], "cx"), num(circles[0], "cy"));
+        assert!(body.contains(&format!("<circle cx=\"{cx}\" cy=\"{cy}\" r=\"7\"")), "a's first marker at {cx},{cy}");
+        assert!(circles.iter().all(|c| num(c, "r") == 9));
+        let again = canvas::render(&dir.path().join("h2"), &chart).unwrap();
+        assert_eq!(again.svg, r.svg, "drawn twice: the same bytes");
+    }
 
     #[test]
     fn points_where_every_replicate_fell_get_an_x_and_a_legend_entry() {

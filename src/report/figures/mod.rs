@@ -43,6 +43,12 @@
 //!   data" note) instead of failing. Mismatched lengths are
 //!   [`FigureError::InvalidInput`], and nothing is written for them. Nothing
 //!   here panics on user data.
+//! * **What stands behind a figure** is said on it: a footnote strip below
+//!   the plot (`Figure::footnote`), and in the SVG an invisible hover layer
+//!   (`<g class="gs-hover">`, one `<circle>` or `<rect>` with a `<title>`
+//!   per marker or heat-map cell) that shows each value where the pointer
+//!   is. Drawing returns a [`Rendered`]: the SVG text, which is the `.svg`
+//!   file's bytes, and the number of hover targets.
 //! * **Determinism.** The same input gives byte-identical SVG and PNG files
 //!   (no timestamps, no hash-map iteration, no randomness).
 
@@ -62,7 +68,7 @@ mod tongue;
 
 use std::path::PathBuf;
 
-pub use canvas::{DrawError, files};
+pub use canvas::{DrawError, Hover, Rendered, files};
 pub use heat_map::{HeatMap, heat_map};
 pub use indices::{Indices, indices};
 pub use learning_curves::{LearningCurves, Palette, Panel, Phase, learning_curves};
@@ -86,13 +92,26 @@ pub struct Series {
     /// fell, so that it has no value; a line chart marks such points with an
     /// × at the bottom of the plot instead of leaving them out unsaid.
     pub all_fell: Option<Vec<bool>>,
+    /// Per point (same length as `y`): the text a pointer over its marker
+    /// shows in the SVG ("" for none).
+    pub hover: Option<Vec<String>>,
 }
 
 impl Series {
     /// The x of each point where every replicate fell (finite x only).
     fn fell_points(&self) -> impl Iterator<Item = f64> + '_ {
+        self.fell_indices().map(|i| self.x[i])
+    }
+
+    /// The index of each point where every replicate fell (finite x only).
+    fn fell_indices(&self) -> impl Iterator<Item = usize> + '_ {
         let fell = self.all_fell.iter().flatten();
-        self.x.iter().zip(fell).filter(|(x, f)| **f && x.is_finite()).map(|(x, _)| *x)
+        self.x.iter().zip(fell).enumerate().filter(|(_, (x, f))| **f && x.is_finite()).map(|(i, _)| i)
+    }
+
+    /// The hover text of point `i` ("" for none).
+    fn hover_text(&self, i: usize) -> String {
+        self.hover.as_ref().and_then(|h| h.get(i)).cloned().unwrap_or_default()
     }
 
     fn has_ci(&self) -> bool {
@@ -117,8 +136,9 @@ impl Series {
                 return Err(invalid(name, b.len()));
             }
         }
-        match &self.all_fell {
-            Some(f) if f.len() != self.y.len() => Err(invalid("all_fell", f.len())),
+        match (&self.all_fell, &self.hover) {
+            (Some(f), _) if f.len() != self.y.len() => Err(invalid("all_fell", f.len())),
+            (_, Some(h)) if h.len() != self.y.len() => Err(invalid("hover", h.len())),
             _ => Ok(()),
         }
     }

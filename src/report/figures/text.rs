@@ -13,6 +13,22 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::canvas::{Canvas, DrawError, OrDraw, text_width};
 use super::style::{LINE_SPACING, MARGIN, MIN_TITLE_SIZE, TEXT, TITLE_SIZE};
 
+/// `s` escaped for XML and HTML text and attributes: `& < > " '`.
+pub fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 /// Greedy word wrap of `text` (explicit '\n' respected) to lines of at most `max_w` px.
 pub fn wrap(text: &str, size: f64, max_w: f64) -> Vec<String> {
     let mut out = Vec::new();
@@ -122,4 +138,12 @@ pub fn title_in<DB: DrawingBackend>(
     }
     let h = MARGIN + lines.len() as f64 * step + 10.0;
     Ok(area.clone().margin(h.round() as i32, 0, 0, 0))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn esc_escapes_five_characters() {
+        assert_eq!(super::esc(r#"a & b < c > d "e" 'f' α"#), "a &amp; b &lt; c &gt; d &quot;e&quot; &#39;f&#39; α");
+    }
 }

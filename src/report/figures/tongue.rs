@@ -14,7 +14,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::FigureError;
-use super::canvas::{self, Canvas, Drawn, Figure};
+use super::canvas::{self, Canvas, Drawn, Figure, Rendered};
 use super::heat_map::{self, HeatMap, PanelStyle};
 use super::legend::{self, Entry, Swatch};
 use super::mesh;
@@ -36,7 +36,7 @@ pub struct Tongue {
 }
 
 /// Writes `tongue` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn tongue(stem: &Path, tongue: &Tongue) -> Result<(), FigureError> {
+pub fn tongue(stem: &Path, tongue: &Tongue) -> Result<Rendered, FigureError> {
     canvas::render(stem, tongue)
 }
 
