@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::FigureError;
-use super::canvas::{self, Canvas, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, Drawn, Figure, Hover, OrDraw, Rendered, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
@@ -33,10 +33,19 @@ pub struct HeatMap {
     pub x_values: Vec<f64>,
     pub y_values: Vec<f64>,
     pub z: Vec<Vec<f64>>,
+    /// A fixed colour range (e.g. 0..1 for a fraction); None: the range of the finite values.
+    pub z_range: Option<(f64, f64)>,
+    /// Per cell (`[row][col]`, like `z`): what a cell without a value shows
+    /// instead of "n/a" (e.g. "fell 3/3"); "" keeps "n/a".
+    pub cell_notes: Option<Vec<Vec<String>>>,
+    /// Per cell (`[row][col]`, like `z`): the text a pointer over it shows in the SVG.
+    pub hover: Option<Vec<Vec<String>>>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `map` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn heat_map(stem: &Path, map: &HeatMap) -> Result<(), FigureError> {
+pub fn heat_map(stem: &Path, map: &HeatMap) -> Result<Rendered, FigureError> {
     canvas::render(stem, map)
 }
 
@@ -62,7 +71,8 @@ pub const TOP: f64 = 14.0;
 const BAR_W: f64 = 28.0;
 /// Between the map and its colour bar, px.
 const BAR_GAP: f64 = 36.0;
-const MISSING_NOTE: &str = "hatched grey cells (n/a): no data (missing or non-finite value)";
+const MISSING_NOTE: &str =
+    "hatched grey cells: no data (n/a: missing or non-finite value; fell k/n: k of its n jobs fell)";
 
 /// Where things go.
 struct Layout {
@@ -87,6 +97,12 @@ struct Layout {
 impl HeatMap {
     fn has_missing(&self) -> bool {
         self.z.iter().flatten().any(|v| !v.is_finite())
+    }
+
+    /// What the cell `[row][col]` without a value shows: its note, or "n/a".
+    fn missing_text(&self, row: usize, col: usize) -> String {
+        let note = self.cell_notes.as_ref().and_then(|n| n.get(row)).and_then(|r| r.get(col));
+        note.filter(|n| !n.is_empty()).cloned().unwrap_or_else(|| "n/a".into())
     }
 
     fn finite(&self) -> Vec<f64> {
@@ -137,9 +153,11 @@ impl HeatMap {
         let (nx, ny) = (self.x_values.len(), self.y_values.len());
         let (cw, ch) = (l.plot_w / nx as f64, l.plot_h / ny as f64);
         let finite = self.finite();
-        let labels: Vec<Vec<String>> = (self.z.iter())
-            .map(|row| {
-                row.iter().map(|&v| if v.is_finite() { format::cell_label(v, &finite) } else { "n/a".into() }).collect()
+        let labels: Vec<Vec<String>> = (self.z.iter().enumerate())
+            .map(|(r, row)| {
+                (row.iter().enumerate())
+                    .map(|(k, &v)| if v.is_finite() { format::cell_label(v, &finite) } else { self.missing_text(r, k) })
+                    .collect()
             })
             .collect();
         // Annotations: the largest size that fits every cell, none below 12 px.
@@ -149,6 +167,10 @@ impl HeatMap {
         for (row, zrow) in self.z.iter().enumerate() {
             for (col, &v) in zrow.iter().enumerate() {
                 let (x0, y0) = (col as f64, row as f64);
+                if let Some(text) = self.hover.as_ref().and_then(|h| h.get(row)).and_then(|r| r.get(col)) {
+                    let (a, b) = (chart.backend_coord(&(x0, y0 + 1.0)), chart.backend_coord(&(x0 + 1.0, y0)));
+                    c.hover(Hover::Rect { x: a.0, y: a.1, w: b.0 - a.0, h: b.1 - a.1, text: text.clone() });
+                }
                 let text = if v.is_finite() {
                     let fill = viridis((v - l.z_lo) / (l.z_hi - l.z_lo));
                     chart
@@ -279,6 +301,10 @@ fn thin(labels: &[String], spacing: f64, extent: &dyn Fn(&str) -> f64, gap: f64)
 }
 
 impl Figure for HeatMap {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         if self.z.len() != self.y_values.len() {
             return Err(FigureError::InvalidInput(format!(
@@ -287,18 +313,97 @@ impl Figure for HeatMap {
                 self.y_values.len()
             )));
         }
-        match self.z.iter().enumerate().find(|(_, row)| row.len() != self.x_values.len()) {
-            Some((i, row)) => Err(FigureError::InvalidInput(format!(
+        if let Some((i, row)) = self.z.iter().enumerate().find(|(_, row)| row.len() != self.x_values.len()) {
+            return Err(FigureError::InvalidInput(format!(
                 "heat map row {i} has {} values but there are {} x values",
                 row.len(),
                 self.x_values.len()
-            ))),
-            None => Ok(()),
+            )));
+        }
+        let fits = |n: &Vec<Vec<String>>| n.len() == self.z.len() && n.iter().all(|r| r.len() == self.x_values.len());
+        match (&self.cell_notes, &self.hover) {
+            (Some(n), _) if !fits(n) => {
+                Err(FigureError::InvalidInput("heat map cell notes do not have the shape of z".into()))
+            }
+            (_, Some(h)) if !fits(h) => {
+                Err(FigureError::InvalidInput("heat map hover texts do not have the shape of z".into()))
+            }
+            _ => Ok(()),
         }
     }
 
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<DB>) -> Drawn {
         let body = text::title(c, &self.title)?;
-        self.draw_in(c, &body, PanelStyle::ALONE)
+        self.draw_in(c, &body, PanelStyle { z_range: self.z_range, ..PanelStyle::ALONE })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn svg(map: &HeatMap) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        canvas::render(&dir.path().join("m"), map).unwrap();
+        std::fs::read_to_string(dir.path().join("m.svg")).unwrap()
+    }
+
+    fn hex(c: RGBColor) -> String {
+        format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+    }
+
+    #[test]
+    fn hover_targets_name_each_cell_and_fell_cells_say_so() {
+        let dir = tempfile::tempdir().unwrap();
+        let texts =
+            vec![vec!["a: 0.5".to_string(), "b: 0.75".into()], vec!["c <1>".into(), "d: no value, 3 fell".into()]];
+        let map = HeatMap {
+            x_values: vec![0.0, 1.0],
+            y_values: vec![1e-4, 1e-3],
+            z: vec![vec![0.5, 0.75], vec![0.2, f64::NAN]],
+            hover: Some(texts),
+            ..Default::default()
+        };
+        let r = canvas::render(&dir.path().join("m"), &map).unwrap();
+        assert_eq!(r.hovers, 4);
+        assert_eq!(r.svg, std::fs::read_to_string(dir.path().join("m.svg")).unwrap(), "the file holds the same bytes");
+        let g = &r.svg[r.svg.find("<g class=\"gs-hover\"").expect("one hover group")..];
+        assert!(g.ends_with("</g>\n</svg>\n") || g.ends_with("</g>\n</svg>"), "the group is drawn last");
+        let rects: Vec<&str> = g.lines().filter(|l| l.starts_with("<rect")).collect();
+        assert_eq!(rects.len(), 4);
+        assert!(rects[2].contains("<title>c &lt;1&gt;</title>"), "{}", rects[2]);
+        assert!(rects[3].contains("<title>d: no value, 3 fell</title>"));
+        // Cells tile the map: the two of a row share their edge.
+        let num = |l: &str, a: &str| -> i32 {
+            l.split(&format!(" {a}=\"")).nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        };
+        assert_eq!(num(rects[0], "x") + num(rects[0], "width"), num(rects[1], "x"));
+        assert!(num(rects[0], "width") > 100 && num(rects[0], "height") > 100);
+        let plain = canvas::render(&dir.path().join("p"), &HeatMap { hover: None, ..map.clone() }).unwrap();
+        assert_eq!((plain.hovers, plain.svg.contains("gs-hover")), (0, false));
+        let bad = HeatMap { hover: Some(vec![vec![]]), ..map };
+        assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn a_cell_without_a_value_says_why_and_a_fixed_range_colours_fractions() {
+        let map = HeatMap {
+            x_values: vec![0.0, 1.0, 2.0],
+            y_values: vec![1e-4],
+            z: vec![vec![0.5, 0.75, f64::NAN]],
+            ..Default::default()
+        };
+        let plain = svg(&map);
+        assert!(plain.contains(">\nn/a\n</text>") && !plain.contains("fell 3/3"));
+        // The data's range: 0.5 is the low end, 0.75 the high end.
+        assert!(plain.contains(&hex(viridis(0.0))) && plain.contains(&hex(viridis(1.0))));
+        let notes = Some(vec![vec![String::new(), String::new(), "fell 3/3".into()]]);
+        let noted = svg(&HeatMap { z_range: Some((0.0, 1.0)), cell_notes: notes, ..map.clone() });
+        assert!(noted.contains(">\nfell 3/3\n</text>") && !noted.contains(">\nn/a\n</text>"));
+        assert!(noted.contains(MISSING_NOTE));
+        assert!(noted.contains(&hex(viridis(0.5))) && noted.contains(&hex(viridis(0.75))));
+        assert!(!noted.contains(&hex(viridis(1.0))), "nothing reaches the top of 0..1");
+        let bad = HeatMap { cell_notes: Some(vec![vec![]]), ..map };
+        assert!(matches!(bad.validate(), Err(FigureError::InvalidInput(_))));
     }
 }

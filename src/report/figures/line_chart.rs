@@ -13,7 +13,7 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use super::canvas::{self, Canvas, DrawError, Drawn, Figure, OrDraw, text_width};
+use super::canvas::{self, Canvas, DrawError, Drawn, Figure, Hover, OrDraw, Rendered, text_width};
 use super::legend::{self, Chart, Entry, Mark, Shape, Swatch};
 use super::mesh::{self, Mesh};
 use super::scale::Scale;
@@ -35,12 +35,17 @@ pub struct LineChart {
     pub series: Vec<Series>,
     pub h_lines: Vec<RefLine>,
     pub v_lines: Vec<RefLine>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `chart` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<(), FigureError> {
+pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<Rendered, FigureError> {
     canvas::render(stem, chart)
 }
+
+/// The legend entry of the × drawn where every replicate of a point fell.
+pub const FELL_LABEL: &str = "× every replicate fell";
 
 /// Gap between the plot and the legend, px.
 const LEGEND_GAP: f64 = 20.0;
@@ -55,6 +60,7 @@ struct Layout {
     bottom: f64,
     right: f64,
     plot_w: f64,
+    plot_h: f64,
 }
 
 impl Layout {
@@ -82,7 +88,7 @@ impl Layout {
             let over = x.ticks.iter().map(|(u, l)| px(*u) + ticks(l) / 2.0 - plot_w).fold(0.0, f64::max);
             if over + 4.0 <= right_pad || right_pad > 200.0 {
                 let right = MARGIN + legend_room + right_pad;
-                return Layout { x, y, x_desc, y_desc, left, bottom, right, plot_w };
+                return Layout { x, y, x_desc, y_desc, left, bottom, right, plot_w, plot_h };
             }
             right_pad = over + 4.0;
         }
@@ -113,6 +119,9 @@ impl LineChart {
         }
         if self.series.iter().any(Series::has_ci) {
             out.push(Entry { label: "95% confidence interval".into(), swatch: Swatch::ErrorBar });
+        }
+        if self.series.iter().any(|s| s.fell_points().next().is_some()) {
+            out.push(Entry { label: FELL_LABEL.into(), swatch: Swatch::Fell });
         }
         out
     }
@@ -181,8 +190,24 @@ impl LineChart {
             let (m, color) = (series_marker(i), series_color(i));
             let shape = Shape::Marker { marker: m, r: 7.0, color };
             chart.draw_series(pts.iter().map(|p| Mark { at: (p.x, p.y), shape })).or_draw()?;
+            for p in pts {
+                hover_at(c, chart, (p.x, p.y), self.series[i].hover_text(p.i));
+            }
         }
-        Ok(points.iter().any(|p| !p.is_empty()))
+        // Points where every replicate fell: an × at the bottom of the plot.
+        let bottom = l.y.u0 + 12.0 * l.y.per_px(l.plot_h);
+        let mut fell = false;
+        for (i, s) in self.series.iter().enumerate() {
+            let shape = Shape::Marker { marker: Marker::Cross, r: 6.0, color: series_color(i) };
+            let at: Vec<(f64, usize)> =
+                s.fell_indices().filter_map(|k| l.x.u(s.x[k]).map(|u| (u + du(i), k))).collect();
+            fell |= !at.is_empty();
+            chart.draw_series(at.iter().map(|&(u, _)| Mark { at: (u, bottom), shape })).or_draw()?;
+            for (u, k) in at {
+                hover_at(c, chart, (u, bottom), s.hover_text(k));
+            }
+        }
+        Ok(fell || points.iter().any(|p| !p.is_empty()))
     }
 
     /// "//" marks where a log axis breaks, on the axis lines.
@@ -200,6 +225,12 @@ impl LineChart {
     }
 }
 
+/// A hover target over the marker at `at` (scale units), in root pixels.
+fn hover_at<DB: DrawingBackend>(c: &Canvas<DB>, chart: &Chart<'_, DB>, at: (f64, f64), text: String) {
+    let (cx, cy) = chart.backend_coord(&at);
+    c.hover(Hover::Circle { cx, cy, r: 9, text });
+}
+
 /// A drawable point in scale units, its CI, and its run: consecutive points of
 /// one run are joined by a line.
 struct Point {
@@ -207,6 +238,8 @@ struct Point {
     y: f64,
     ci: Option<(f64, f64)>,
     run: usize,
+    /// Its index in the series.
+    i: usize,
 }
 
 /// The drawable points of `s`, shifted by `du` scale units. A gap (a point
@@ -226,13 +259,17 @@ fn points(s: &Series, l: &Layout, du: f64) -> Vec<Point> {
         };
         let slot = l.x.in_slot(s.x[i]) || l.y.in_slot(s.y[i]);
         run += usize::from(slot);
-        out.push(Point { x: x + du, y, ci, run });
+        out.push(Point { x: x + du, y, ci, run, i });
         run += usize::from(slot);
     }
     out
 }
 
 impl Figure for LineChart {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         self.series.iter().try_for_each(Series::validate)
     }
@@ -269,5 +306,65 @@ impl Figure for LineChart {
         Self::draw_breaks(&mut chart, &l)?;
         let beside = body.margin(0, 0, (f64::from(w) - MARGIN - legend_w - LEGEND_GAP).round() as i32, 0);
         legend::draw(c, &beside, &entries, (LEGEND_GAP as i32, TOP as i32))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hover_targets_sit_on_the_markers() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = |label: &str, y: Vec<f64>| Series {
+            label: label.into(),
+            x: vec![0.0, 1.0, 2.0],
+            hover: Some(y.iter().map(|v| format!("{label} & \"{v}\"")).collect()),
+            y,
+            all_fell: Some(vec![false, false, true]),
+            ..Default::default()
+        };
+        let chart = LineChart {
+            series: vec![s("a", vec![1.0, 0.5, f64::NAN]), Series { all_fell: None, ..s("b", vec![0.9, 0.4, 0.1]) }],
+            ..Default::default()
+        };
+        let r = canvas::render(&dir.path().join("h"), &chart).unwrap();
+        // a: two markers and one x; b: three markers (its last point has a value).
+        assert_eq!(r.hovers, 6);
+        let g = &r.svg[r.svg.find("<g class=\"gs-hover\"").unwrap()..];
+        let circles: Vec<&str> = g.lines().filter(|l| l.starts_with("<circle")).collect();
+        assert_eq!(circles.len(), 6);
+        assert!(circles[0].contains("<title>a &amp; &quot;1&quot;</title>"), "{}", circles[0]);
+        // Each target is centred on a marker the chart drew (its circle or polygon's centre).
+        let num = |l: &str, a: &str| -> i32 {
+            l.split(&format!(" {a}=\"")).nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        };
+        let body = &r.svg[..r.svg.find("<g class=\"gs-hover\"").unwrap()];
+        let (cx, cy) = (num(circles[0], "cx"), num(circles[0], "cy"));
+        assert!(body.contains(&format!("<circle cx=\"{cx}\" cy=\"{cy}\" r=\"7\"")), "a's first marker at {cx},{cy}");
+        assert!(circles.iter().all(|c| num(c, "r") == 9));
+        let again = canvas::render(&dir.path().join("h2"), &chart).unwrap();
+        assert_eq!(again.svg, r.svg, "drawn twice: the same bytes");
+    }
+
+    #[test]
+    fn points_where_every_replicate_fell_get_an_x_and_a_legend_entry() {
+        let dir = tempfile::tempdir().unwrap();
+        let nan = f64::NAN;
+        let s =
+            Series { label: "α = 1e-4".into(), x: vec![0.0, 1.0, 2.0], y: vec![1.0, 0.7, nan], ..Default::default() };
+        let draw = |s: Series, name: &str| {
+            let chart = LineChart { series: vec![s], ..Default::default() };
+            canvas::render(&dir.path().join(name), &chart).unwrap();
+            std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap()
+        };
+        let cross = "stroke=\"#0072B2\" stroke-width=\"3\"";
+        let plain = draw(s.clone(), "plain");
+        assert!(!plain.contains(FELL_LABEL) && !plain.contains(cross));
+        let fell = draw(Series { all_fell: Some(vec![false, false, true]), ..s.clone() }, "fell");
+        assert!(fell.contains(FELL_LABEL));
+        assert_eq!(fell.matches(cross).count(), 2, "one × of two strokes in the series' colour");
+        let bad = Series { all_fell: Some(vec![true]), ..s };
+        assert!(LineChart { series: vec![bad], ..Default::default() }.validate().is_err());
     }
 }

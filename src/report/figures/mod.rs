@@ -43,6 +43,12 @@
 //!   data" note) instead of failing. Mismatched lengths are
 //!   [`FigureError::InvalidInput`], and nothing is written for them. Nothing
 //!   here panics on user data.
+//! * **What stands behind a figure** is said on it: a footnote strip below
+//!   the plot (`Figure::footnote`), and in the SVG an invisible hover layer
+//!   (`<g class="gs-hover">`, one `<circle>` or `<rect>` with a `<title>`
+//!   per marker or heat-map cell) that shows each value where the pointer
+//!   is. Drawing returns a [`Rendered`]: the SVG text, which is the `.svg`
+//!   file's bytes, and the number of hover targets.
 //! * **Determinism.** The same input gives byte-identical SVG and PNG files
 //!   (no timestamps, no hash-map iteration, no randomness).
 
@@ -62,10 +68,10 @@ mod tongue;
 
 use std::path::PathBuf;
 
-pub use canvas::{DrawError, files};
+pub use canvas::{DrawError, Hover, Rendered, files};
 pub use heat_map::{HeatMap, heat_map};
 pub use indices::{Indices, indices};
-pub use learning_curves::{LearningCurves, Panel, Phase, learning_curves};
+pub use learning_curves::{LearningCurves, Palette, Panel, Phase, learning_curves};
 pub use line_chart::{LineChart, RefLine, line_chart};
 pub use tongue::{Tongue, tongue};
 
@@ -82,9 +88,32 @@ pub struct Series {
     pub y_low: Option<Vec<f64>>,
     /// Upper 95 % CI bound per point (same length as `y`), if known.
     pub y_high: Option<Vec<f64>>,
+    /// Per point (same length as `y`): whether every replicate behind it
+    /// fell, so that it has no value; a line chart marks such points with an
+    /// × at the bottom of the plot instead of leaving them out unsaid.
+    pub all_fell: Option<Vec<bool>>,
+    /// Per point (same length as `y`): the text a pointer over its marker
+    /// shows in the SVG ("" for none).
+    pub hover: Option<Vec<String>>,
 }
 
 impl Series {
+    /// The x of each point where every replicate fell (finite x only).
+    fn fell_points(&self) -> impl Iterator<Item = f64> + '_ {
+        self.fell_indices().map(|i| self.x[i])
+    }
+
+    /// The index of each point where every replicate fell (finite x only).
+    fn fell_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        let fell = self.all_fell.iter().flatten();
+        self.x.iter().zip(fell).enumerate().filter(|(_, (x, f))| **f && x.is_finite()).map(|(i, _)| i)
+    }
+
+    /// The hover text of point `i` ("" for none).
+    fn hover_text(&self, i: usize) -> String {
+        self.hover.as_ref().and_then(|h| h.get(i)).cloned().unwrap_or_default()
+    }
+
     fn has_ci(&self) -> bool {
         self.y_low.is_some() || self.y_high.is_some()
     }
@@ -107,7 +136,11 @@ impl Series {
                 return Err(invalid(name, b.len()));
             }
         }
-        Ok(())
+        match (&self.all_fell, &self.hover) {
+            (Some(f), _) if f.len() != self.y.len() => Err(invalid("all_fell", f.len())),
+            (_, Some(h)) if h.len() != self.y.len() => Err(invalid("hover", h.len())),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -186,7 +219,14 @@ mod tests {
             s.validate().unwrap_err().to_string(),
             "invalid figure input: series \"a\": 2 x values but 1 y values"
         );
-        let s = Series { label: "b".into(), x: vec![1.0], y: vec![1.0], y_low: Some(vec![]), y_high: None };
+        let s = Series {
+            label: "b".into(),
+            x: vec![1.0],
+            y: vec![1.0],
+            y_low: Some(vec![]),
+            y_high: None,
+            ..Default::default()
+        };
         assert_eq!(
             s.validate().unwrap_err().to_string(),
             "invalid figure input: series \"b\": 0 y_low values but 1 y values"

@@ -14,7 +14,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::FigureError;
-use super::canvas::{self, Canvas, Drawn, Figure};
+use super::canvas::{self, Canvas, Drawn, Figure, Rendered};
 use super::heat_map::{self, HeatMap, PanelStyle};
 use super::legend::{self, Entry, Swatch};
 use super::mesh;
@@ -31,10 +31,12 @@ pub struct Tongue {
     /// The shared colour range, e.g. (0, 1) for a share.
     pub z_range: (f64, f64),
     pub panels: Vec<HeatMap>,
+    /// One line below the plot: what stands behind it ("" for none).
+    pub footnote: String,
 }
 
 /// Writes `tongue` as `<stem>.svg` and `<stem>.png` (parent folders created).
-pub fn tongue(stem: &Path, tongue: &Tongue) -> Result<(), FigureError> {
+pub fn tongue(stem: &Path, tongue: &Tongue) -> Result<Rendered, FigureError> {
     canvas::render(stem, tongue)
 }
 
@@ -56,6 +58,10 @@ impl Tongue {
 }
 
 impl Figure for Tongue {
+    fn footnote(&self) -> &str {
+        &self.footnote
+    }
+
     fn validate(&self) -> Result<(), FigureError> {
         if self.panels.is_empty() {
             return Err(FigureError::InvalidInput("the tongue figure has no panels".into()));
@@ -110,6 +116,7 @@ mod tests {
             x_values: vec![3.70, 3.71, 3.72],
             y_values: vec![0.05, 0.1],
             z,
+            ..Default::default()
         }
     }
 
@@ -119,6 +126,7 @@ mod tests {
             z_label: "share locked".into(),
             z_range: (0.0, 1.0),
             panels: (0..n).map(|i| panel(&format!("mode {i}"), vec![vec![0.0, 0.5, 1.0]; 2])).collect(),
+            ..Default::default()
         }
     }
 
