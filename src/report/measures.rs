@@ -73,4 +73,10 @@ mod tests {
         assert_eq!(description("energy"), "energy-rate reduction over the adaptation phase");
         assert_eq!(description("other"), "");
     }
+
+    #[test]
+    fn the_layout_knows_the_breakdown_measures() {
+        let names: Vec<&str> = MEASURES.iter().map(|(m, _)| *m).collect();
+        assert_eq!(names, crate::sweep::layout::BREAKDOWN_MEASURES);
+    }
 }

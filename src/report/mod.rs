@@ -24,6 +24,7 @@ pub mod error;
 pub mod figures;
 pub mod format;
 pub mod measures;
+pub mod names;
 pub mod notes;
 pub mod output;
 pub mod plots;

@@ -126,16 +126,44 @@ fn is_sweep_name(s: &str) -> bool {
 const REPORT_TABLES: [&str; 6] =
     ["aggregate", "breakdown", "convergence", "entrainment", "entrainment_periods", "sensitivity"];
 
-/// A figure's stem as the report names it.
+/// The measures a breakdown figure or heat map draws (`report::MEASURES`;
+/// a test there keeps the two lists equal: the sweep layer imports nothing
+/// of the report).
+pub const BREAKDOWN_MEASURES: [&str; 2] = ["sla", "energy"];
+
+/// Figure kinds drawn once per report (or per combination of values).
+const SINGLE_KINDS: [&str; 3] = ["entrainment_tongue", "learning_curves", "convergence"];
+
+/// A figure's stem as the report names it (`report::names`): the old
+/// numbered forms (`breakdown_sla_3`, `convergence_0`), a one-figure kind
+/// alone, or `<kind>_<rest>` where rest is 1 to 200 bytes of
+/// `[A-Za-z0-9._=-]` that either names a panel's values (holds `=`) or is a
+/// measure the kind draws. Kept strict: a user's `breakdown_draft.svg` is
+/// not ours, and a report never removes it.
 fn is_figure_stem(s: &str) -> bool {
-    if s == "entrainment_tongue" || s == "learning_curves" || s.strip_prefix("convergence_").is_some_and(digits) {
+    if SINGLE_KINDS.contains(&s) || s.strip_prefix("convergence_").is_some_and(digits) {
         return true;
     }
-    let prefixes = ["breakdown_", "heatmap_", "sobol_", "morris_"];
-    let Some(rest) = prefixes.iter().find_map(|p| s.strip_prefix(p)) else {
+    let stem_chars = |r: &str| {
+        !r.is_empty() && r.len() <= 200 && r.bytes().all(|b| b.is_ascii_alphanumeric() || b"._=-".contains(&b))
+    };
+    let measure_chars = |r: &str| stem_chars(r) && !r.contains('=');
+    let old = ["breakdown_", "heatmap_", "sobol_", "morris_"];
+    if let Some(rest) = old.iter().find_map(|p| s.strip_prefix(p))
+        && rest.rsplit_once('_').is_some_and(|(measure, k)| is_tag(measure) && digits(k))
+    {
+        return true;
+    }
+    let Some((kind, rest)) = s.split_once('_').filter(|(_, r)| stem_chars(r)) else {
         return false;
     };
-    rest.rsplit_once('_').is_some_and(|(measure, k)| is_tag(measure) && digits(k))
+    let draws = match kind {
+        "breakdown" | "heatmap" => BREAKDOWN_MEASURES.contains(&rest),
+        "quicklook" | "sobol" | "morris" => measure_chars(rest),
+        "convergence" => false,
+        _ => return false,
+    };
+    rest.contains('=') || draws
 }
 
 /// Whether `name` is a name the file system's client or the desktop makes
@@ -205,7 +233,7 @@ fn file_role(place: Place, name: &str) -> Option<Role> {
         },
         Place::Report => match (stem, ext) {
             (t, "parquet" | "csv") if REPORT_TABLES.contains(&t) => Role::ReportFile,
-            ("report", "md") | ("boundary", "svg" | "png") => Role::ReportFile,
+            ("report", "md" | "html") | ("boundary", "svg" | "png") => Role::ReportFile,
             _ => return None,
         },
         Place::ReportFigures => match ext {
@@ -385,6 +413,23 @@ mod tests {
             (Place::Report, "sensitivity.parquet", false, Role::ReportFile),
             (Place::ReportFigures, "sobol_split_energy_reduction_1.svg", false, Role::ReportFigure),
             (Place::ReportFigures, "morris_sla_0.png", false, Role::ReportFigure),
+            (Place::Report, "report.html", false, Role::ReportFile),
+            (Place::ReportFigures, "convergence.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "breakdown_sla.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "heatmap_energy.png", false, Role::ReportFigure),
+            (
+                Place::ReportFigures,
+                "breakdown_sla_exploration_std=2e-4_memory_length=30_trust_region=0.25.svg",
+                false,
+                Role::ReportFigure,
+            ),
+            (Place::ReportFigures, "heatmap_sla_protocol=classic-split.png", false, Role::ReportFigure),
+            (Place::ReportFigures, "convergence_energy_weight=0.75_trust_region=0.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "sobol_sla_trust_region=0.25.png", false, Role::ReportFigure),
+            (Place::ReportFigures, "sobol_split.energy_reduction.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "morris_fell_x=1_2.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "quicklook_split.sla_learning.svg", false, Role::ReportFigure),
+            (Place::ReportFigures, "quicklook_fell.png", false, Role::ReportFigure),
         ];
         for (place, name, folder, want) in ours {
             assert_eq!(role(place, name, folder), Some(want), "{place:?} {name}");
@@ -411,6 +456,17 @@ mod tests {
             (Place::Report, "mine.csv", false),
             (Place::ReportFigures, "mine.svg", false),
             (Place::ReportFigures, "convergence_x.svg", false),
+            (Place::ReportFigures, "breakdown_draft.svg", false),
+            (Place::ReportFigures, "heatmap_draft.png", false),
+            (Place::ReportFigures, "breakdown_sla_a b.svg", false),
+            (Place::ReportFigures, "quicklook_x/y.svg", false),
+            (Place::ReportFigures, "heatmap_.svg", false),
+            (Place::ReportFigures, "quicklook_.svg", false),
+            (Place::ReportFigures, "quicklook.svg", false),
+            (Place::ReportFigures, "breakdown.svg", false),
+            (Place::ReportFigures, "report.html", false),
+            (Place::ReportFigures, "breakdown_sla=1.pdf", false),
+            (Place::Report, "report.htm", false),
         ];
         for (place, name, folder) in foreign {
             assert_eq!(role(place, name, folder), None, "{place:?} {name}");
