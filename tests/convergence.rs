@@ -51,12 +51,16 @@ fn the_convergence_table_of_a_traced_sweep() {
     assert_eq!(floats(&t, "learner.learning_rate"), [1e-4, 1e-4, 3e-4, 3e-4]);
     assert_eq!(floats(&t, "replicates"), [3.0; 4]);
     assert_eq!(floats(&t, "left_out"), [0.0; 4]);
-    // One figure: the learning rate is its series.
-    let svg = std::fs::read_to_string(out.join("report/figures/convergence_0.svg")).unwrap();
+    // One figure, named by its kind alone (no other axis varies): the learning rate is its series.
+    let svg = std::fs::read_to_string(out.join("report/figures/convergence.svg")).unwrap();
     assert!(svg.contains("α = 1e-4") && svg.contains("α = 3e-4"), "the series are the learning rates");
-    assert!(!out.join("report/figures/convergence_1.svg").exists());
+    let figures: Vec<String> = (std::fs::read_dir(out.join("report/figures")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.starts_with("convergence"))
+        .collect();
+    assert_eq!(figures.len(), 2, "no other convergence figure: {figures:?}");
     for ext in ["svg", "png"] {
-        let p = out.join(format!("report/figures/convergence_0.{ext}"));
+        let p = out.join(format!("report/figures/convergence.{ext}"));
         assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
     }
 

@@ -302,12 +302,20 @@ fn report_writes_the_indices_of_each_measure_per_grid_cell_and_their_figures() {
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
     assert_eq!(figures.len(), 8, "sla and energy, two cells, svg and png: {figures:?}");
-    for f in ["sobol_sla_0.png", "sobol_sla_1.svg", "sobol_split_energy_reduction_1.png"] {
+    for f in [
+        "sobol_sla_trust_region=0.png",
+        "sobol_sla_trust_region=0.25.svg",
+        "sobol_split.energy_reduction_trust_region=0.25.png",
+    ] {
         assert!(figures.iter().any(|g| g == f), "{f}: {figures:?}");
     }
     let md = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     assert!(
         md.contains("## sla (learner.trust_region = 0.25)") && md.contains("| parameter | S1 (95 %) | ST (95 %) |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("\n## Figures\n\nSensitivity:\n\n- `figures/sobol_sla_trust_region=0.svg` (`.png`): Sobol' indices of sla (learner.trust_region = 0)"),
         "{md}"
     );
     assert!(

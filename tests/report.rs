@@ -18,7 +18,13 @@ const LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
 /// `L0(alpha) / (1 + (k / c(alpha))^2)` with replicate offsets that cancel:
 /// relative learning is exactly 1/2 at k = c(alpha). Every job has `status`.
 fn synthetic(dir: &Path, levels: &[f64], status: &str) {
-    let schema = vec![
+    synthetic_over(dir, levels, status, &[]);
+}
+
+/// [`synthetic`], crossed with a swept `learner.memory_length` of `lengths`
+/// (none if empty): every length has the same learning.
+fn synthetic_over(dir: &Path, levels: &[f64], status: &str, lengths: &[f64]) {
+    let mut schema = vec![
         ColumnSpec::new("job_id", ColumnKind::Str),
         ColumnSpec::new("replicate", ColumnKind::I64),
         ColumnSpec::new("seed", ColumnKind::I64),
@@ -34,33 +40,42 @@ fn synthetic(dir: &Path, levels: &[f64], status: &str) {
         ColumnSpec::new("split.energy_reduction", ColumnKind::F64),
         ColumnSpec::new("split.sla_tau", ColumnKind::F64),
     ];
+    if !lengths.is_empty() {
+        schema.insert(3, ColumnSpec::new("learner.memory_length", ColumnKind::F64));
+    }
     let rates = [1e-5, 1e-4];
     let half_at: [f64; 2] = [2.0, 0.5]; // c(alpha)
     let mut rows = Vec::new();
-    for (ri, &rate) in rates.iter().enumerate() {
-        for &k in levels {
-            for rep in 0..3 {
-                let l0 = 0.2 * (ri + 1) as f64;
-                let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
-                // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
-                let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
-                let id = format!("{ri}{k}{rep}");
-                rows.push(vec![
-                    Cell::Str(id),
-                    Cell::I64(rep),
-                    Cell::I64(7),
-                    Cell::F64(rate),
-                    Cell::F64(k * 2e-4),
-                    Cell::F64(k),
-                    Cell::Str(status.into()),
-                    Cell::Null,
-                    Cell::Str(String::new()),
-                    Cell::Bool(status == "fell"),
-                    Cell::F64(-0.15),
-                    Cell::F64(-0.15 + learning),
-                    Cell::F64(0.05 * rel),
-                    Cell::F64(500.0),
-                ]);
+    for &length in if lengths.is_empty() { &[f64::NAN][..] } else { lengths } {
+        for (ri, &rate) in rates.iter().enumerate() {
+            for &k in levels {
+                for rep in 0..3 {
+                    let l0 = 0.2 * (ri + 1) as f64;
+                    let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
+                    // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
+                    let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
+                    let id = format!("{length}{ri}{k}{rep}");
+                    let mut row = vec![
+                        Cell::Str(id),
+                        Cell::I64(rep),
+                        Cell::I64(7),
+                        Cell::F64(rate),
+                        Cell::F64(k * 2e-4),
+                        Cell::F64(k),
+                        Cell::Str(status.into()),
+                        Cell::Null,
+                        Cell::Str(String::new()),
+                        Cell::Bool(status == "fell"),
+                        Cell::F64(-0.15),
+                        Cell::F64(-0.15 + learning),
+                        Cell::F64(0.05 * rel),
+                        Cell::F64(500.0),
+                    ];
+                    if !lengths.is_empty() {
+                        row.insert(3, Cell::F64(length));
+                    }
+                    rows.push(row);
+                }
             }
         }
     }
@@ -118,7 +133,8 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
         Some(Column::Str(v)) => assert_eq!(v.iter().filter(|m| *m == "sla").count(), 2),
         _ => panic!("no measure column"),
     }
-    for f in ["breakdown_sla_0", "heatmap_sla_0", "breakdown_energy_0", "heatmap_energy_0"] {
+    // One combination of the other axes: the figures are named by kind and measure alone.
+    for f in ["breakdown_sla", "heatmap_sla", "breakdown_energy", "heatmap_energy"] {
         for ext in ["svg", "png"] {
             let p = d.join(format!("report/figures/{f}.{ext}"));
             assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
@@ -128,6 +144,34 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
     let csv = std::fs::read_to_string(d.join("report/breakdown.csv")).unwrap();
     assert!(csv.lines().next().unwrap().ends_with(",beyond_tested_levels,status,status_reason"), "{csv}");
     assert!(csv.lines().skip(1).all(|l| l.ends_with(",false,halves,")), "{csv}");
+}
+
+#[test]
+fn every_panel_is_drawn_and_named_by_its_values() {
+    let d = scratch("report-panels");
+    let lengths: Vec<f64> = (1..=10).map(|k| 10.0 * k as f64).collect();
+    synthetic_over(&d, &LEVELS, "ok", &lengths);
+    ok(&gaitsweep(&["report", s(&d)]));
+    let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    let mut drawn: Vec<String> = (std::fs::read_dir(d.join("report/figures")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    drawn.sort();
+    let mut want = Vec::new();
+    for kind in ["breakdown", "heatmap"] {
+        for measure in ["sla", "energy"] {
+            for l in &lengths {
+                let stem = format!("{kind}_{measure}_memory_length={l}");
+                assert!(md.contains(&format!("- `figures/{stem}.svg` (`.png`): ")), "{stem} is in the index: {md}");
+                want.extend([format!("{stem}.png"), format!("{stem}.svg")]);
+            }
+        }
+    }
+    want.sort();
+    assert_eq!(drawn, want, "every panel, named by its value, and nothing else");
+    let line = md.lines().find(|l| l.starts_with("- `figures/breakdown_sla_memory_length=30.svg`")).unwrap();
+    assert!(line.ends_with("memory_length = 30; 3 replicates per point"), "{line}");
+    assert!(md.contains("\n## Figures\n\nBreakdown:\n\n") && !md.contains("Not drawn"), "{md}");
 }
 
 #[test]
@@ -215,7 +259,11 @@ fn nothing_to_measure_is_said_so() {
             md.contains(&format!("Note: sla: nothing to measure in any group ({why}): no breakdown figures")),
             "{md}"
         );
-        assert!(!d.join("report/figures/breakdown_sla_0.png").exists(), "{name}");
+        let drawn = std::fs::read_dir(d.join("report/figures")).into_iter().flatten();
+        let sla: Vec<String> = (drawn.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()))
+            .filter(|f| f.starts_with("breakdown_sla"))
+            .collect();
+        assert!(sla.is_empty(), "{name}: {sla:?}");
     }
 }
 

@@ -26,7 +26,8 @@ use std::sync::Arc;
 use super::data::{Data, cmp_keys, distinct, value_column, value_text};
 use super::error::ReportError;
 use super::figures::{LearningCurves, Panel, Series};
-use super::plots::short;
+use super::names::Value;
+use super::plots::{MAX_PANELS, Named, Panels, Plot, per, short};
 use super::stats::{mean_ci, t975};
 use super::stream::{Values, batches};
 use crate::biped::BipedModel;
@@ -200,7 +201,9 @@ struct Cell {
 /// The convergence table of a sweep and its figure.
 pub struct Convergence {
     pub table: Table,
-    pub figures: Vec<LearningCurves>,
+    pub figures: Vec<Named>,
+    /// The panels beyond [`MAX_PANELS`], by their names and values.
+    pub left_out: Vec<String>,
 }
 
 /// The convergence table of the sweep in `data.dir`, or `None` with a note
@@ -277,32 +280,42 @@ pub fn compute_with<F: FnMut(&Config, [f64; 2]) -> Result<Target, OptimumError>>
     let measured: Vec<Measured> = rows.iter().map(|(c, a)| measure(data, &cells[*c], *a, &splits)).collect();
     let asymmetries: Vec<usize> = rows.iter().map(|(_, a)| *a).collect();
     let table = build(&data.swept, &data.labels, &keys, &asymmetries, &measured);
-    Ok(Some(Convergence { table, figures: figures(data, &keys, &asymmetries, &measured) }))
+    let (figures, panels) = figures(data, &keys, &asymmetries, &measured);
+    notes.extend(panels.note("convergence"));
+    Ok(Some(Convergence { table, figures, left_out: panels.left_out }))
 }
 
 /// Strides between the figures' points.
 const FIGURE_STEP: usize = 10;
-
-/// Figures drawn at most (one per combination of the swept values other
-/// than the learning rate).
-pub const MAX_FIGURES: usize = 8;
 
 /// The swept column whose values are a figure's series.
 const RATE: &str = "learner.learning_rate";
 
 /// The distance of each cell's replicate mean to its optimum over the
 /// split's strides, one figure per combination of the swept values other
-/// than the learning rate (at most [`MAX_FIGURES`], in the table's order):
-/// step length above, step time below, one series per learning rate.
-fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Measured]) -> Vec<LearningCurves> {
+/// than the learning rate (every one up to [`MAX_PANELS`], in the table's
+/// order, named by its values; the rest listed): step length above, step
+/// time below, one series per learning rate.
+fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Measured]) -> (Vec<Named>, Panels) {
     let rate = data.swept.iter().position(|c| c == RATE);
     let others: Vec<usize> = (0..data.swept.len()).filter(|&j| Some(j) != rate).collect();
     let group = |k: &[f64]| others.iter().map(|&j| k[j]).collect::<Vec<f64>>();
     let groups = distinct(keys.iter().map(|k| group(k)).collect());
     let varying: Vec<usize> =
         (0..others.len()).filter(|&g| groups.iter().any(|k| k[g].total_cmp(&groups[0][g]).is_ne())).collect();
+    let columns: Vec<&str> = others.iter().map(|&j| data.swept[j].as_str()).collect();
+    let values: Vec<Vec<Value>> =
+        groups.iter().map(|g| columns.iter().zip(g).map(|(c, x)| data.name_value(c, *x)).collect()).collect();
+    let words: Vec<String> = (groups.iter())
+        .map(|g| {
+            let pairs =
+                columns.iter().zip(g).map(|(c, x)| format!("{} = {}", short(c), value_text(&data.labels, c, *x)));
+            pairs.collect::<Vec<_>>().join(", ")
+        })
+        .collect();
+    let panels = Panels::choose(&["convergence".to_string()], &columns, &values, &words, MAX_PANELS);
     let mut out = Vec::new();
-    for g in groups.iter().take(MAX_FIGURES) {
+    for (g, stem) in groups.iter().zip(&panels.stems) {
         let rows: Vec<usize> = (0..keys.len()).filter(|&i| cmp_keys(&group(keys[i]), g).is_eq()).collect();
         let series_label = |i: usize| match rate {
             Some(j) => format!("α = {}", value_text(&data.labels, RATE, keys[i][j])),
@@ -332,15 +345,17 @@ fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Meas
             })
             .collect();
         let of = if names.is_empty() { String::new() } else { format!(", {}", names.join(", ")) };
-        out.push(LearningCurves {
+        let curves = LearningCurves {
             title: format!("Distance to the steady-state optimum over the split ({WINDOW}-stride means{of})"),
             x_label: "strides after the split's ramp".into(),
             top: panel(0, "|step length asymmetry - optimum|"),
             bottom: panel(1, "|step time asymmetry - optimum|"),
             phases: Vec::new(),
-        });
+        };
+        let counts = per(rows.iter().map(|&i| measured[i].replicates), "replicates", "curve (their mean)");
+        out.push(Named::new(stem[0].clone(), "Convergence", Plot::Curves(curves), counts));
     }
-    out
+    (out, panels)
 }
 
 /// Reads the settled split strides of the jobs in `windows` (job id ->

@@ -106,6 +106,17 @@ impl Data {
         self.table.numbers(name).unwrap_or_else(|| vec![f64::NAN; self.rows])
     }
 
+    /// A swept value as a figure's name says it ([`super::names`]): a name
+    /// axis's name, a boolean column's `true`/`false`, or the number.
+    pub fn name_value(&self, column: &str, x: f64) -> super::names::Value {
+        use super::names::Value;
+        match (self.labels.get(column), self.table.get(column)) {
+            (Some(_), _) => Value::Name(value_text(&self.labels, column, x)),
+            (None, Some(Column::Bool(_) | Column::OptBool(_))) if !x.is_nan() => Value::Bool(x != 0.0),
+            _ => Value::Number(x),
+        }
+    }
+
     /// A column's values in ok jobs, NaN elsewhere.
     pub fn ok_only(&self, values: Vec<f64>) -> Vec<f64> {
         values.into_iter().zip(&self.ok).map(|(x, ok)| if *ok { x } else { f64::NAN }).collect()

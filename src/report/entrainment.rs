@@ -20,6 +20,7 @@ use super::data::{Data, cmp_keys, distinct};
 use super::error::ReportError;
 use super::figures::{HeatMap, Tongue};
 use super::format::number;
+use super::plots::per;
 use super::plots::{Named, Plot};
 use crate::biped::metric;
 use crate::config::Config;
@@ -386,7 +387,8 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
         format!("Entrainment: share of replicates locked ({}.pulse_locking > each panel's lock_threshold)", e.phase)
     };
     let tongue = Tongue { title, z_label: "share of replicates locked".into(), z_range: (0.0, 1.0), panels };
-    Named { name: "entrainment_tongue".into(), plot: Plot::Tongue(tongue) }
+    let jobs = e.bands.iter().flat_map(|b| b.periods.iter().map(|p| p.jobs()));
+    Named::new("entrainment_tongue".into(), "Entrainment", Plot::Tongue(tongue), per(jobs, "jobs", "cell"))
 }
 
 /// The pulse phase: the last phase whose `pulse_locking` column has a value.

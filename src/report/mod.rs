@@ -40,6 +40,7 @@ pub use measures::MEASURES;
 
 use data::{Data, SweepAxes};
 use output::Output;
+pub use plots::MAX_PANELS;
 use plots::{Named, Plot};
 
 /// Options of `gaitsweep report`.
@@ -91,6 +92,31 @@ pub struct Report {
     pub labels: data::Labels,
     /// A design's indices, in words (the table is `report/sensitivity.*`).
     pub sensitivity: Option<sensitivity::Sensitivity>,
+    /// The figures drawn, in the index's order.
+    pub figures: Vec<FigureEntry>,
+    /// The panels not drawn (beyond [`plots::MAX_PANELS`]), by their names and values.
+    pub left_out: Vec<String>,
+}
+
+/// A figure in the report's index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureEntry {
+    /// The file name without extension (`figures/STEM.svg`, `.png`).
+    pub stem: String,
+    pub group: &'static str,
+    pub caption: String,
+    pub counts: String,
+}
+
+impl FigureEntry {
+    fn of(fig: &Named) -> FigureEntry {
+        FigureEntry {
+            stem: fig.name.clone(),
+            group: fig.group,
+            caption: fig.caption.clone(),
+            counts: fig.counts.clone(),
+        }
+    }
 }
 
 /// Builds the report of the sweep in `dir` into `dir/report/`.
@@ -129,28 +155,36 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     }
     let aggregate = aggregate::table(&data, &manifest, &absolute, &relative);
     let mut figures: Vec<Named> = Vec::new();
+    let mut left_out = Vec::new();
     let mut breakdown = None;
     if axes.noise.is_some() {
         let (rows, curves) = breakdown::compute(&data, &axes, &absolute, &relative);
-        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &data.labels, &mut notes));
+        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &data, &mut notes, &mut left_out));
         breakdown = Some((breakdown::table(&rows, &curves.group_names, &data.labels), rows));
     }
     if let Some(e) = &entrainment {
         figures.push(entrainment::tongue_figure(e));
     }
     if let Some(curves) = curves::learning_curves(&data, &manifest, &axes, &opts.curves, &mut notes)? {
-        figures.push(Named { name: "learning_curves".into(), plot: Plot::Curves(curves) });
+        let counts = "one job (one replicate's trace) per curve".into();
+        figures.push(Named::new("learning_curves".into(), "Learning curves", Plot::Curves(curves), counts));
     }
-    let convergence = convergence::compute(&data, &manifest, &mut notes)?;
-    if let Some(c) = &convergence {
-        for (k, f) in c.figures.iter().enumerate() {
-            figures.push(Named { name: format!("convergence_{k}"), plot: Plot::Curves(f.clone()) });
-        }
+    let mut convergence = convergence::compute(&data, &manifest, &mut notes)?;
+    if let Some(c) = &mut convergence {
+        figures.append(&mut c.figures);
+        left_out.append(&mut c.left_out);
     }
 
     // Everything is known: write.
     let out = Output::new(dir, &manifest);
-    let mut rep = Report { noise_axis: axes.noise.clone(), notes, labels: data.labels.clone(), ..Report::default() };
+    let mut rep = Report {
+        noise_axis: axes.noise.clone(),
+        notes,
+        labels: data.labels.clone(),
+        figures: figures.iter().map(FigureEntry::of).collect(),
+        left_out,
+        ..Report::default()
+    };
     rep.files.extend(out.table("aggregate", &aggregate)?);
     if let Some(e) = entrainment {
         let meta = e.metadata();

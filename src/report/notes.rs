@@ -6,7 +6,7 @@ use super::breakdown::Status;
 use super::data::value_text;
 use super::entrainment::{BAND_SHARE, Band, Entrainment, ThresholdSource, drift_resolution, locks_when};
 use super::format::number;
-use super::plots::short;
+use super::plots::{MAX_PANELS, short};
 
 /// Thresholds at which `report.md` shows the bands, besides the one used.
 pub const SENSITIVITY_THRESHOLDS: [f64; 4] = [0.8, 0.9, 0.95, 0.99];
@@ -118,8 +118,9 @@ pub fn sensitivity_markdown(
     design: &str,
     measures: &[super::sensitivity::Measure],
     results: &[super::sensitivity::ResultWords],
-    notes: &[String],
+    rep: &Report,
 ) -> String {
+    let notes = &rep.notes;
     let mut s = String::from("# gaitsweep report: sensitivity indices\n\n");
     s += &format!(
         "Design: {design}. Indices by SALib 1.6's estimators (`sensitivity.parquet` / `.csv`); ranges are 95 % \
@@ -144,11 +145,43 @@ pub fn sensitivity_markdown(
         }
         s += &format!("\n{}.\n", r.counts);
     }
+    s += &figure_index(rep);
     if !notes.is_empty() {
         s += "\n## Notes\n\n";
         for n in notes {
             s += &format!("- {n}\n");
         }
+    }
+    s
+}
+
+/// The `## Figures` section: each figure drawn, in order (its files, what it
+/// shows, how many jobs stand behind it), then the panels not drawn.
+pub fn figure_index(rep: &Report) -> String {
+    if rep.figures.is_empty() && rep.left_out.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("\n## Figures\n\n");
+    let mut group = "";
+    for f in &rep.figures {
+        if f.group != group {
+            if !group.is_empty() {
+                s += "\n";
+            }
+            group = f.group;
+            s += &format!("{group}:\n\n");
+        }
+        s += &format!("- `figures/{0}.svg` (`.png`): {1}; {2}\n", f.stem, f.caption, f.counts);
+    }
+    if !rep.figures.is_empty() {
+        s += "\n";
+    }
+    if !rep.left_out.is_empty() {
+        s += &format!("Not drawn ({} panels beyond {} per measure and kind):\n\n", rep.left_out.len(), MAX_PANELS);
+        for l in &rep.left_out {
+            s += &format!("- {l}\n");
+        }
+        s += "\n";
     }
     s
 }
@@ -181,6 +214,7 @@ pub fn markdown(rep: &Report) -> String {
     if let Some(e) = &rep.entrainment {
         s += &entrainment_section(e);
     }
+    s += &figure_index(rep);
     for n in &rep.notes {
         s += &format!("\nNote: {n}\n");
     }
@@ -215,6 +249,7 @@ mod tests {
             entrainment: None,
             labels: Default::default(),
             sensitivity: None,
+            ..Default::default()
         };
         let text = markdown(&rep);
         assert!(
@@ -226,5 +261,35 @@ mod tests {
             "{text}"
         );
         assert!(text.ends_with("\nNote: a note\n"));
+    }
+
+    #[test]
+    fn the_index_lists_every_figure_by_group_then_what_was_not_drawn() {
+        let entry = |stem: &str, group| crate::report::FigureEntry {
+            stem: stem.into(),
+            group,
+            caption: format!("{stem} shown"),
+            counts: "3 replicates per point".into(),
+        };
+        let rep = Report {
+            figures: vec![
+                entry("breakdown_sla_x=1", "Breakdown"),
+                entry("heatmap_sla_x=1", "Breakdown"),
+                entry("convergence", "Convergence"),
+            ],
+            left_out: vec!["breakdown_sla_x=2, heatmap_sla_x=2 (x = 2)".into()],
+            ..Default::default()
+        };
+        assert_eq!(
+            markdown(&rep),
+            "# gaitsweep report\n\n\n## Figures\n\nBreakdown:\n\n\
+             - `figures/breakdown_sla_x=1.svg` (`.png`): breakdown_sla_x=1 shown; 3 replicates per point\n\
+             - `figures/heatmap_sla_x=1.svg` (`.png`): heatmap_sla_x=1 shown; 3 replicates per point\n\n\
+             Convergence:\n\n\
+             - `figures/convergence.svg` (`.png`): convergence shown; 3 replicates per point\n\n\
+             Not drawn (1 panels beyond 100 per measure and kind):\n\n\
+             - breakdown_sla_x=2, heatmap_sla_x=2 (x = 2)\n\n"
+        );
+        assert_eq!(figure_index(&Report::default()), "");
     }
 }

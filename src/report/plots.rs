@@ -1,16 +1,21 @@
 //! Which figures a report draws of its breakdown: per measure and per
-//! combination of the axes other than the learning rate (at most
-//! [`MAX_FIGURE_GROUPS`]), the breakdown curves (one series per learning
-//! rate) and, with a learning-rate axis, the heat map of relative learning.
+//! combination of the axes other than the learning rate (every one up to
+//! [`MAX_PANELS`], the rest listed by their values: never dropped without a
+//! word), the breakdown curves (one series per learning rate) and, with a
+//! learning-rate axis, the heat map of relative learning. Each figure's file
+//! name says its panel's values ([`super::names`]).
 
 use super::breakdown::{Breakdown, Curves, GroupCurve, Status};
-use super::data::{Labels, SweepAxes, cmp_keys, distinct, value_text};
+use super::data::{Data, SweepAxes, cmp_keys, distinct, value_text};
 use super::figures::{Axes, HeatMap, LearningCurves, LineChart, RefLine, Series, Tongue};
 use super::format::number;
 use super::measures::description;
+use super::names::{Value, stems};
+use super::stats::MeanCi;
 
-/// Figures per measure at most (one per combination of the other axes).
-pub const MAX_FIGURE_GROUPS: usize = 8;
+/// Panels per measure and kind at most (one per combination of the other
+/// axes); the rest are listed in `report.md`.
+pub const MAX_PANELS: usize = 100;
 
 /// A figure to draw.
 pub enum Plot {
@@ -21,10 +26,81 @@ pub enum Plot {
     Indices(super::figures::Indices),
 }
 
-/// A figure and its file name (without extension).
+impl Plot {
+    /// The figure's title.
+    pub fn title(&self) -> &str {
+        match self {
+            Plot::Line(c) => &c.axes.title,
+            Plot::Heat(h) => &h.title,
+            Plot::Curves(c) => &c.title,
+            Plot::Tongue(t) => &t.title,
+            Plot::Indices(i) => &i.title,
+        }
+    }
+}
+
+/// A figure, its file name (without extension) and what the index says of it.
 pub struct Named {
     pub name: String,
     pub plot: Plot,
+    /// The index's group ("Breakdown", "Learning curves", "Convergence", …).
+    pub group: &'static str,
+    /// What is plotted, in one line (the title's lines joined).
+    pub caption: String,
+    /// How many jobs stand behind a point or a curve.
+    pub counts: String,
+}
+
+impl Named {
+    /// A figure whose caption is its title.
+    pub fn new(name: String, group: &'static str, plot: Plot, counts: String) -> Named {
+        let caption = plot.title().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+        Named { name, plot, group, caption, counts }
+    }
+}
+
+/// "3 replicates per point", or "2–3 replicates per point" where points differ.
+pub fn per(counts: impl IntoIterator<Item = usize>, what: &str, each: &str) -> String {
+    let (lo, hi) = counts.into_iter().fold((usize::MAX, 0), |(lo, hi), n| (lo.min(n), hi.max(n)));
+    match (lo, hi) {
+        (usize::MAX, _) => format!("no {what}"),
+        (lo, hi) if lo == hi => format!("{lo} {what} per {each}"),
+        (lo, hi) => format!("{lo}–{hi} {what} per {each}"),
+    }
+}
+
+/// The panels of one figure kind or several drawn together: their stems
+/// under each head, the first [`MAX_PANELS`] drawn, the rest in words.
+pub struct Panels {
+    /// Per drawn panel, its stem under each head.
+    pub stems: Vec<Vec<String>>,
+    /// The left-out panels: their stems and values.
+    pub left_out: Vec<String>,
+}
+
+impl Panels {
+    /// The panels whose fixed `columns` hold `values[k]` (in order; `words[k]`
+    /// says them), named under every one of `heads`, at most `limit` drawn.
+    pub fn choose(heads: &[String], columns: &[&str], values: &[Vec<Value>], words: &[String], limit: usize) -> Panels {
+        let named: Vec<Vec<String>> = heads.iter().map(|h| stems(h, columns, values)).collect();
+        let of = |k: usize| named.iter().map(|n| n[k].clone()).collect::<Vec<String>>();
+        Panels {
+            stems: (0..values.len().min(limit)).map(of).collect(),
+            left_out: (limit..values.len()).map(|k| format!("{} ({})", of(k).join(", "), words[k])).collect(),
+        }
+    }
+
+    /// The note on the left-out panels, if any.
+    pub fn note(&self, what: &str) -> Option<String> {
+        (!self.left_out.is_empty()).then(|| {
+            format!(
+                "{what}: {} panels; the first {} drawn, the other {} listed under \"Not drawn\"",
+                self.stems.len() + self.left_out.len(),
+                self.stems.len(),
+                self.left_out.len()
+            )
+        })
+    }
 }
 
 /// The last part of a dotted path, for labels.
@@ -48,18 +124,22 @@ fn drop_at(g: &[f64], pos: Option<usize>) -> Vec<f64> {
     g.iter().enumerate().filter(|(j, _)| Some(*j) != pos).map(|(_, v)| *v).collect()
 }
 
-/// The breakdown figures; a measure with nothing to measure in any group gets none (and a note).
+/// The breakdown figures; a measure with nothing to measure in any group
+/// gets none (and a note); panels beyond [`MAX_PANELS`] go to `left_out`.
 pub fn breakdown_figures(
     curves: &Curves,
     axes: &SweepAxes,
     rows: &[Breakdown],
-    labels: &Labels,
+    data: &Data,
     notes: &mut Vec<String>,
+    left_out: &mut Vec<String>,
 ) -> Vec<Named> {
     let noise = axes.noise.as_deref().unwrap_or_default();
     let rate_pos = curves.group_names.iter().position(|g| *g == axes.rate);
-    let other_names: Vec<&String> =
-        curves.group_names.iter().enumerate().filter(|(j, _)| Some(*j) != rate_pos).map(|(_, n)| n).collect();
+    let other_names: Vec<&str> = (curves.group_names.iter().enumerate())
+        .filter(|(j, _)| Some(*j) != rate_pos)
+        .map(|(_, n)| n.as_str())
+        .collect();
     let mut out = Vec::new();
     for (measure, list) in &curves.by_measure {
         let of_measure: Vec<&Breakdown> = rows.iter().filter(|b| b.measure == *measure).collect();
@@ -70,31 +150,33 @@ pub fn breakdown_figures(
             continue;
         }
         let others = distinct(list.iter().map(|(g, _)| drop_at(g, rate_pos)).collect());
-        if others.len() > MAX_FIGURE_GROUPS {
-            notes.push(format!(
-                "{measure}: {} combinations of the other axes; figures for the first {MAX_FIGURE_GROUPS}",
-                others.len()
-            ));
+        let words: Vec<String> = (others.iter())
+            .map(|other| {
+                let pairs = other_names.iter().zip(other);
+                pairs
+                    .map(|(n, v)| format!("{} = {}", short(n), value_text(&data.labels, n, *v)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .collect();
+        let values: Vec<Vec<Value>> = (others.iter())
+            .map(|other| other_names.iter().zip(other).map(|(n, v)| data.name_value(n, *v)).collect())
+            .collect();
+        let mut heads = vec![format!("breakdown_{measure}")];
+        if rate_pos.is_some() {
+            heads.push(format!("heatmap_{measure}"));
         }
-        for (fi, other) in others.iter().take(MAX_FIGURE_GROUPS).enumerate() {
-            let suffix: Vec<String> = other_names
-                .iter()
-                .zip(other)
-                .map(|(n, v)| format!("{} = {}", short(n), value_text(labels, n, *v)))
-                .collect();
+        let panels = Panels::choose(&heads, &other_names, &values, &words, MAX_PANELS);
+        notes.extend(panels.note(&format!("{measure} breakdown")));
+        left_out.extend(panels.left_out.iter().cloned());
+        for ((other, suffix), stems) in others.iter().zip(&words).zip(&panels.stems) {
             let cells: Vec<&GroupCurve> =
                 list.iter().filter(|(g, _)| cmp_keys(&drop_at(g, rate_pos), other).is_eq()).collect();
-            let set = FigureSet {
-                measure,
-                noise,
-                levels: &curves.levels,
-                rate_pos,
-                suffix: &suffix.join(", "),
-                cells: &cells,
-            };
-            out.push(Named { name: format!("breakdown_{measure}_{fi}"), plot: Plot::Line(set.line_chart()) });
+            let set = FigureSet { measure, noise, levels: &curves.levels, rate_pos, suffix, cells: &cells };
+            let counts = per(cells.iter().flat_map(|(_, p)| p.iter().map(|m: &MeanCi| m.n)), "replicates", "point");
+            out.push(Named::new(stems[0].clone(), "Breakdown", Plot::Line(set.line_chart()), counts.clone()));
             if rate_pos.is_some() {
-                out.push(Named { name: format!("heatmap_{measure}_{fi}"), plot: Plot::Heat(set.heat_map()) });
+                out.push(Named::new(stems[1].clone(), "Breakdown", Plot::Heat(set.heat_map()), counts));
             }
         }
     }
@@ -161,5 +243,37 @@ impl FigureSet<'_> {
             y_values: self.cells.iter().map(|(g, _)| self.rate(g)).collect(),
             z: self.cells.iter().map(|(_, points)| points.iter().map(|p| p.mean).collect()).collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn panels_beyond_the_limit_are_listed_not_dropped() {
+        let values: Vec<Vec<Value>> = (0..5).map(|k| vec![Value::Number(k as f64), Value::Number(1.0)]).collect();
+        let words: Vec<String> = (0..5).map(|k| format!("x = {k}, y = 1")).collect();
+        let heads = ["breakdown_sla".to_string(), "heatmap_sla".to_string()];
+        let p = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, 3);
+        assert_eq!(p.stems[0], ["breakdown_sla_x=0", "heatmap_sla_x=0"]);
+        assert_eq!(p.stems.len(), 3);
+        assert_eq!(
+            p.left_out,
+            ["breakdown_sla_x=3, heatmap_sla_x=3 (x = 3, y = 1)", "breakdown_sla_x=4, heatmap_sla_x=4 (x = 4, y = 1)"]
+        );
+        assert_eq!(
+            p.note("sla breakdown").unwrap(),
+            "sla breakdown: 5 panels; the first 3 drawn, the other 2 listed under \"Not drawn\""
+        );
+        let all = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, MAX_PANELS);
+        assert_eq!((all.stems.len(), all.left_out.len(), all.note("x")), (5, 0, None));
+    }
+
+    #[test]
+    fn counts_say_one_number_or_their_range() {
+        assert_eq!(per([3, 3, 3], "replicates", "point"), "3 replicates per point");
+        assert_eq!(per([2, 3], "replicates", "point"), "2–3 replicates per point");
+        assert_eq!(per([], "jobs", "curve"), "no jobs");
     }
 }

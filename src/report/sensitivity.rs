@@ -26,7 +26,8 @@ use std::sync::Arc;
 
 use super::error::ReportError;
 use super::format::number;
-use super::plots::{Named, Plot};
+use super::names::Value as NameValue;
+use super::plots::{MAX_PANELS, Named, Panels, Plot};
 use super::{Report, ReportOptions};
 use crate::biped::{metric, phase_column};
 use crate::design::spec::Built;
@@ -45,9 +46,6 @@ use crate::sweep::store::Manifest;
 pub const SLA: &str = "sla";
 /// The measure of falls: the share of a design row's replicates that fell.
 pub const FELL: &str = "fell";
-
-/// Figures at most (one per measure and grid cell).
-const MAX_FIGURES: usize = 24;
 
 /// One measure: its name in the table, and what it reads.
 #[derive(Debug, Clone, PartialEq)]
@@ -362,19 +360,11 @@ pub fn report(
     }
     let names: Vec<String> = design.problem.parameters.iter().map(|p| p.name.clone()).collect();
     let table = table(&grid, &names, &measures, &results);
-    let figures: Vec<Named> = results
-        .iter()
-        .enumerate()
-        .filter_map(|(k, (key, _, m, ix))| {
-            figure(&names, &measures[*m], &grid, key, ix, (k / measures.len(), cells.len()))
-        })
-        .take(MAX_FIGURES)
-        .collect();
-    if results.len() > MAX_FIGURES {
-        notes.push(format!("{} measures and cells; figures for the first {MAX_FIGURES}", results.len()));
-    }
+    let words = results_words(&grid, &names, &measures, &results);
+    let (figures, left_out) = figures(&built, &names, &measures, &grid, &results, &words, &mut notes);
     let out = super::output::Output::new(dir, manifest);
-    let mut rep = Report { notes, ..Report::default() };
+    let mut rep =
+        Report { notes, figures: figures.iter().map(super::FigureEntry::of).collect(), left_out, ..Report::default() };
     if !matches!(built, Built::Sample(_)) {
         let meta = metadata(design, &measures, &bootstrap);
         rep.files.extend(out.table_with("sensitivity", &table, &meta)?);
@@ -382,8 +372,7 @@ pub fn report(
     for fig in &figures {
         rep.files.extend(out.figure(fig)?);
     }
-    let words = results_words(&grid, &names, &measures, &results);
-    let text = super::notes::sensitivity_markdown(&describe(design), &measures, &words, &rep.notes);
+    let text = super::notes::sensitivity_markdown(&describe(design), &measures, &words, &rep);
     out.notes(&text)?;
     rep.files = rep.files.iter().map(|p| out.published(p)).collect();
     rep.sensitivity = Some(Sensitivity { measures: words, design: describe(design) });
@@ -662,32 +651,71 @@ fn results_words(grid: &Grid, names: &[String], measures: &[Measure], results: &
         .collect()
 }
 
-/// The figure of one measure's indices in grid cell `at` of `cells` (none
-/// without indices): `sobol_<measure>_<at>` or `morris_<measure>_<at>`.
-fn figure(
+/// The figures of the indices, cell by cell and measure by measure, each
+/// named `sobol_<measure>` or `morris_<measure>` and its cell's values
+/// ([`super::names`]); per measure every cell up to [`MAX_PANELS`], the rest
+/// returned in words (and noted).
+fn figures(
+    built: &Built,
     names: &[String],
-    measure: &Measure,
+    measures: &[Measure],
     grid: &Grid,
-    key: &[Value],
-    ix: &Indices,
-    (at, cells): (usize, usize),
-) -> Option<Named> {
-    let cell = if cells > 1 { cell_words(grid, key) } else { String::new() };
-    let slug = |s: &str| s.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect::<String>();
-    let (chart, stem) = match ix {
+    results: &[Result4],
+    words: &[ResultWords],
+    notes: &mut Vec<String>,
+) -> (Vec<Named>, Vec<String>) {
+    let kind = match built {
+        Built::Saltelli(_) => "sobol",
+        Built::Morris(_) => "morris",
+        Built::Sample(_) => return (Vec::new(), Vec::new()),
+    };
+    let keys: Vec<&Vec<Value>> = results.iter().step_by(measures.len().max(1)).map(|r| r.0).collect();
+    let columns: Vec<&str> = grid.columns.iter().map(String::as_str).collect();
+    let values: Vec<Vec<NameValue>> = (keys.iter())
+        .map(|k| {
+            (k.iter())
+                .map(|v| match v {
+                    Value::Number(x) => NameValue::Number(*x),
+                    Value::Text(t) => NameValue::Name(t.clone()),
+                })
+                .collect()
+        })
+        .collect();
+    let cells: Vec<String> = keys.iter().map(|k| cell_words(grid, k).trim().to_string()).collect();
+    let mut stems = Vec::new();
+    let mut left_out = Vec::new();
+    for measure in measures {
+        let head = format!("{kind}_{}", measure.name());
+        let panels = Panels::choose(&[head], &columns, &values, &cells, MAX_PANELS);
+        notes.extend(panels.note(&format!("{} indices", measure.name())));
+        left_out.extend(panels.left_out);
+        stems.push(panels.stems);
+    }
+    let figures = (results.iter().zip(words).enumerate())
+        .filter_map(|(k, ((key, _, m, ix), w))| {
+            let stem = stems[*m].get(k / measures.len())?;
+            let cell = if keys.len() > 1 { cell_words(grid, key) } else { String::new() };
+            figure(names, &measures[*m], &cell, ix, &stem[0], &w.counts)
+        })
+        .collect();
+    (figures, left_out)
+}
+
+/// The figure of one measure's indices in a grid cell (none without indices).
+fn figure(names: &[String], measure: &Measure, cell: &str, ix: &Indices, stem: &str, counts: &str) -> Option<Named> {
+    let chart = match ix {
         Indices::Sobol(t) => {
             let s1 = t.first.iter().map(|f| (f.s1, f.s1_conf)).collect();
             let st = t.first.iter().map(|f| (f.st, f.st_conf)).collect();
             let title =
                 format!("Sobol' indices of {}{cell} ({} samples; 95 % bootstrap ranges)", measure.name(), t.samples);
-            let chart = super::figures::Indices {
+            super::figures::Indices {
                 title,
                 x_label: "index (share of the output's variance)".into(),
                 parameters: names.to_vec(),
                 series: vec![("S1 (first order)".into(), s1), ("ST (total)".into(), st)],
                 zero_line: true,
-            };
-            (chart, "sobol")
+            }
         }
         Indices::Morris(t) => {
             let ms = t.rows.iter().map(|r| (r.mu_star, r.mu_star_conf)).collect();
@@ -697,18 +725,17 @@ fn figure(
                 measure.name(),
                 t.trajectories
             );
-            let chart = super::figures::Indices {
+            super::figures::Indices {
                 title,
                 x_label: "elementary effect (output per unit-cube jump)".into(),
                 parameters: names.to_vec(),
                 series: vec![("mu* (mean |effect|)".into(), ms), ("sigma (spread of effects)".into(), sigma)],
                 zero_line: true,
-            };
-            (chart, "morris")
+            }
         }
         Indices::None(..) => return None,
     };
-    Some(Named { name: format!("{stem}_{}_{at}", slug(measure.name())), plot: Plot::Indices(chart) })
+    Some(Named::new(stem.to_string(), "Sensitivity", Plot::Indices(chart), counts.to_string()))
 }
 
 /// The report's design, for the command line.
