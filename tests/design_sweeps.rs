@@ -338,6 +338,9 @@ fn report_writes_the_indices_of_each_measure_per_grid_cell_and_their_figures() {
     let o = gaitsweep(&["report", s(&out), "--noise", "noise.motor_unresolved"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--noise: ") && stderr(&o).contains("holds a [design] sweep"), "{}", stderr(&o));
+    let o = gaitsweep(&["report", s(&out), "--where", "learner.trust_region=0.25"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--where: ") && stderr(&o).contains("holds a [design] sweep"), "{}", stderr(&o));
     let grid = d.join("grid");
     ok(&gaitsweep(&["run", s(&write(&d, "g.toml", &format!("name = \"g\"\n{BASE}"))), "--out", s(&grid)]));
     let o = gaitsweep(&["report", s(&grid), "--measure", "sla"]);

@@ -174,6 +174,64 @@ fn every_panel_is_drawn_and_named_by_its_values() {
     assert!(md.contains("\n## Figures\n\nBreakdown:\n\n") && !md.contains("Not drawn"), "{md}");
 }
 
+/// The figures' file names in `dir/report/figures`, sorted.
+fn figure_files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = (std::fs::read_dir(dir.join("report/figures")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn where_chooses_the_panels_and_bad_where_writes_nothing() {
+    let d = scratch("report-where");
+    let lengths: Vec<f64> = (1..=10).map(|k| 10.0 * k as f64).collect();
+    synthetic_over(&d, &LEVELS, "ok", &lengths);
+    ok(&gaitsweep(&["report", s(&d), "--where", "learner.memory_length=[20, 30]"]));
+    let mut want = Vec::new();
+    for kind in ["breakdown", "heatmap"] {
+        for measure in ["energy", "sla"] {
+            for l in [20, 30] {
+                want.extend(["png", "svg"].map(|ext| format!("{kind}_{measure}_memory_length={l}.{ext}")));
+            }
+        }
+    }
+    want.sort();
+    assert_eq!(figure_files(&d), want, "the chosen panels, named as among all");
+    let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("Note: --where learner.memory_length = 20 or 30: the figures draw the chosen panels; the tables hold every cell"),
+        "{md}"
+    );
+    let (agg, _) = read_parquet(&d.join("report/aggregate.parquet")).unwrap();
+    assert_eq!(agg.rows(), 120, "the tables stay whole");
+    // A condition on the learning rate, an axis the figures plot along: its series and rows only.
+    ok(&gaitsweep(&["report", s(&d), "--where", "learner.memory_length=10", "--where", "learner.learning_rate=1e-4"]));
+    let svg = std::fs::read_to_string(d.join("report/figures/breakdown_sla_memory_length=10.svg")).unwrap();
+    assert!(svg.contains("α = 1e-4") && !svg.contains("α = 1e-5"), "only the chosen rate is drawn");
+    assert_eq!(figure_files(&d).len(), 8);
+    // A bad condition: exit 2, the message, and the report as it was.
+    let before: Vec<(PathBuf, Vec<u8>)> = files_under(&d).into_iter().map(|p| (p.clone(), bytes(&p))).collect();
+    for (arg, says) in [
+        (
+            "learner.memory_length=7",
+            "--where learner.memory_length=7: no job has this value (its values: 10, 20, 30, 40, 50, 60, 70, 80, 90, 100)",
+        ),
+        (
+            "learner.memory_lenght=10",
+            "--where learner.memory_lenght=...: not a swept column (did you mean `learner.memory_length`?)",
+        ),
+        ("replicate=1", "--where replicate=...: every figure averages the replicates"),
+    ] {
+        let o = gaitsweep(&["report", s(&d), "--where", arg]);
+        assert_eq!(o.status.code(), Some(2), "{arg}");
+        assert!(stderr(&o).contains(says), "{arg}: {}", stderr(&o));
+        let after: Vec<(PathBuf, Vec<u8>)> = files_under(&d).into_iter().map(|p| (p.clone(), bytes(&p))).collect();
+        assert!(before == after, "{arg}: nothing written");
+    }
+}
+
 #[test]
 fn refusals_write_nothing() {
     let d = scratch("report-refusals");

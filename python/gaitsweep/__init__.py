@@ -500,6 +500,7 @@ def report(
     curve: Mapping[str, float | bool] | None = None,
     lock_threshold: float | None = None,
     measures: Sequence[str] = (),
+    where: Mapping[str, float | bool | str | Sequence[float | bool | str]] | None = None,
 ) -> Path:
     """Writes the statistics and figures of a sweep's folder (a search's:
     the boundary figure; a ``[design]`` sweep's: its sensitivity indices,
@@ -509,7 +510,8 @@ def report(
     cells of the learning curves (column = value, all must hold);
     ``measures`` are a design's measures, each one ``--measure COLUMN``
     (a numeric summary column, ``"sla"`` or ``"fell"``; empty: the default
-    set)."""
+    set); ``where`` chooses the panels drawn, each column = a value or a
+    list of values (any of them), as ``--where COLUMN=VALUE``."""
     curves = []
     for column, v in (curve or {}).items():
         text = ("true" if v else "false") if isinstance(v, bool) else _number(v, f"curve[{column!r}]")
@@ -518,4 +520,16 @@ def report(
         raise TypeError(f"folder: a path, not {type(folder).__name__}")
     if isinstance(measures, str) or not all(isinstance(m, str) for m in measures):
         raise TypeError(f"measures: a list of column names, not {measures!r}")
-    return Path(_native.report(os.fspath(folder), noise, rate, curves, lock_threshold, list(measures)))
+    wheres = [f"{column}={_where_text(v, column)}" for column, v in (where or {}).items()]
+    return Path(_native.report(os.fspath(folder), noise, rate, (curves, wheres), lock_threshold, list(measures)))
+
+
+def _where_text(v: object, column: str) -> str:
+    """A ``where`` value as ``--where`` reads it (TOML: a string quoted, a list bracketed)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_where_text(x, column) for x in v) + "]"
+    return _number(v, f"where[{column!r}]")

@@ -76,7 +76,7 @@ def report(
     folder: _Path,
     noise: str | None,
     rate: str | None,
-    curves: list[str],
+    conditions: tuple[list[str], list[str]],
     lock_threshold: float | None,
     measures: list[str],
 ) -> Path: ...

@@ -270,21 +270,23 @@ fn optimum(
 
 /// `report`: the statistics and figures of a sweep's folder (the boundary
 /// of a search's, a design's sensitivity indices of `measures`) written
-/// into `folder/report`; returns that folder.
+/// into `folder/report`; returns that folder. `conditions` are the
+/// `--curve` and the `--where` texts.
 #[pyfunction]
-#[pyo3(signature = (folder, noise, rate, curves, lock_threshold, measures))]
+#[pyo3(signature = (folder, noise, rate, conditions, lock_threshold, measures))]
 fn report(
     py: Python<'_>,
     folder: PathBuf,
     noise: Option<String>,
     rate: Option<String>,
-    curves: Vec<String>,
+    conditions: (Vec<String>, Vec<String>),
     lock_threshold: Option<f64>,
     measures: Vec<String>,
 ) -> PyResult<PathBuf> {
+    let (curves, wheres) = conditions;
     guarded(|| {
         py.detach(|| {
-            let opts = api::report_options(noise, rate, &curves, lock_threshold, measures)?;
+            let opts = api::report_options(noise, rate, (&curves, &wheres), lock_threshold, measures)?;
             api::write_report(&folder, &opts).map(|_| ())
         })
         .map_err(Failed::from)?;

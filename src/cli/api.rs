@@ -267,11 +267,13 @@ pub fn optimum_value(c: &Comparison, landscape: Option<&LandscapeFiles>) -> serd
 pub fn report_options(
     noise: Option<String>,
     rate: Option<String>,
-    curves: &[String],
+    (curves, wheres): (&[String], &[String]),
     lock_threshold: Option<f64>,
     measures: Vec<String>,
 ) -> Result<ReportOptions, CliError> {
-    Ok(ReportOptions { noise, rate, curves: super::report::parse_curves(curves)?, lock_threshold, measures })
+    let curves = super::report::parse_curves(curves)?;
+    let wheres = super::report::parse_wheres(wheres)?;
+    Ok(ReportOptions { noise, rate, curves, wheres, lock_threshold, measures })
 }
 
 /// What `report` wrote into `DIR/report/`.
@@ -286,6 +288,13 @@ pub enum Written {
 /// `report DIR`: the boundary of a search's folder, or the report of a sweep's.
 pub fn write_report(dir: &Path, opts: &ReportOptions) -> Result<Written, CliError> {
     if dir.join("thresholds.parquet").exists() {
+        if !opts.wheres.is_empty() {
+            return Err(CliError::input(format!(
+                "--where: {} holds a search (thresholds.parquet), whose report is the one boundary figure of every \
+                 combination; --where chooses the panels of a grid sweep's report",
+                dir.display()
+            )));
+        }
         return Ok(Written::Boundary(crate::search::figure::boundary(dir)?));
     }
     crate::report::report(dir, opts)

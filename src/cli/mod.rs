@@ -89,6 +89,9 @@ enum Command {
         /// Learning curves for the traced cells with COLUMN = VALUE (repeatable; all must hold).
         #[arg(long = "curve", value_name = "COLUMN=VALUE")]
         curves: Vec<String>,
+        /// Draw only the panels with COLUMN = VALUE (a swept column; VALUE a number, name, boolean or a list [a, b] of any; repeatable, all must hold). Tables stay whole.
+        #[arg(long = "where", value_name = "COLUMN=VALUE")]
+        wheres: Vec<String>,
         /// Entrainment: a job locks when its pulse locking exceeds X (default: the sweep's analysis.lock_threshold).
         #[arg(long, value_name = "X")]
         lock_threshold: Option<f64>,
@@ -257,8 +260,8 @@ fn run_command(command: Command) -> u8 {
         Command::Status { dir, json } => status::status(&dir, json),
         Command::Locate(a) => locate::run(a),
         Command::Slurm(a) => slurm::slurm(a),
-        Command::Report { dir, noise, rate, curves, lock_threshold, measures } => {
-            api::report_options(noise, rate, &curves, lock_threshold, measures)
+        Command::Report { dir, noise, rate, curves, wheres, lock_threshold, measures } => {
+            api::report_options(noise, rate, (&curves, &wheres), lock_threshold, measures)
                 .and_then(|opts| report::report(&dir, &opts))
         }
         Command::Optimum(a) => optimum::optimum(a),

@@ -19,6 +19,18 @@ pub(super) fn parse_curves(curves: &[String]) -> Result<Vec<(String, f64)>, CliE
     Ok(parsed)
 }
 
+/// `--where COLUMN=VALUE` conditions: a TOML value or a bare name; a list
+/// means any of its values.
+pub(super) fn parse_wheres(wheres: &[String]) -> Result<Vec<(String, toml::Value)>, CliError> {
+    let mut parsed = Vec::new();
+    for w in wheres {
+        let (col, v) = split_assignment("--where", w)?;
+        let value = crate::paths::parse_value(v).map_err(|e| CliError::input(format!("--where {w}: {e}")))?;
+        parsed.push((col.to_string(), value));
+    }
+    Ok(parsed)
+}
+
 pub(super) fn report(dir: &Path, opts: &crate::report::ReportOptions) -> Result<(), CliError> {
     let r = match api::write_report(dir, opts)? {
         api::Written::Boundary(stem) => {

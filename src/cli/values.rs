@@ -60,7 +60,7 @@ pub fn check_path_text(what: &str, p: &Path) -> Result<(), CliError> {
 
 /// Splits `PATH=VALUE` (`--set`) or `COLUMN=VALUE` (`--curve`).
 pub fn split_assignment<'a>(option: &str, s: &'a str) -> Result<(&'a str, &'a str), CliError> {
-    let form = if option == "--curve" {
+    let form = if option == "--curve" || option == "--where" {
         "COLUMN=VALUE, e.g. learner.learning_rate=1e-4"
     } else {
         "PATH=VALUE, e.g. learner.learning_rate=5e-4"

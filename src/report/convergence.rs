@@ -28,6 +28,7 @@ use super::error::ReportError;
 use super::figures::{LearningCurves, Panel, Series};
 use super::names::Value;
 use super::plots::{MAX_PANELS, Named, Panels, Plot, per, short};
+use super::select::Selection;
 use super::stats::{mean_ci, t975};
 use super::stream::{Values, batches};
 use crate::biped::BipedModel;
@@ -208,15 +209,20 @@ pub struct Convergence {
 
 /// The convergence table of the sweep in `data.dir`, or `None` with a note
 /// why there is none.
-pub fn compute(data: &Data, manifest: &Manifest, notes: &mut Vec<String>) -> Result<Option<Convergence>, ReportError> {
-    compute_with(data, manifest, notes, &mut OptimumCache::new(optimum_target))
+pub fn compute(
+    data: &Data,
+    manifest: &Manifest,
+    selection: &Selection,
+    notes: &mut Vec<String>,
+) -> Result<Option<Convergence>, ReportError> {
+    compute_with(data, manifest, (selection, notes), &mut OptimumCache::new(optimum_target))
 }
 
 /// [`compute`] with the optima from `cache`.
 pub fn compute_with<F: FnMut(&Config, [f64; 2]) -> Result<Target, OptimumError>>(
     data: &Data,
     manifest: &Manifest,
-    notes: &mut Vec<String>,
+    (selection, notes): (&Selection, &mut Vec<String>),
     cache: &mut OptimumCache<F>,
 ) -> Result<Option<Convergence>, ReportError> {
     let path = Store::new(&data.dir).traces_path();
@@ -280,7 +286,7 @@ pub fn compute_with<F: FnMut(&Config, [f64; 2]) -> Result<Target, OptimumError>>
     let measured: Vec<Measured> = rows.iter().map(|(c, a)| measure(data, &cells[*c], *a, &splits)).collect();
     let asymmetries: Vec<usize> = rows.iter().map(|(_, a)| *a).collect();
     let table = build(&data.swept, &data.labels, &keys, &asymmetries, &measured);
-    let (figures, panels) = figures(data, &keys, &asymmetries, &measured);
+    let (figures, panels) = figures(data, selection, &keys, &asymmetries, &measured);
     notes.extend(panels.note("convergence"));
     Ok(Some(Convergence { table, figures, left_out: panels.left_out }))
 }
@@ -296,7 +302,13 @@ const RATE: &str = "learner.learning_rate";
 /// than the learning rate (every one up to [`MAX_PANELS`], in the table's
 /// order, named by its values; the rest listed): step length above, step
 /// time below, one series per learning rate.
-fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Measured]) -> (Vec<Named>, Panels) {
+fn figures(
+    data: &Data,
+    selection: &Selection,
+    keys: &[&[f64]],
+    asymmetries: &[usize],
+    measured: &[Measured],
+) -> (Vec<Named>, Panels) {
     let rate = data.swept.iter().position(|c| c == RATE);
     let others: Vec<usize> = (0..data.swept.len()).filter(|&j| Some(j) != rate).collect();
     let group = |k: &[f64]| others.iter().map(|&j| k[j]).collect::<Vec<f64>>();
@@ -313,9 +325,10 @@ fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Meas
             pairs.collect::<Vec<_>>().join(", ")
         })
         .collect();
-    let panels = Panels::choose(&["convergence".to_string()], &columns, &values, &words, MAX_PANELS);
+    let chosen = |k: usize| selection.passes_all(&columns, &groups[k]);
+    let panels = Panels::choose(&["convergence".to_string()], &columns, &values, &words, (&chosen, MAX_PANELS));
     let mut out = Vec::new();
-    for (g, stem) in groups.iter().zip(&panels.stems) {
+    for (g, stem) in panels.drawn.iter().map(|&k| &groups[k]).zip(&panels.stems) {
         let rows: Vec<usize> = (0..keys.len()).filter(|&i| cmp_keys(&group(keys[i]), g).is_eq()).collect();
         let series_label = |i: usize| match rate {
             Some(j) => format!("α = {}", value_text(&data.labels, RATE, keys[i][j])),
@@ -325,6 +338,7 @@ fn figures(data: &Data, keys: &[&[f64]], asymmetries: &[usize], measured: &[Meas
             y_label: y_label.into(),
             series: (rows.iter().copied())
                 .filter(|&i| asymmetries[i] == a)
+                .filter(|&i| rate.is_none_or(|j| selection.passes(RATE, keys[i][j])))
                 .map(|i| {
                     let m = &measured[i];
                     let points: Vec<usize> = (0..m.course.mean.len()).step_by(FIGURE_STEP).collect();

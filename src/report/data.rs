@@ -188,6 +188,8 @@ pub struct SweepAxes {
     pub tied: Vec<String>,
     /// The learning-rate column.
     pub rate: String,
+    /// `--where`: the panels to draw.
+    pub selection: super::select::Selection,
 }
 
 /// The learning-rate axis unless `--rate` says otherwise.
@@ -221,8 +223,9 @@ impl SweepAxes {
         if let Some((c, _)) = opts.curves.iter().find(|(c, _)| !data.swept.contains(c) && c != REPLICATE) {
             return Err(ReportError::UnknownCurve { column: c.clone(), swept: swept() });
         }
+        let selection = super::select::Selection::new(data, &opts.wheres)?;
         let tied = noise.as_deref().map_or_else(Vec::new, |n| tied_to(data, n));
-        Ok(SweepAxes { noise, tied, rate })
+        Ok(SweepAxes { noise, tied, rate, selection })
     }
 
     /// Whether `c` is the noise or tied to it.

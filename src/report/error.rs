@@ -50,6 +50,20 @@ pub enum ReportError {
     /// `--curve` names a column that is neither swept nor `replicate`.
     #[error("--curve {column}=...: not a swept column (swept: {}, or replicate)", swept.join(", "))]
     UnknownCurve { column: String, swept: Vec<String> },
+    /// `--where` names a column that is not swept.
+    #[error("--where {column}=...: not a swept column{hint} (swept: {})", swept.join(", "))]
+    WhereNotSwept { column: String, hint: String, swept: Vec<String> },
+    /// `--where replicate=...`: every figure averages the replicates.
+    #[error(
+        "--where replicate=...: every figure averages the replicates, so none can be chosen; choose panels by a swept column"
+    )]
+    WhereReplicate,
+    /// `--where` gives a value no job has.
+    #[error("--where {column}={value}: no job has this value (its values: {})", values.join(", "))]
+    WhereNoMatch { column: String, value: String, values: Vec<String> },
+    /// `--where` names a column twice.
+    #[error("--where {0}=... is given twice; give its values as one list: --where '{0}=[a, b]'")]
+    WhereTwice(String),
     /// `--lock-threshold` is not a phase-locking value strictly between 0 and 1.
     #[error(
         "--lock-threshold {0}: must lie strictly between 0 and 1 (a phase-locking value; the default is the sweep's analysis.lock_threshold)"
@@ -154,6 +168,33 @@ mod tests {
             (
                 ReportError::UnknownRate { column: "learner.rate".into(), swept: swept() },
                 "--rate learner.rate: not a swept column (swept: learner.learning_rate, noise.energy_additive)",
+            ),
+            (
+                ReportError::WhereNotSwept {
+                    column: "learner.learnin_rate".into(),
+                    hint: " (did you mean `learner.learning_rate`?)".into(),
+                    swept: swept(),
+                },
+                "--where learner.learnin_rate=...: not a swept column (did you mean `learner.learning_rate`?) (swept: \
+                 learner.learning_rate, noise.energy_additive)",
+            ),
+            (
+                ReportError::WhereReplicate,
+                "--where replicate=...: every figure averages the replicates, so none can be chosen; choose panels by \
+                 a swept column",
+            ),
+            (
+                ReportError::WhereNoMatch {
+                    column: "learner.learning_rate".into(),
+                    value: "7".into(),
+                    values: vec!["1e-5".into(), "1e-4".into()],
+                },
+                "--where learner.learning_rate=7: no job has this value (its values: 1e-5, 1e-4)",
+            ),
+            (
+                ReportError::WhereTwice("learner.learning_rate".into()),
+                "--where learner.learning_rate=... is given twice; give its values as one list: --where \
+                 'learner.learning_rate=[a, b]'",
             ),
             (
                 ReportError::UnknownCurve { column: "seed".into(), swept: swept() },

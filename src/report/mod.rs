@@ -28,6 +28,7 @@ pub mod names;
 pub mod notes;
 pub mod output;
 pub mod plots;
+pub mod select;
 pub mod sensitivity;
 pub mod stats;
 pub mod stream;
@@ -58,6 +59,9 @@ pub struct ReportOptions {
     /// The pulse-locking value above which a job counts as locked to the
     /// periodic pulse; by default the sweep's `analysis.lock_threshold`.
     pub lock_threshold: Option<f64>,
+    /// `--where`: swept column = value (or a list: any of its values); the
+    /// panels drawn are those whose values pass every condition ([`select`]).
+    pub wheres: Vec<(String, toml::Value)>,
     /// A design's report: the measures whose sensitivity indices it gives
     /// (summary columns, or `sla` / `fell`); by default
     /// [`sensitivity::measures`]' set.
@@ -71,6 +75,7 @@ impl ReportOptions {
             (self.noise.is_some(), "--noise"),
             (self.rate.is_some(), "--rate"),
             (!self.curves.is_empty(), "--curve"),
+            (!self.wheres.is_empty(), "--where"),
             (self.lock_threshold.is_some(), "--lock-threshold"),
         ]
         .into_iter()
@@ -154,6 +159,12 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
         None => notes.push("no unresolved-noise axis (a swept noise.* path including 0): no breakdown".into()),
     }
     let aggregate = aggregate::table(&data, &manifest, &absolute, &relative);
+    if !axes.selection.is_empty() {
+        notes.push(format!(
+            "--where {}: the figures draw the chosen panels; the tables hold every cell",
+            axes.selection.words(&data.labels)
+        ));
+    }
     let mut figures: Vec<Named> = Vec::new();
     let mut left_out = Vec::new();
     let mut breakdown = None;
@@ -169,7 +180,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
         let counts = "one job (one replicate's trace) per curve".into();
         figures.push(Named::new("learning_curves".into(), "Learning curves", Plot::Curves(curves), counts));
     }
-    let mut convergence = convergence::compute(&data, &manifest, &mut notes)?;
+    let mut convergence = convergence::compute(&data, &manifest, &axes.selection, &mut notes)?;
     if let Some(c) = &mut convergence {
         figures.append(&mut c.figures);
         left_out.append(&mut c.left_out);

@@ -72,6 +72,8 @@ pub fn per(counts: impl IntoIterator<Item = usize>, what: &str, each: &str) -> S
 /// The panels of one figure kind or several drawn together: their stems
 /// under each head, the first [`MAX_PANELS`] drawn, the rest in words.
 pub struct Panels {
+    /// The drawn panels' places in the values given.
+    pub drawn: Vec<usize>,
     /// Per drawn panel, its stem under each head.
     pub stems: Vec<Vec<String>>,
     /// The left-out panels: their stems and values.
@@ -80,13 +82,24 @@ pub struct Panels {
 
 impl Panels {
     /// The panels whose fixed `columns` hold `values[k]` (in order; `words[k]`
-    /// says them), named under every one of `heads`, at most `limit` drawn.
-    pub fn choose(heads: &[String], columns: &[&str], values: &[Vec<Value>], words: &[String], limit: usize) -> Panels {
+    /// says them), named under every one of `heads` (names from every panel,
+    /// so that a chosen panel keeps its name), those that `keep` (`--where`),
+    /// at most `limit` drawn.
+    pub fn choose(
+        heads: &[String],
+        columns: &[&str],
+        values: &[Vec<Value>],
+        words: &[String],
+        (keep, limit): (&dyn Fn(usize) -> bool, usize),
+    ) -> Panels {
         let named: Vec<Vec<String>> = heads.iter().map(|h| stems(h, columns, values)).collect();
         let of = |k: usize| named.iter().map(|n| n[k].clone()).collect::<Vec<String>>();
+        let kept: Vec<usize> = (0..values.len()).filter(|&k| keep(k)).collect();
+        let drawn: Vec<usize> = kept.iter().copied().take(limit).collect();
         Panels {
-            stems: (0..values.len().min(limit)).map(of).collect(),
-            left_out: (limit..values.len()).map(|k| format!("{} ({})", of(k).join(", "), words[k])).collect(),
+            stems: drawn.iter().map(|&k| of(k)).collect(),
+            left_out: kept[drawn.len()..].iter().map(|&k| format!("{} ({})", of(k).join(", "), words[k])).collect(),
+            drawn,
         }
     }
 
@@ -140,6 +153,10 @@ pub fn breakdown_figures(
         .filter(|(j, _)| Some(*j) != rate_pos)
         .map(|(_, n)| n.as_str())
         .collect();
+    let sel = &axes.selection;
+    let keep_levels: Vec<usize> =
+        (0..curves.levels.len()).filter(|&j| level_chosen(data, axes, curves.levels[j])).collect();
+    let levels: Vec<f64> = keep_levels.iter().map(|&j| curves.levels[j]).collect();
     let mut out = Vec::new();
     for (measure, list) in &curves.by_measure {
         let of_measure: Vec<&Breakdown> = rows.iter().filter(|b| b.measure == *measure).collect();
@@ -166,13 +183,22 @@ pub fn breakdown_figures(
         if rate_pos.is_some() {
             heads.push(format!("heatmap_{measure}"));
         }
-        let panels = Panels::choose(&heads, &other_names, &values, &words, MAX_PANELS);
+        let chosen = |k: usize| sel.passes_all(&other_names, &others[k]);
+        let panels = Panels::choose(&heads, &other_names, &values, &words, (&chosen, MAX_PANELS));
         notes.extend(panels.note(&format!("{measure} breakdown")));
+        if panels.drawn.is_empty() {
+            notes.push(format!("{measure}: --where leaves no panel of the breakdown"));
+        }
         left_out.extend(panels.left_out.iter().cloned());
-        for ((other, suffix), stems) in others.iter().zip(&words).zip(&panels.stems) {
-            let cells: Vec<&GroupCurve> =
-                list.iter().filter(|(g, _)| cmp_keys(&drop_at(g, rate_pos), other).is_eq()).collect();
-            let set = FigureSet { measure, noise, levels: &curves.levels, rate_pos, suffix, cells: &cells };
+        for (&k, stems) in panels.drawn.iter().zip(&panels.stems) {
+            let (other, suffix) = (&others[k], &words[k]);
+            let cells: Vec<GroupCurve> = (list.iter())
+                .filter(|(g, _)| cmp_keys(&drop_at(g, rate_pos), other).is_eq())
+                .filter(|(g, _)| rate_pos.is_none_or(|p| sel.passes(&axes.rate, g[p])))
+                .map(|(g, points)| (g.clone(), keep_levels.iter().map(|&j| points[j]).collect()))
+                .collect();
+            let cells: Vec<&GroupCurve> = cells.iter().collect();
+            let set = FigureSet { measure, noise, levels: &levels, rate_pos, suffix, cells: &cells };
             let counts = per(cells.iter().flat_map(|(_, p)| p.iter().map(|m: &MeanCi| m.n)), "replicates", "point");
             out.push(Named::new(stems[0].clone(), "Breakdown", Plot::Line(set.line_chart()), counts.clone()));
             if rate_pos.is_some() {
@@ -181,6 +207,20 @@ pub fn breakdown_figures(
         }
     }
     out
+}
+
+/// Whether `--where` keeps the noise level `level`: some job at it has
+/// noise and tied values that pass.
+fn level_chosen(data: &Data, axes: &SweepAxes, level: f64) -> bool {
+    let Some(noise) = axes.noise.as_deref() else { return true };
+    if axes.selection.is_empty() {
+        return true;
+    }
+    let columns: Vec<&str> = std::iter::once(noise).chain(axes.tied.iter().map(String::as_str)).collect();
+    let cols: Vec<Vec<f64>> = columns.iter().map(|c| data.col(c)).collect();
+    (0..data.rows).any(|i| {
+        cols[0][i].total_cmp(&level).is_eq() && columns.iter().zip(&cols).all(|(c, v)| axes.selection.passes(c, v[i]))
+    })
 }
 
 /// The figures of one measure at one combination of the other axes.
@@ -255,7 +295,7 @@ mod tests {
         let values: Vec<Vec<Value>> = (0..5).map(|k| vec![Value::Number(k as f64), Value::Number(1.0)]).collect();
         let words: Vec<String> = (0..5).map(|k| format!("x = {k}, y = 1")).collect();
         let heads = ["breakdown_sla".to_string(), "heatmap_sla".to_string()];
-        let p = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, 3);
+        let p = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, (&|_| true, 3));
         assert_eq!(p.stems[0], ["breakdown_sla_x=0", "heatmap_sla_x=0"]);
         assert_eq!(p.stems.len(), 3);
         assert_eq!(
@@ -266,8 +306,12 @@ mod tests {
             p.note("sla breakdown").unwrap(),
             "sla breakdown: 5 panels; the first 3 drawn, the other 2 listed under \"Not drawn\""
         );
-        let all = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, MAX_PANELS);
+        let all = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, (&|_| true, MAX_PANELS));
         assert_eq!((all.stems.len(), all.left_out.len(), all.note("x")), (5, 0, None));
+        // Chosen panels keep the names they have among all.
+        let odd = Panels::choose(&heads, &["a.x", "a.y"], &values, &words, (&|k| k % 2 == 1, MAX_PANELS));
+        assert_eq!(odd.drawn, [1, 3]);
+        assert_eq!(odd.stems[1], ["breakdown_sla_x=3", "heatmap_sla_x=3"]);
     }
 
     #[test]

@@ -686,7 +686,7 @@ fn figures(
     let mut left_out = Vec::new();
     for measure in measures {
         let head = format!("{kind}_{}", measure.name());
-        let panels = Panels::choose(&[head], &columns, &values, &cells, MAX_PANELS);
+        let panels = Panels::choose(&[head], &columns, &values, &cells, (&|_| true, MAX_PANELS));
         notes.extend(panels.note(&format!("{} indices", measure.name())));
         left_out.extend(panels.left_out);
         stems.push(panels.stems);

@@ -159,6 +159,23 @@ def test_report_writes_what_the_command_writes(cli: Cli, tmp_path: Path, quick_r
         assert again[p] == data, f"{p}: the package's bytes differ from the command's"
 
 
+def test_report_where_is_the_commands_where(cli: Cli, tmp_path: Path, quick_runs: Folders) -> None:
+    import shutil
+
+    folder = tmp_path / "quick"
+    shutil.copytree(quick_runs.api, folder)
+    cli.ok("report", folder, "--where", "learner.exploration_std=[1e-4, 2e-4]")
+    md = (folder / "report" / "report.md").read_text()
+    assert "--where learner.exploration_std = 1e-4 or 2e-4: the figures draw the chosen panels" in md
+    gaitsweep.report(folder, where={"learner.exploration_std": [1e-4, 2e-4]})
+    assert (folder / "report" / "report.md").read_text() == md
+    with pytest.raises(gaitsweep.BadInput) as e:
+        gaitsweep.report(folder, where={"learner.exploration_std": 3e-4})
+    assert str(e.value) == "--where learner.exploration_std=0.0003: no job has this value (its values: 1e-4, 2e-4, 4e-4)"
+    with pytest.raises(TypeError):
+        gaitsweep.report(folder, where={"learner.exploration_std": object()})
+
+
 def test_load_reads_the_folders_tables(quick_runs: Folders) -> None:
     folder = quick_runs.api
     for table, file in [
