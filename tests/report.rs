@@ -18,12 +18,18 @@ const LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
 /// `L0(alpha) / (1 + (k / c(alpha))^2)` with replicate offsets that cancel:
 /// relative learning is exactly 1/2 at k = c(alpha). Every job has `status`.
 fn synthetic(dir: &Path, levels: &[f64], status: &str) {
-    synthetic_with(dir, levels, &|_, _, _| status);
+    synthetic_over(dir, levels, &|_, _, _| status, &[]);
 }
 
 /// [`synthetic`] with each job's status by (rate index, noise level, replicate).
 fn synthetic_with<'a>(dir: &Path, levels: &[f64], status_of: &dyn Fn(usize, f64, i64) -> &'a str) {
-    let schema = vec![
+    synthetic_over(dir, levels, status_of, &[]);
+}
+
+/// [`synthetic_with`], crossed with a swept `learner.memory_length` of `lengths`
+/// (none if empty): every length has the same learning.
+fn synthetic_over<'a>(dir: &Path, levels: &[f64], status_of: &dyn Fn(usize, f64, i64) -> &'a str, lengths: &[f64]) {
+    let mut schema = vec![
         ColumnSpec::new("job_id", ColumnKind::Str),
         ColumnSpec::new("replicate", ColumnKind::I64),
         ColumnSpec::new("seed", ColumnKind::I64),
@@ -39,34 +45,43 @@ fn synthetic_with<'a>(dir: &Path, levels: &[f64], status_of: &dyn Fn(usize, f64,
         ColumnSpec::new("split.energy_reduction", ColumnKind::F64),
         ColumnSpec::new("split.sla_tau", ColumnKind::F64),
     ];
+    if !lengths.is_empty() {
+        schema.insert(3, ColumnSpec::new("learner.memory_length", ColumnKind::F64));
+    }
     let rates = [1e-5, 1e-4];
     let half_at: [f64; 2] = [2.0, 0.5]; // c(alpha)
     let mut rows = Vec::new();
-    for (ri, &rate) in rates.iter().enumerate() {
-        for &k in levels {
-            for rep in 0..3 {
-                let l0 = 0.2 * (ri + 1) as f64;
-                let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
-                // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
-                let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
-                let id = format!("{ri}{k}{rep}");
-                let status = status_of(ri, k, rep);
-                rows.push(vec![
-                    Cell::Str(id),
-                    Cell::I64(rep),
-                    Cell::I64(7),
-                    Cell::F64(rate),
-                    Cell::F64(k * 2e-4),
-                    Cell::F64(k),
-                    Cell::Str(status.into()),
-                    Cell::Null,
-                    Cell::Str(String::new()),
-                    Cell::Bool(status == "fell"),
-                    Cell::F64(-0.15),
-                    Cell::F64(-0.15 + learning),
-                    Cell::F64(0.05 * rel),
-                    Cell::F64(500.0),
-                ]);
+    for &length in if lengths.is_empty() { &[f64::NAN][..] } else { lengths } {
+        for (ri, &rate) in rates.iter().enumerate() {
+            for &k in levels {
+                for rep in 0..3 {
+                    let l0 = 0.2 * (ri + 1) as f64;
+                    let rel = 1.0 / (1.0 + (k / half_at[ri]).powi(2));
+                    // Replicates scale the learning by 0.9, 1.0, 1.1: the paired ratio stays exact.
+                    let learning = l0 * rel * (0.9 + 0.1 * rep as f64);
+                    let id = format!("{length}{ri}{k}{rep}");
+                    let status = status_of(ri, k, rep);
+                    let mut row = vec![
+                        Cell::Str(id),
+                        Cell::I64(rep),
+                        Cell::I64(7),
+                        Cell::F64(rate),
+                        Cell::F64(k * 2e-4),
+                        Cell::F64(k),
+                        Cell::Str(status.into()),
+                        Cell::Null,
+                        Cell::Str(String::new()),
+                        Cell::Bool(status == "fell"),
+                        Cell::F64(-0.15),
+                        Cell::F64(-0.15 + learning),
+                        Cell::F64(0.05 * rel),
+                        Cell::F64(500.0),
+                    ];
+                    if !lengths.is_empty() {
+                        row.insert(3, Cell::F64(length));
+                    }
+                    rows.push(row);
+                }
             }
         }
     }
@@ -127,10 +142,11 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
     let svg = |f: &str| std::fs::read_to_string(d.join(format!("report/figures/{f}.svg"))).unwrap();
     // Every point has its 3 replicates, and the colour scale of relative learning is 0..1.
     assert!(
-        svg("breakdown_sla_0").contains("mean ± 95 % CI of 3 replicates per point; 0 of 36 jobs in this figure fell")
+        svg("breakdown_sla").contains("mean ± 95 % CI of 3 replicates per point; 0 of 36 jobs in this figure fell")
     );
-    assert!(!svg("breakdown_sla_0").contains("every replicate fell"));
-    for f in ["breakdown_sla_0", "heatmap_sla_0", "breakdown_energy_0", "heatmap_energy_0"] {
+    assert!(!svg("breakdown_sla").contains("every replicate fell"));
+    // One combination of the other axes: the figures are named by kind and measure alone.
+    for f in ["breakdown_sla", "heatmap_sla", "breakdown_energy", "heatmap_energy"] {
         for ext in ["svg", "png"] {
             let p = d.join(format!("report/figures/{f}.{ext}"));
             assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
@@ -140,6 +156,92 @@ fn the_report_recovers_known_half_levels_and_confidence_intervals() {
     let csv = std::fs::read_to_string(d.join("report/breakdown.csv")).unwrap();
     assert!(csv.lines().next().unwrap().ends_with(",beyond_tested_levels,status,status_reason"), "{csv}");
     assert!(csv.lines().skip(1).all(|l| l.ends_with(",false,halves,")), "{csv}");
+}
+
+#[test]
+fn every_panel_is_drawn_and_named_by_its_values() {
+    let d = scratch("report-panels");
+    let lengths: Vec<f64> = (1..=10).map(|k| 10.0 * k as f64).collect();
+    synthetic_over(&d, &LEVELS, &|_, _, _| "ok", &lengths);
+    ok(&gaitsweep(&["report", s(&d)]));
+    let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    let mut drawn: Vec<String> = (std::fs::read_dir(d.join("report/figures")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    drawn.sort();
+    let mut want = Vec::new();
+    for kind in ["breakdown", "heatmap"] {
+        for measure in ["sla", "energy"] {
+            for l in &lengths {
+                let stem = format!("{kind}_{measure}_memory_length={l}");
+                assert!(md.contains(&format!("- `figures/{stem}.svg` (`.png`): ")), "{stem} is in the index: {md}");
+                want.extend([format!("{stem}.png"), format!("{stem}.svg")]);
+            }
+        }
+    }
+    want.sort();
+    assert_eq!(drawn, want, "every panel, named by its value, and nothing else");
+    let line = md.lines().find(|l| l.starts_with("- `figures/breakdown_sla_memory_length=30.svg`")).unwrap();
+    assert!(line.ends_with("memory_length = 30; 3 replicates per point"), "{line}");
+    assert!(md.contains("\n## Figures\n\nBreakdown:\n\n") && !md.contains("Not drawn"), "{md}");
+}
+
+/// The figures' file names in `dir/report/figures`, sorted.
+fn figure_files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = (std::fs::read_dir(dir.join("report/figures")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn where_chooses_the_panels_and_bad_where_writes_nothing() {
+    let d = scratch("report-where");
+    let lengths: Vec<f64> = (1..=10).map(|k| 10.0 * k as f64).collect();
+    synthetic_over(&d, &LEVELS, &|_, _, _| "ok", &lengths);
+    ok(&gaitsweep(&["report", s(&d), "--where", "learner.memory_length=[20, 30]"]));
+    let mut want = Vec::new();
+    for kind in ["breakdown", "heatmap"] {
+        for measure in ["energy", "sla"] {
+            for l in [20, 30] {
+                want.extend(["png", "svg"].map(|ext| format!("{kind}_{measure}_memory_length={l}.{ext}")));
+            }
+        }
+    }
+    want.sort();
+    assert_eq!(figure_files(&d), want, "the chosen panels, named as among all");
+    let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("Note: --where learner.memory_length = 20 or 30: the figures draw the chosen panels; the tables hold every cell"),
+        "{md}"
+    );
+    let (agg, _) = read_parquet(&d.join("report/aggregate.parquet")).unwrap();
+    assert_eq!(agg.rows(), 120, "the tables stay whole");
+    // A condition on the learning rate, an axis the figures plot along: its series and rows only.
+    ok(&gaitsweep(&["report", s(&d), "--where", "learner.memory_length=10", "--where", "learner.learning_rate=1e-4"]));
+    let svg = std::fs::read_to_string(d.join("report/figures/breakdown_sla_memory_length=10.svg")).unwrap();
+    assert!(svg.contains("α = 1e-4") && !svg.contains("α = 1e-5"), "only the chosen rate is drawn");
+    assert_eq!(figure_files(&d).len(), 8);
+    // A bad condition: exit 2, the message, and the report as it was.
+    let before: Vec<(PathBuf, Vec<u8>)> = files_under(&d).into_iter().map(|p| (p.clone(), bytes(&p))).collect();
+    for (arg, says) in [
+        (
+            "learner.memory_length=7",
+            "--where learner.memory_length=7: no job has this value (its values: 10, 20, 30, 40, 50, 60, 70, 80, 90, 100)",
+        ),
+        (
+            "learner.memory_lenght=10",
+            "--where learner.memory_lenght=...: not a swept column (did you mean `learner.memory_length`?)",
+        ),
+        ("replicate=1", "--where replicate=...: every figure averages the replicates"),
+    ] {
+        let o = gaitsweep(&["report", s(&d), "--where", arg]);
+        assert_eq!(o.status.code(), Some(2), "{arg}");
+        assert!(stderr(&o).contains(says), "{arg}: {}", stderr(&o));
+        let after: Vec<(PathBuf, Vec<u8>)> = files_under(&d).into_iter().map(|p| (p.clone(), bytes(&p))).collect();
+        assert!(before == after, "{arg}: nothing written");
+    }
 }
 
 #[test]
@@ -227,7 +329,11 @@ fn nothing_to_measure_is_said_so() {
             md.contains(&format!("Note: sla: nothing to measure in any group ({why}): no breakdown figures")),
             "{md}"
         );
-        assert!(!d.join("report/figures/breakdown_sla_0.png").exists(), "{name}");
+        let drawn = std::fs::read_dir(d.join("report/figures")).into_iter().flatten();
+        let sla: Vec<String> = (drawn.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()))
+            .filter(|f| f.starts_with("breakdown_sla"))
+            .collect();
+        assert!(sla.is_empty(), "{name}: {sla:?}");
     }
 }
 
@@ -315,12 +421,12 @@ fn falls_are_drawn_and_counted() {
     let svg = |f: &str| std::fs::read_to_string(d.join(format!("report/figures/{f}.svg"))).unwrap();
     let text = |t: &str| format!(">\n{t}\n</text>");
     // The heat map's cell says why it has no value, and the scale is 0..1.
-    let heat = svg("heatmap_sla_0");
+    let heat = svg("heatmap_sla");
     assert!(heat.contains(&text("fell 3/3")), "the fell cell is named");
     assert!(!heat.contains(&text("n/a")), "no cell is left unexplained");
     assert!(heat.contains(&text("0")) && heat.contains(&text("1")), "the colour bar runs from 0 to 1");
     // The line chart marks the point with an × and says so in its legend.
-    let line = svg("breakdown_sla_0");
+    let line = svg("breakdown_sla");
     assert!(line.contains(&text("× every replicate fell")));
     // A pointer over the × or the cell says so.
     let fell = "α = 1e-4, noise = 4 × exploration_std: no value (n = 0 of 3 jobs, 3 fell)</title>";
@@ -335,6 +441,6 @@ fn falls_are_drawn_and_counted() {
     let clean = scratch("report-no-falls");
     synthetic(&clean, &LEVELS, "ok");
     ok(&gaitsweep(&["report", s(&clean)]));
-    let line = std::fs::read_to_string(clean.join("report/figures/breakdown_sla_0.svg")).unwrap();
+    let line = std::fs::read_to_string(clean.join("report/figures/breakdown_sla.svg")).unwrap();
     assert!(!line.contains("every replicate fell") && line.contains("0 of 36 jobs in this figure fell"));
 }

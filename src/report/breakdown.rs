@@ -273,7 +273,12 @@ mod tests {
             ("fell", Column::Bool(rows.iter().map(|r| r.3 == "fell").collect())),
         ];
         let data = super::super::data::testing::data(dir.path(), cols);
-        let axes = SweepAxes { noise: Some("noise.x".into()), tied: Vec::new(), rate: "learner.learning_rate".into() };
+        let axes = SweepAxes {
+            noise: Some("noise.x".into()),
+            tied: Vec::new(),
+            rate: "learner.learning_rate".into(),
+            selection: Default::default(),
+        };
         let learning: Vec<f64> = rows.iter().map(|r| if r.3 == "ok" { 0.1 + r.2 as f64 } else { f64::NAN }).collect();
         let rel: Vec<f64> = rows.iter().map(|r| if r.3 == "ok" { 1.0 - 0.1 * r.1 } else { f64::NAN }).collect();
         let (_, curves) = compute(&data, &axes, &[("sla".into(), learning)], &[("sla_rel".into(), rel)]);

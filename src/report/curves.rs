@@ -293,7 +293,12 @@ mod tests {
     }
 
     fn axes() -> SweepAxes {
-        SweepAxes { noise: Some("noise.energy_additive".into()), tied: vec![], rate: "learner.learning_rate".into() }
+        SweepAxes {
+            noise: Some("noise.energy_additive".into()),
+            tied: vec![],
+            rate: "learner.learning_rate".into(),
+            selection: Default::default(),
+        }
     }
 
     #[test]

@@ -116,6 +116,17 @@ impl Data {
         }
     }
 
+    /// A swept value as a figure's name says it ([`super::names`]): a name
+    /// axis's name, a boolean column's `true`/`false`, or the number.
+    pub fn name_value(&self, column: &str, x: f64) -> super::names::Value {
+        use super::names::Value;
+        match (self.labels.get(column), self.table.get(column)) {
+            (Some(_), _) => Value::Name(value_text(&self.labels, column, x)),
+            (None, Some(Column::Bool(_) | Column::OptBool(_))) if !x.is_nan() => Value::Bool(x != 0.0),
+            _ => Value::Number(x),
+        }
+    }
+
     /// A column's values in ok jobs, NaN elsewhere.
     pub fn ok_only(&self, values: Vec<f64>) -> Vec<f64> {
         values.into_iter().zip(&self.ok).map(|(x, ok)| if *ok { x } else { f64::NAN }).collect()
@@ -187,6 +198,8 @@ pub struct SweepAxes {
     pub tied: Vec<String>,
     /// The learning-rate column.
     pub rate: String,
+    /// `--where`: the panels to draw.
+    pub selection: super::select::Selection,
 }
 
 /// The learning-rate axis unless `--rate` says otherwise.
@@ -220,8 +233,9 @@ impl SweepAxes {
         if let Some((c, _)) = opts.curves.iter().find(|(c, _)| !data.swept.contains(c) && c != REPLICATE) {
             return Err(ReportError::UnknownCurve { column: c.clone(), swept: swept() });
         }
+        let selection = super::select::Selection::new(data, &opts.wheres)?;
         let tied = noise.as_deref().map_or_else(Vec::new, |n| tied_to(data, n));
-        Ok(SweepAxes { noise, tied, rate })
+        Ok(SweepAxes { noise, tied, rate, selection })
     }
 
     /// Whether `c` is the noise or tied to it.

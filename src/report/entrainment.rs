@@ -20,6 +20,7 @@ use super::data::{Data, cmp_keys, distinct};
 use super::error::ReportError;
 use super::figures::{HeatMap, Tongue};
 use super::format::number;
+use super::plots::per;
 use super::plots::{Named, Plot};
 use crate::biped::metric;
 use crate::config::Config;
@@ -396,11 +397,11 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
     };
     let jobs: Vec<usize> = e.bands.iter().flat_map(|b| b.periods.iter().map(|p| p.jobs())).collect();
     let (lo, hi) = (jobs.iter().min().copied().unwrap_or(0), jobs.iter().max().copied().unwrap_or(0));
-    let per = if lo == hi { lo.to_string() } else { format!("{lo}–{hi}") };
+    let per_cell = if lo == hi { lo.to_string() } else { format!("{lo}–{hi}") };
     let footnote =
-        format!("share of the {per} replicates of each cell locked; {} jobs in all", jobs.iter().sum::<usize>());
+        format!("share of the {per_cell} replicates of each cell locked; {} jobs in all", jobs.iter().sum::<usize>());
     let tongue = Tongue { title, z_label: "share of replicates locked".into(), z_range: (0.0, 1.0), panels, footnote };
-    Named { name: "entrainment_tongue".into(), plot: Plot::Tongue(tongue) }
+    Named::new("entrainment_tongue".into(), "Entrainment", Plot::Tongue(tongue), per(jobs.into_iter(), "jobs", "cell"))
 }
 
 /// The pulse phase: the last phase whose `pulse_locking` column has a value.

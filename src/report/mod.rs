@@ -24,9 +24,11 @@ pub mod error;
 pub mod figures;
 pub mod format;
 pub mod measures;
+pub mod names;
 pub mod notes;
 pub mod output;
 pub mod plots;
+pub mod select;
 pub mod sensitivity;
 pub mod stats;
 pub mod stream;
@@ -39,6 +41,7 @@ pub use measures::MEASURES;
 
 use data::{Data, SweepAxes};
 use output::Output;
+pub use plots::MAX_PANELS;
 use plots::{Named, Plot};
 
 /// Options of `gaitsweep report`.
@@ -56,6 +59,9 @@ pub struct ReportOptions {
     /// The pulse-locking value above which a job counts as locked to the
     /// periodic pulse; by default the sweep's `analysis.lock_threshold`.
     pub lock_threshold: Option<f64>,
+    /// `--where`: swept column = value (or a list: any of its values); the
+    /// panels drawn are those whose values pass every condition ([`select`]).
+    pub wheres: Vec<(String, toml::Value)>,
     /// A design's report: the measures whose sensitivity indices it gives
     /// (summary columns, or `sla` / `fell`); by default
     /// [`sensitivity::measures`]' set.
@@ -69,6 +75,7 @@ impl ReportOptions {
             (self.noise.is_some(), "--noise"),
             (self.rate.is_some(), "--rate"),
             (!self.curves.is_empty(), "--curve"),
+            (!self.wheres.is_empty(), "--where"),
             (self.lock_threshold.is_some(), "--lock-threshold"),
         ]
         .into_iter()
@@ -90,6 +97,31 @@ pub struct Report {
     pub labels: data::Labels,
     /// A design's indices, in words (the table is `report/sensitivity.*`).
     pub sensitivity: Option<sensitivity::Sensitivity>,
+    /// The figures drawn, in the index's order.
+    pub figures: Vec<FigureEntry>,
+    /// The panels not drawn (beyond [`plots::MAX_PANELS`]), by their names and values.
+    pub left_out: Vec<String>,
+}
+
+/// A figure in the report's index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureEntry {
+    /// The file name without extension (`figures/STEM.svg`, `.png`).
+    pub stem: String,
+    pub group: &'static str,
+    pub caption: String,
+    pub counts: String,
+}
+
+impl FigureEntry {
+    fn of(fig: &Named) -> FigureEntry {
+        FigureEntry {
+            stem: fig.name.clone(),
+            group: fig.group,
+            caption: fig.caption.clone(),
+            counts: fig.counts.clone(),
+        }
+    }
 }
 
 /// Builds the report of the sweep in `dir` into `dir/report/`.
@@ -127,29 +159,43 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
         None => notes.push("no unresolved-noise axis (a swept noise.* path including 0): no breakdown".into()),
     }
     let aggregate = aggregate::table(&data, &manifest, &absolute, &relative);
+    if !axes.selection.is_empty() {
+        notes.push(format!(
+            "--where {}: the figures draw the chosen panels; the tables hold every cell",
+            axes.selection.words(&data.labels)
+        ));
+    }
     let mut figures: Vec<Named> = Vec::new();
+    let mut left_out = Vec::new();
     let mut breakdown = None;
     if axes.noise.is_some() {
         let (rows, curves) = breakdown::compute(&data, &axes, &absolute, &relative);
-        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &data.labels, &mut notes));
+        figures.extend(plots::breakdown_figures(&curves, &axes, &rows, &data, &mut notes, &mut left_out));
         breakdown = Some((breakdown::table(&rows, &curves.group_names, &data.labels), rows));
     }
     if let Some(e) = &entrainment {
         figures.push(entrainment::tongue_figure(e));
     }
     if let Some(curves) = curves::learning_curves(&data, &manifest, &axes, &opts.curves, &mut notes)? {
-        figures.push(Named { name: "learning_curves".into(), plot: Plot::Curves(curves) });
+        let counts = "one job (one replicate's trace) per curve".into();
+        figures.push(Named::new("learning_curves".into(), "Learning curves", Plot::Curves(curves), counts));
     }
-    let convergence = convergence::compute(&data, &manifest, &mut notes)?;
-    if let Some(c) = &convergence {
-        for (k, f) in c.figures.iter().enumerate() {
-            figures.push(Named { name: format!("convergence_{k}"), plot: Plot::Curves(f.clone()) });
-        }
+    let mut convergence = convergence::compute(&data, &manifest, &axes.selection, &mut notes)?;
+    if let Some(c) = &mut convergence {
+        figures.append(&mut c.figures);
+        left_out.append(&mut c.left_out);
     }
 
     // Everything is known: write.
     let out = Output::new(dir, &manifest);
-    let mut rep = Report { noise_axis: axes.noise.clone(), notes, labels: data.labels.clone(), ..Report::default() };
+    let mut rep = Report {
+        noise_axis: axes.noise.clone(),
+        notes,
+        labels: data.labels.clone(),
+        figures: figures.iter().map(FigureEntry::of).collect(),
+        left_out,
+        ..Report::default()
+    };
     rep.files.extend(out.table("aggregate", &aggregate)?);
     if let Some(e) = entrainment {
         let meta = e.metadata();
