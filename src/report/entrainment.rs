@@ -401,7 +401,7 @@ pub fn tongue_figure(e: &Entrainment) -> Named {
     let footnote =
         format!("share of the {per_cell} replicates of each cell locked; {} jobs in all", jobs.iter().sum::<usize>());
     let tongue = Tongue { title, z_label: "share of replicates locked".into(), z_range: (0.0, 1.0), panels, footnote };
-    Named::new("entrainment_tongue".into(), "Entrainment", Plot::Tongue(tongue), per(jobs.into_iter(), "jobs", "cell"))
+    Named::new("entrainment_tongue".into(), "Entrainment", Plot::Tongue(tongue), per(jobs, "jobs", "cell"))
 }
 
 /// The pulse phase: the last phase whose `pulse_locking` column has a value.
