@@ -296,6 +296,24 @@ fn write_png(path: &Path, rgb: &[u8]) -> Result<(), FigureError> {
     writer.finish().map_err(png_err)
 }
 
+/// What the figures' unit tests share: a figure's SVG text, and a colour as
+/// an SVG attribute.
+#[cfg(test)]
+pub(super) mod testing {
+    use super::*;
+
+    /// The SVG text `render` writes for `fig` (into a scratch folder).
+    pub fn svg(fig: &impl Figure) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        render(&dir.path().join("f"), fig).unwrap().svg
+    }
+
+    /// `attr="#RRGGBB"` for colour `c` (`fill`, `stroke`), as plotters writes it.
+    pub fn colour(attr: &str, c: RGBColor) -> String {
+        format!("{attr}=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{Axes, LineChart, Series};

@@ -342,14 +342,10 @@ impl Figure for HeatMap {
 mod tests {
     use super::*;
 
-    fn svg(map: &HeatMap) -> String {
-        let dir = tempfile::tempdir().unwrap();
-        canvas::render(&dir.path().join("m"), map).unwrap();
-        std::fs::read_to_string(dir.path().join("m.svg")).unwrap()
-    }
+    use crate::report::figures::canvas::testing::{colour, svg};
 
     fn hex(c: RGBColor) -> String {
-        format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+        colour("fill", c)
     }
 
     #[test]

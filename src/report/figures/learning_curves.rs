@@ -324,14 +324,10 @@ impl Figure for LearningCurves {
 mod tests {
     use super::*;
 
-    fn svg(curves: &LearningCurves) -> String {
-        let dir = tempfile::tempdir().unwrap();
-        canvas::render(&dir.path().join("c"), curves).unwrap();
-        std::fs::read_to_string(dir.path().join("c.svg")).unwrap()
-    }
+    use crate::report::figures::canvas::testing::{colour, svg};
 
     fn stroke(c: RGBColor) -> String {
-        format!("stroke=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+        colour("stroke", c)
     }
 
     #[test]
